@@ -2,11 +2,10 @@
 
 from __future__ import annotations
 
-from arbiters.base import Arbiter, ArbiterContext, StepState
-from arbiters.linear_blend import LinearBlend
-from arbiters.policy_blend import PolicyBlend
-from arbiters.qp_arbitration import QPArbitration
-from fittsbench_cli.registry import Registry
+from fittsbench.arbiters.linear_blend import LinearBlend
+from fittsbench.arbiters.policy_blend import PolicyBlend
+from fittsbench.arbiters.qp_arbitration import QPArbitration
+from fittsbench.plugin import Arbiter, ArbiterContext, Registry, StepState
 
 ARBITERS: Registry[Arbiter] = Registry("arbiter", "fittsbench.arbiters", Arbiter)  # type: ignore[type-abstract]
 ARBITERS.register("linear_blend", LinearBlend)

@@ -40,8 +40,7 @@ import math
 
 import numpy as np
 
-from arbiters.base import ArbiterContext, StepState
-from fittsbench_cli.task import AutonomousReference
+from fittsbench.plugin import ArbiterContext, AutonomousReference, StepState
 
 
 class GoalInference:

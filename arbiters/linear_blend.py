@@ -6,7 +6,7 @@ from typing import Any, ClassVar
 
 import numpy as np
 
-from arbiters.base import Arbiter, ArbiterContext, StepState
+from fittsbench.plugin import Arbiter, ArbiterContext, StepState
 
 
 class LinearBlend(Arbiter):

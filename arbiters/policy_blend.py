@@ -6,8 +6,8 @@ from typing import Any, ClassVar
 
 import numpy as np
 
-from arbiters.base import Arbiter, ArbiterContext, StepState
-from arbiters.goal_inference import GoalInference, confidence_ramp, toward
+from fittsbench.plugin import Arbiter, ArbiterContext, StepState
+from fittsbench.arbiters.goal_inference import GoalInference, confidence_ramp, toward
 
 
 class PolicyBlend(Arbiter):

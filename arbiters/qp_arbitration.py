@@ -9,10 +9,10 @@ import numpy as np
 import qpsolvers
 import scipy.sparse as spa
 
-from arbiters.base import Arbiter, ArbiterContext, StepState
-from arbiters.goal_inference import GoalInference, confidence_ramp, toward
-from fittsbench_cli.errors import TrialFault
-from fittsbench_cli.kernels import apply_velocity, dls_qp_terms, equality_qp
+from fittsbench.plugin import Arbiter, ArbiterContext, StepState
+from fittsbench.arbiters.goal_inference import GoalInference, confidence_ramp, toward
+from fittsbench.arbiters.qp_kernels import apply_velocity, dls_qp_terms, equality_qp
+from fittsbench.plugin import TrialFault
 
 
 def _osqp_polish_key() -> str:
@@ -138,13 +138,13 @@ class QPArbitration(Arbiter):
         super().reset(ctx)
         kin = ctx.kinematics
         self.kin = kin
-        n = kin.robot.nq
+        n = kin.nq
         self.nq = n
         self.dt = ctx.dt_s
         self.lam2 = ctx.ik.damping**2
         self.k_post = ctx.ik.posture_gain
         self.tol = ctx.ik.tolerance_m
-        self.rest = kin.robot.home_q.copy()
+        self.rest = np.array(kin.home_q, dtype=float)
         self.R_des = np.array(ctx.R_des, dtype=float)
         self.q = np.array(ctx.q_start, dtype=float)
         self.lower = np.asarray(ctx.q_lower, dtype=float)
@@ -196,7 +196,7 @@ class QPArbitration(Arbiter):
         is already within tolerance (nothing solved)."""
         kin = self.kin
         J = kin.jacobian(q)
-        M = kin.data.oMf[kin.frame_id]
+        M = kin.last_pose()
         p = M.translation
         e = self._e
         e[0] = u[0] - p[0]

@@ -27,9 +27,9 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
-from fittsbench_cli.runner import expand_trials, preflight, trial_rng
-from fittsbench_cli.scenario import parse_scenario
-from fittsbench_cli.trial import run_trial
+from fittsbench.runner.executor import expand_trials, preflight, trial_rng
+from fittsbench.config.scenario import parse_scenario
+from fittsbench.sim.trial import run_trial
 
 REPO = Path(__file__).resolve().parents[1]
 ARBITERS_SCENARIO = REPO / "scenarios" / "arbiters.yaml"
@@ -83,7 +83,7 @@ def run_wall(scenario: Path, jobs: int) -> dict:
     """Wall time and peak memory (the largest process of the run) of a whole `fittsbench run`,
     measured in a fresh wrapper process so earlier runs do not count."""
     out = Path(tempfile.mkdtemp(prefix="fittsbench-bench-")) / "run"
-    cmd = [sys.executable, "-c", _MEASURE, sys.executable, "-m", "fittsbench_cli.cli", "run",
+    cmd = [sys.executable, "-c", _MEASURE, sys.executable, "-m", "fittsbench.cli", "run",
            str(scenario), "--out", str(out), "--jobs", str(jobs), "--quiet"]
     proc = subprocess.run(cmd, capture_output=True, text=True, check=False)
     shutil.rmtree(out.parent, ignore_errors=True)

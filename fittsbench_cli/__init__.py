@@ -1,3 +1,22 @@
-"""fittsbench: benchmark shared-control arbiters with the adapted Fitts' law."""
+"""fittsbench: benchmark shared-control arbiters with the adapted Fitts' law.
 
-__version__ = "0.1.0"
+The Python API (``docs/api.md``)::
+
+    import fittsbench
+
+    summary = fittsbench.run("quick", out="runs/q1")      # a scored result folder
+    result = fittsbench.load("runs/q1")                    # manifest, reaches, trials, coefficients
+    fittsbench.score(result.reaches, out="runs/q1-rescored")
+    fittsbench.compare(["runs/q1", "runs/q2"])             # a DataFrame, one row per arbiter
+
+Importing the package is cheap: the simulation and the statistics load when first used.
+
+Layers (imports only downward; ``tests/test_layers.py`` checks it): ``core`` -> ``plugin`` ->
+(``arbiters``, ``human_models``) -> ``config`` -> ``sim`` -> ``runner`` -> ``analysis`` ->
+``report`` -> ``pipelines``, ``api``, ``cli``. See ``docs/architecture.md``.
+"""
+
+from fittsbench.api import Result, compare, load, load_scenario, run, score
+from fittsbench.core.version import __version__
+
+__all__ = ["Result", "__version__", "compare", "load", "load_scenario", "run", "score"]

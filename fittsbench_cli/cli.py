@@ -15,7 +15,7 @@ from typing import Annotated
 import typer
 from rich.console import Console
 
-from fittsbench_cli.errors import FittsbenchError
+from fittsbench.core.errors import FittsbenchError
 
 app = typer.Typer(
     help="Benchmark shared-control arbiters with the adapted Fitts' law on a simulated FR3.",
@@ -44,24 +44,24 @@ def run(
     quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No progress bar.")] = False,
 ) -> None:
     """Run a scenario and write a scored result folder."""
-    from fittsbench_cli.run import (
+    from fittsbench.pipelines import run_scenario
+    from fittsbench.runner.session import (
         EXIT_INTERRUPTED,
         EXIT_TRIAL_FAILED,
         default_out_dir,
-        run_scenario,
         scenario_from_manifest,
     )
-    from fittsbench_cli.runner import ExecutorOptions, default_jobs
-    from fittsbench_cli.scenario import SHIPPED_DIR, load_scenario
+    from fittsbench.runner.executor import ExecutorOptions, default_jobs
+    from fittsbench.config.scenario import SHIPPED_DIR, load_scenario
 
     try:
         if executor not in ("local", "dask"):
-            from fittsbench_cli.errors import ScenarioError
+            from fittsbench.core.errors import ScenarioError
 
             raise ScenarioError(f"--executor: {executor!r} is not valid; valid: local, dask")
         if resume is not None:
             if scenario is not None or seed is not None:
-                from fittsbench_cli.errors import ScenarioError
+                from fittsbench.core.errors import ScenarioError
 
                 raise ScenarioError("--resume takes the scenario and seed from the folder; give neither")
             sc = scenario_from_manifest(resume)
@@ -92,7 +92,7 @@ def run(
 @app.command()
 def scenarios() -> None:
     """List the scenarios shipped with fittsbench."""
-    from fittsbench_cli.scenario import load_scenario, shipped_scenarios
+    from fittsbench.config.scenario import load_scenario, shipped_scenarios
 
     for path in shipped_scenarios():
         sc = load_scenario(path)
@@ -108,8 +108,8 @@ def score(
     column: Annotated[list[str] | None, typer.Option("--column", "-c", help="Map a column: OURS=THEIRS (repeatable).")] = None,
 ) -> None:
     """Score a reaches table: adapted Fitts' law, Fitts lines, RM-ANOVA, post-hoc tests, report."""
-    from fittsbench_cli.errors import DataError
-    from fittsbench_cli.scoring import score_file
+    from fittsbench.core.errors import DataError
+    from fittsbench.pipelines import score_file
 
     try:
         if first_movement not in ("exclude", "include"):
@@ -121,7 +121,7 @@ def score(
                 raise DataError(f"--column: {item!r} is not OURS=THEIRS")
             mapping[ours.strip()] = theirs.strip()
         summary = score_file(data, out, measures=tuple(measure or ()), first_movement=first_movement, column_map=mapping)
-        from fittsbench_cli.html_report import write_html_report
+        from fittsbench.report.html_report import write_html_report
 
         write_html_report(out)
     except FittsbenchError as err:
@@ -142,8 +142,8 @@ def compare(
     rel_tol: Annotated[float | None, typer.Option(help="Relative tolerance for every coefficient.")] = None,
 ) -> None:
     """Coefficients and key measures side by side; with --baseline, a regression check."""
-    from fittsbench_cli.compare import check_baseline, compare_dirs
-    from fittsbench_cli.errors import DataError
+    from fittsbench.analysis.compare import check_baseline, compare_dirs
+    from fittsbench.core.errors import DataError
 
     try:
         if fmt not in ("table", "md", "json", "csv"):
@@ -166,7 +166,7 @@ def baseline(
     out: Annotated[Path, typer.Option("--out", "-o", help="Baseline folder to write (e.g. results/baseline-quick).")],
 ) -> None:
     """Store a run's manifest and coefficients as the baseline of `compare --baseline`."""
-    from fittsbench_cli.manifest import write_baseline
+    from fittsbench.runner.manifest import write_baseline
 
     try:
         write_baseline(run_dir, out)
@@ -186,8 +186,8 @@ def calibrate(
     first_movement: Annotated[str, typer.Option(help="exclude | include (reaches tables that flag first movements).")] = "exclude",
 ) -> None:
     """Fit a human model's population to the real gamma = 0 movements only."""
-    from fittsbench_cli.calibration import calibrate as run_calibration
-    from fittsbench_cli.calibration import write_population
+    from fittsbench.analysis.calibration import calibrate as run_calibration
+    from fittsbench.analysis.calibration import write_population
 
     try:
         result = run_calibration(data, model, grid=grid, trials_per_point=trials, seed=seed, first_movement=first_movement)
@@ -214,7 +214,7 @@ def validate(
     jobs: Annotated[int, typer.Option("--jobs", "-j", min=1, help="Worker processes (mujoco engine).")] = 1,
 ) -> None:
     """Compare a simulated population with real data per (ring, gamma) cell; gamma > 0 is held out."""
-    from fittsbench_cli.validation import validate as run_validation
+    from fittsbench.pipelines import validate as run_validation
 
     try:
         result = run_validation(data, scenario, params=params, participants=participants, out=out, engine=engine, jobs=jobs)
@@ -239,7 +239,7 @@ def render(
     """Render a trial: the arm from the front, the ring of targets, the human's, robot's and
     blended commands (needs offscreen OpenGL, e.g. MUJOCO_GL=egl)."""
     try:
-        from fittsbench_cli.render import render_trial
+        from fittsbench.report.render import render_trial
 
         summary = render_trial(result_dir, trial, out, frame=frame, time_s=time_s, fps=fps,
                                width=width, height=height)
@@ -260,7 +260,7 @@ def plot_trial(
     out: Annotated[Path, typer.Option("--out", "-o", help="Output PNG file.")],
 ) -> None:
     """Plot a trial's u_h, u_r, u and TCP in the ring plane and their speeds over time (PNG)."""
-    from fittsbench_cli.trajectory_plots import plot_trial as write_plot
+    from fittsbench.report.trajectory_plots import plot_trial as write_plot
 
     try:
         path = write_plot(result_dir, trial, out)

@@ -66,7 +66,7 @@ import math
 
 import numpy as np
 
-from human_models.base import HumanContext, HumanModel, Observation
+from fittsbench.plugin import HumanContext, HumanModel, Observation
 
 
 class VisualFeedback(HumanModel):

@@ -9,7 +9,7 @@ from typing import Any
 import pytest
 import yaml
 
-from fittsbench_cli.scenario import Scenario, parse_scenario
+from fittsbench.config.scenario import Scenario, parse_scenario
 
 REPO = Path(__file__).resolve().parents[1]
 STUDY_DATA = REPO.parent / "shared" / "data" / "autonomyfitts"

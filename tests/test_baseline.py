@@ -9,12 +9,12 @@ import numpy as np
 import pytest
 from typer.testing import CliRunner
 
-from arbiters.linear_blend import LinearBlend
-from fittsbench_cli.cli import app
-from fittsbench_cli.compare import check_baseline
-from fittsbench_cli.run import run_scenario
-from fittsbench_cli.runner import ExecutorOptions
-from fittsbench_cli.scenario import load_scenario
+from fittsbench.arbiters.linear_blend import LinearBlend
+from fittsbench.cli import app
+from fittsbench.analysis.compare import check_baseline
+from fittsbench.pipelines import run_scenario
+from fittsbench.runner.executor import ExecutorOptions
+from fittsbench.config.scenario import load_scenario
 
 from .conftest import REPO
 

@@ -10,7 +10,7 @@ import pytest
 import yaml
 from typer.testing import CliRunner
 
-from fittsbench_cli.calibration import (
+from fittsbench.analysis.calibration import (
     KinematicSetup,
     calibrate,
     calibration_scenario,
@@ -18,11 +18,11 @@ from fittsbench_cli.calibration import (
     load_gamma0_cells,
     write_population,
 )
-from fittsbench_cli.cli import app
-from fittsbench_cli.errors import DataError
-from fittsbench_cli.task import build_rings
-from fittsbench_cli.validation import validate
-from human_models import HUMAN_MODELS
+from fittsbench.cli import app
+from fittsbench.core.errors import DataError
+from fittsbench.sim.task import build_rings
+from fittsbench.pipelines import validate
+from fittsbench.human_models import HUMAN_MODELS
 
 runner = CliRunner()
 

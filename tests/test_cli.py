@@ -7,7 +7,7 @@ from pathlib import Path
 
 from typer.testing import CliRunner
 
-from fittsbench_cli.cli import app
+from fittsbench.cli import app
 
 from .conftest import small_scenario_dict
 

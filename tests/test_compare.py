@@ -9,7 +9,7 @@ from pathlib import Path
 
 import pytest
 
-from fittsbench_cli.compare import (
+from fittsbench.analysis.compare import (
     DEFAULT_TOLERANCES,
     CompareResult,
     Tolerance,
@@ -17,7 +17,7 @@ from fittsbench_cli.compare import (
     compare_dirs,
     parse_tolerances,
 )
-from fittsbench_cli.errors import ResultsError
+from fittsbench.core.errors import ResultsError
 
 SCENARIO = {
     "name": "quick",
@@ -204,7 +204,7 @@ def _synthetic():
 
 def test_end_to_end_on_scored_folders(tmp_path) -> None:
     """score_tables output compared: same data pass, a perturbed arbiter drifts."""
-    from fittsbench_cli.scoring import score_tables
+    from fittsbench.pipelines import score_tables
 
     make_reaches = _synthetic().make_reaches
     folders = {}

@@ -7,8 +7,8 @@ from pathlib import Path
 
 import pytest
 
-from fittsbench_cli import docgen
-from fittsbench_cli.scenario import Scenario
+from fittsbench.report import docgen
+from fittsbench.config.scenario import Scenario
 
 DOCS = Path(__file__).resolve().parents[1] / "docs"
 #: Written by other parts of the project; a link to them is fine while they are being written.
@@ -18,7 +18,7 @@ OTHER_OWNERS = {"arbiters.md"}
 def test_scenario_reference_is_up_to_date() -> None:
     committed = (DOCS / "scenario.md").read_text(encoding="utf-8")
     assert committed == docgen.render_markdown(), (
-        "docs/scenario.md is stale: run python -m fittsbench_cli.docgen"
+        "docs/scenario.md is stale: run python -m fittsbench.report.docgen"
     )
 
 

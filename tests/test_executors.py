@@ -6,9 +6,9 @@ from pathlib import Path
 
 import pytest
 
-from fittsbench_cli.run import run_scenario
-from fittsbench_cli.runner import ExecutorOptions
-from fittsbench_cli.scenario import parse_scenario
+from fittsbench.pipelines import run_scenario
+from fittsbench.runner.executor import ExecutorOptions
+from fittsbench.config.scenario import parse_scenario
 
 from .conftest import small_scenario_dict
 

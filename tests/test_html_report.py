@@ -12,8 +12,8 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
-from fittsbench_cli.errors import ResultsError
-from fittsbench_cli.html_report import write_html_report
+from fittsbench.core.errors import ResultsError
+from fittsbench.report.html_report import write_html_report
 
 from .result_folder import make_result_folder
 
@@ -70,7 +70,7 @@ def test_failed_trials_are_listed(folder: Path, tmp_path: Path) -> None:
 
 
 def test_score_folder_without_manifest(folder: Path, tmp_path: Path) -> None:
-    from fittsbench_cli.scoring import score_file
+    from fittsbench.pipelines import score_file
 
     out = tmp_path / "scored"
     score_file(folder / "reaches.parquet", out)

@@ -18,14 +18,14 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from typer.testing import CliRunner
 
-from fittsbench_cli.cli import app
-from fittsbench_cli.errors import DataError, ResultsError
-from fittsbench_cli.results import read_manifest
-from fittsbench_cli.robot import _fr3_spec
-from fittsbench_cli.run import run_scenario
-from fittsbench_cli.runner import ExecutorOptions
-from fittsbench_cli.scenario import RobotSpec, parse_scenario
-from fittsbench_cli.scoring import score_file
+from fittsbench.cli import app
+from fittsbench.core.errors import DataError, ResultsError
+from fittsbench.runner.results import read_manifest
+from fittsbench.sim.robot import _fr3_spec
+from fittsbench.pipelines import run_scenario
+from fittsbench.runner.executor import ExecutorOptions
+from fittsbench.config.scenario import RobotSpec, parse_scenario
+from fittsbench.pipelines import score_file
 
 from .conftest import REPO, small_scenario_dict
 
@@ -87,7 +87,7 @@ def test_simulation_instability_is_recorded(write_scenario, tmp_path) -> None:
 def _subprocess_run(scenario: Path, out: Path, *extra: str, jobs: int = 1) -> subprocess.Popen:
     env = {**os.environ, "PYTHONPATH": str(REPO)}
     return subprocess.Popen(
-        [sys.executable, "-m", "fittsbench_cli.cli", "run", str(scenario), "--out", str(out), "-j", str(jobs), "-q", *extra],
+        [sys.executable, "-m", "fittsbench.cli", "run", str(scenario), "--out", str(out), "-j", str(jobs), "-q", *extra],
         env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
     )
 

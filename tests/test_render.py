@@ -12,9 +12,9 @@ import pandas as pd
 import pytest
 from typer.testing import CliRunner
 
-from fittsbench_cli.cli import app
-from fittsbench_cli.render import COLORS, frame_state, frame_times, replay_trial
-from fittsbench_cli.trajectory_plots import planar_speed
+from fittsbench.cli import app
+from fittsbench.report.render import COLORS, frame_state, frame_times, replay_trial
+from fittsbench.report.trajectory_plots import planar_speed
 
 from .result_folder import make_result_folder
 
@@ -29,7 +29,7 @@ def folder(tmp_path_factory: pytest.TempPathFactory) -> Path:
 def _cli(*args: str, env: dict[str, str] | None = None) -> subprocess.CompletedProcess[str]:
     """The real command line in a fresh process (MuJoCo picks its GL backend at import)."""
     full_env = {**os.environ, **(env or {})}
-    return subprocess.run([sys.executable, "-m", "fittsbench_cli.cli", *args], capture_output=True,
+    return subprocess.run([sys.executable, "-m", "fittsbench.cli", *args], capture_output=True,
                           text=True, env=full_env, timeout=300, check=False)
 
 

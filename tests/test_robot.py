@@ -7,9 +7,10 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from fittsbench_cli.ik import DampedLeastSquaresIK, Kinematics, hand_down_rotation, solve_start
-from fittsbench_cli.robot import build_robot
-from fittsbench_cli.scenario import IKSpec, RobotSpec
+from fittsbench.plugin import hand_down_rotation
+from fittsbench.sim.ik import DampedLeastSquaresIK, Kinematics, solve_start
+from fittsbench.sim.robot import build_robot
+from fittsbench.config.scenario import IKSpec, RobotSpec
 
 
 def test_mujoco_and_pinocchio_tcp_agree_on_random_configurations() -> None:
@@ -77,7 +78,7 @@ def test_ik_tracks_a_moving_reference_in_the_ring_plane() -> None:
 
 def test_compiled_ik_update_matches_a_numpy_reference() -> None:
     """The numba kernel against the textbook formula written with NumPy."""
-    from fittsbench_cli.kernels import dls_update
+    from fittsbench.sim.kernels import dls_update
 
     rng = np.random.default_rng(1)
     for _ in range(50):

@@ -8,10 +8,10 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
-from fittsbench_cli.results import REACH_COLUMNS, SCHEMA_VERSION
-from fittsbench_cli.run import run_scenario
-from fittsbench_cli.runner import ExecutorOptions, expand_trials, williams_square
-from fittsbench_cli.scenario import parse_scenario
+from fittsbench.runner.results import REACH_COLUMNS, SCHEMA_VERSION
+from fittsbench.pipelines import run_scenario
+from fittsbench.runner.executor import ExecutorOptions, expand_trials, williams_square
+from fittsbench.config.scenario import parse_scenario
 
 from .conftest import small_scenario_dict
 

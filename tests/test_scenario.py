@@ -7,9 +7,9 @@ import yaml
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from fittsbench_cli.errors import ScenarioError
-from fittsbench_cli.runner import preflight
-from fittsbench_cli.scenario import load_scenario, parse_scenario, shipped_scenarios
+from fittsbench.core.errors import ScenarioError
+from fittsbench.runner.executor import preflight
+from fittsbench.config.scenario import load_scenario, parse_scenario, shipped_scenarios
 
 from .conftest import small_scenario_dict
 
@@ -116,7 +116,7 @@ def test_ring_beyond_the_sticks_workspace_is_caught() -> None:
 
 
 def test_unknown_population_names_the_shipped_ones() -> None:
-    from fittsbench_cli.runner import expand_trials
+    from fittsbench.runner.executor import expand_trials
 
     sc = parse_scenario(small_scenario_dict(human={"population": "min_jrk", "participants": 1}))
     with pytest.raises(ScenarioError, match=r"human.population: 'min_jrk'.*min_jerk"):

@@ -9,12 +9,12 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from fittsbench_cli.scenario import RingPlacement, TaskSpec, load_scenario
-from fittsbench_cli.task import (
+from fittsbench.config.scenario import RingPlacement, TaskSpec, load_scenario
+from fittsbench.core.fitts import shannon_id
+from fittsbench.sim.task import (
     AutonomousReference,
     build_rings,
     chord_amplitude,
-    index_of_difficulty,
 )
 
 
@@ -51,7 +51,7 @@ def test_ring_by_id_sets_the_radius() -> None:
 @given(radius=st.floats(0.01, 0.3), width=st.floats(0.002, 0.1), step=st.sampled_from([1, 2, 4, 5, 7]))
 def test_id_identity(radius: float, width: float, step: int) -> None:
     a = chord_amplitude(radius, 9, step)
-    assert index_of_difficulty(a, width) == pytest.approx(math.log2(a / width + 1))
+    assert shannon_id(a, width) == pytest.approx(math.log2(a / width + 1))
     assert 0 < a <= 2 * radius + 1e-15
 
 

@@ -7,9 +7,9 @@ import math
 import numpy as np
 import pytest
 
-from fittsbench_cli.runner import expand_trials, preflight, trial_rng
-from fittsbench_cli.scenario import parse_scenario
-from fittsbench_cli.trial import run_trial
+from fittsbench.runner.executor import expand_trials, preflight, trial_rng
+from fittsbench.config.scenario import parse_scenario
+from fittsbench.sim.trial import run_trial
 
 from .conftest import small_scenario_dict
 
@@ -21,14 +21,14 @@ def test_a_trial_reaches_all_nine_targets(gamma: float) -> None:
     spec = expand_trials(sc)[0]
     res = run_trial(env, spec, trial_rng(sc, spec))
     assert res.status == "ok", res.reason
-    assert [r["movement"] for r in res.reaches] == list(range(1, 9))
-    assert [r["target"] for r in res.reaches] == [5, 1, 6, 2, 7, 3, 8, 4]
-    mts = np.array([r["mt_s"] for r in res.reaches])
+    assert [r.movement for r in res.reaches] == list(range(1, 9))
+    assert [r.target for r in res.reaches] == [5, 1, 6, 2, 7, 3, 8, 4]
+    mts = np.array([r.mt_s for r in res.reaches])
     assert np.all(mts > 0.1) and np.all(mts < 10)
-    assert [r["excluded"] for r in res.reaches] == [True] + [False] * 7
+    assert [r.excluded for r in res.reaches] == [True] + [False] * 7
     # The command point was inside each target when it counted as reached.
     for r in res.reaches:
-        assert np.hypot(r["endpoint_along_m"], r["endpoint_across_m"]) < 0.01
+        assert np.hypot(r.endpoint_along_m, r.endpoint_across_m) < 0.01
     # The arm followed: the TCP stayed in the ring plane and close to the command.
     traj = res.trajectory
     assert np.abs(traj["tcp_x"] - 0.5059).max() < 2e-3
@@ -47,7 +47,7 @@ def test_gamma_one_follows_the_robot_alone() -> None:
     # Cosine over A = 0.118 m in 0.8 s enters a 2 cm target when s = 1 - (W/2)/A.
     a, half_w, dur = 2 * 0.06 * math.sin(math.radians(80)), 0.01, 0.8
     expected = dur * math.acos(1 - 2 * (1 - half_w / a)) / math.pi
-    mts = [r["mt_s"] for r in res.reaches]
+    mts = [r.mt_s for r in res.reaches]
     assert mts[0] == pytest.approx(expected, abs=0.0021)  # starts at the first target's centre
     # Later reaches start from the previous entry point, up to W/2 off the centre.
     assert mts[1:] == pytest.approx([expected] * 7, abs=0.02)
@@ -74,6 +74,6 @@ def test_reach_rule_and_view_on_the_tcp(rule: str, observes: str | None) -> None
     spec = expand_trials(sc)[0]
     res = run_trial(env, spec, trial_rng(sc, spec))
     assert res.status == "ok", res.reason
-    assert [r["target"] for r in res.reaches] == [5, 1, 6, 2, 7, 3, 8, 4]
+    assert [r.target for r in res.reaches] == [5, 1, 6, 2, 7, 3, 8, 4]
     for r in res.reaches:
-        assert np.hypot(r["endpoint_along_m"], r["endpoint_across_m"]) < 0.01
+        assert np.hypot(r.endpoint_along_m, r.endpoint_across_m) < 0.01

@@ -8,11 +8,11 @@ from typing import Any
 import numpy as np
 import pytest
 
-from arbiters import ARBITERS, Arbiter, ArbiterContext, StepState
-from fittsbench_cli import trial as trial_module
-from fittsbench_cli.runner import expand_trials, preflight, trial_rng
-from fittsbench_cli.scenario import Scenario, parse_scenario
-from fittsbench_cli.trial import TrialEnvironment, TrialResult, run_trial
+from fittsbench.arbiters import ARBITERS, Arbiter, ArbiterContext, StepState
+from fittsbench.sim import trial as trial_module
+from fittsbench.runner.executor import expand_trials, preflight, trial_rng
+from fittsbench.config.scenario import Scenario, parse_scenario
+from fittsbench.sim.trial import TrialEnvironment, TrialResult, run_trial
 
 from ..conftest import small_scenario_dict
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from arbiters import ARBITERS, Arbiter
+from fittsbench.arbiters import ARBITERS, Arbiter
 
 from .helpers import make, recorded_trial, scenario
 
@@ -59,7 +59,7 @@ def test_deterministic_same_trial_same_commands(monkeypatch: pytest.MonkeyPatch,
     (r1, o1), (r2, o2) = runs
     assert o1.shape == o2.shape
     assert np.array_equal(o1, o2)
-    assert [m["mt_s"] for m in r1.reaches] == [m["mt_s"] for m in r2.reaches]
+    assert [m.mt_s for m in r1.reaches] == [m.mt_s for m in r2.reaches]
 
 
 @pytest.mark.parametrize("name", NAMES)

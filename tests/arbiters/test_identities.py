@@ -7,8 +7,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from arbiters import Arbiter
-from fittsbench_cli.ik import DampedLeastSquaresIK
+from fittsbench.arbiters import Arbiter
+from fittsbench.sim.ik import DampedLeastSquaresIK
 
 from .helpers import make, recorded_trial, scenario
 
@@ -57,7 +57,8 @@ def test_oracle_policy_blend_at_constant_weight_is_linear_blend_exactly(monkeypa
     for a, b in zip(rec_lin.steps, rec_pb.steps, strict=True):
         assert np.array_equal(a.output, b.output)
         assert a.weight == b.weight == gamma
-    assert r_lin.reaches == r_pb.reaches
+    # Every column but the arbiter's name.
+    assert [r._replace(arbiter="") for r in r_lin.reaches] == [r._replace(arbiter="") for r in r_pb.reaches]
     for col, values in r_lin.trajectory.items():
         assert np.array_equal(values, r_pb.trajectory[col]), col
 

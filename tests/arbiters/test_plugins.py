@@ -14,18 +14,18 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from arbiters import ARBITERS
-from fittsbench_cli.errors import PluginError, ScenarioError
-from fittsbench_cli.runner import expand_trials, preflight, trial_rng
-from fittsbench_cli.trial import run_trial
-from human_models import HUMAN_MODELS
+from fittsbench.arbiters import ARBITERS
+from fittsbench.core.errors import PluginError, ScenarioError
+from fittsbench.runner.executor import expand_trials, preflight, trial_rng
+from fittsbench.sim.trial import run_trial
+from fittsbench.human_models import HUMAN_MODELS
 
 from .helpers import scenario
 
 DOC = Path(__file__).resolve().parents[2] / "docs" / "arbiters.md"
 
 HUMAN_PLUGIN = '''
-from human_models.min_jerk import MinJerk
+from fittsbench.human_models.min_jerk import MinJerk
 
 
 class SteadyMinJerk(MinJerk):
@@ -120,12 +120,12 @@ def test_the_example_equals_linear_blend_once_ramped(installed_plugin: Path) -> 
     """A tiny ramp makes the example the linear blend after the first step of each movement."""
     from my_arbiters.ramp_blend import RampBlend  # type: ignore[import-not-found]
 
-    from arbiters.base import StepState
+    from fittsbench.plugin import StepState
 
     arb = RampBlend(ramp_s=0.001)
     sc = scenario(0.4)
     env = preflight(sc)
-    from arbiters.base import ArbiterContext
+    from fittsbench.plugin import ArbiterContext
 
     ring = env.rings[0]
     arb.reset(ArbiterContext(

@@ -7,8 +7,8 @@ import math
 import numpy as np
 import pytest
 
-from arbiters import ARBITERS, StepState
-from arbiters.goal_inference import GoalInference, confidence_ramp
+from fittsbench.arbiters import ARBITERS, StepState
+from fittsbench.arbiters.goal_inference import GoalInference, confidence_ramp
 
 from .helpers import environment, make, recorded_trial, scenario
 
@@ -72,7 +72,7 @@ def test_the_prediction_ends_each_movement_on_the_active_target_with_confidence(
 def test_uniform_before_the_operator_moves_and_the_previous_target_excluded() -> None:
     sc = scenario(0.8)
     env = environment(sc)
-    from arbiters.base import ArbiterContext
+    from fittsbench.plugin import ArbiterContext
 
     ring = env.rings[0]
     targets = np.array([ring.to_world(p) for p in ring.targets_2d])
@@ -132,8 +132,8 @@ def test_invalid_parameters_name_the_parameter_value_and_range(params: dict, mat
 
 
 def test_a_bad_parameter_in_a_scenario_is_a_user_error_before_any_trial() -> None:
-    from fittsbench_cli.errors import ScenarioError
-    from fittsbench_cli.runner import preflight
+    from fittsbench.core.errors import ScenarioError
+    from fittsbench.runner.executor import preflight
 
     sc = scenario(0.4, arbiters=[{"name": "policy_blend", "params": {"confidence_high": 2}}])
     with pytest.raises(ScenarioError, match=r"arbiters\[0\]\.params \(policy_blend\): `confidence_high`"):

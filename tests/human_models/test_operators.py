@@ -7,12 +7,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from fittsbench_cli.calibration import KinematicSetup, kinematic_trial
-from fittsbench_cli.runner import population, population_path, preflight, trial_rng
-from fittsbench_cli.scenario import SHIPPED_DIR, load_scenario, parse_scenario
-from fittsbench_cli.task import build_rings
-from fittsbench_cli.trial import TrialSpec, run_trial
-from human_models import HUMAN_MODELS
+from fittsbench.analysis.calibration import KinematicSetup, kinematic_trial
+from fittsbench.runner.executor import population, population_path, preflight, trial_rng
+from fittsbench.config.scenario import SHIPPED_DIR, load_scenario, parse_scenario
+from fittsbench.sim.task import build_rings
+from fittsbench.sim.trial import TrialSpec, run_trial
+from fittsbench.human_models import HUMAN_MODELS
 
 from ..conftest import small_scenario_dict
 
@@ -53,7 +53,7 @@ def test_reaches_every_target_of_the_four_rings(model: str) -> None:
             res = run_trial(env, spec, trial_rng(sc, spec))
             assert res.status == "ok", f"{model} ring {r} gamma {sc.autonomy.levels[g]}: {res.reason}"
             assert len(res.reaches) == 8
-            assert all(m["mt_s"] > 0.1 for m in res.reaches)
+            assert all(m.mt_s > 0.1 for m in res.reaches)
 
 
 @pytest.mark.parametrize("model", MODELS)
@@ -79,7 +79,7 @@ def test_kinematic_replay_matches_the_simulator(model: str) -> None:
     setup = KinematicSetup.from_scenario(sc)
     for r, g in ((0, 0), (3, 2)):
         spec = TrialSpec(0, 0, 1, 1, r, g, tuple(sorted(params.items())))
-        sim = [m["mt_s"] for m in run_trial(env, spec, trial_rng(sc, spec)).reaches]
+        sim = [m.mt_s for m in run_trial(env, spec, trial_rng(sc, spec)).reaches]
         kin, ok = kinematic_trial(HUMAN_MODELS.get(model), params, env.rings[r],
                                   sc.autonomy.levels[g], trial_rng(sc, spec), setup)
         assert ok

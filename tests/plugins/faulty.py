@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from arbiters.base import Arbiter, StepState
+from fittsbench.plugin import Arbiter, StepState
 
 
 class FarAway(Arbiter):

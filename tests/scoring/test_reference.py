@@ -13,9 +13,9 @@ import pandas as pd
 import pingouin as pg
 import pytest
 
-from fittsbench_cli.scoring.adapted_fitts import fit_adapted_fitts
-from fittsbench_cli.scoring.anova import rm_anova_ring_gamma
-from fittsbench_cli.scoring.iso import K_EXACT, K_ISO, effective_id, effective_width, throughput
+from fittsbench.analysis.scoring.adapted_fitts import fit_adapted_fitts
+from fittsbench.analysis.scoring.anova import rm_anova_ring_gamma
+from fittsbench.analysis.scoring.iso import K_EXACT, K_ISO, effective_id, effective_width, throughput
 
 
 def _as_ring_gamma(
@@ -131,7 +131,7 @@ def test_mackenzie_throughput_iso_constant() -> None:
 
 def test_mackenzie_from_raw_endpoints() -> None:
     """iso_throughput on 20 movements built to have the example's SD, Ae and MT."""
-    from fittsbench_cli.scoring.iso import iso_throughput
+    from fittsbench.analysis.scoring.iso import iso_throughput
 
     rng = np.random.default_rng(3)
     dev = rng.normal(size=20)

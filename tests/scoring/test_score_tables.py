@@ -9,9 +9,9 @@ import pandas as pd
 import pytest
 from synthetic import ANOVA_COLUMNS, make_reaches
 
-from fittsbench_cli.errors import DataError, ResultsError
-from fittsbench_cli.scoring import ScoreSummary, score_file, score_tables
-from fittsbench_cli.scoring.report import append_section
+from fittsbench.core.errors import DataError, ResultsError
+from fittsbench.pipelines import ScoreSummary, score_file, score_tables
+from fittsbench.report.markdown import append_section
 
 
 def _coefficients(out) -> dict:
@@ -179,7 +179,7 @@ def test_append_section(reaches, tmp_path) -> None:
 
 
 def test_effort_from_trajectories(tmp_path) -> None:
-    from fittsbench_cli.scoring.effort import effort_from_trajectories, target_offset_m
+    from fittsbench.analysis.scoring.effort import effort_from_trajectories, target_offset_m
 
     ty, tz = target_offset_m(np.array([5]), np.array([0.06]))
     t = np.linspace(0.0, 1.0, 41)

@@ -14,9 +14,9 @@ import pytest
 from statsmodels.stats.anova import AnovaRM
 from synthetic import ANOVA_COLUMNS
 
-from fittsbench_cli.errors import DataError
-from fittsbench_cli.scoring import score_file
-from fittsbench_cli.scoring.study_data import STUDY_ARBITER, load_table
+from fittsbench.core.errors import DataError
+from fittsbench.pipelines import score_file
+from fittsbench.analysis.scoring.study_data import STUDY_ARBITER, load_table
 
 
 def test_all_data_is_recognised(study_data) -> None:

@@ -1,0 +1,114 @@
+"""Compiled kernels of the QP arbiter (numba): the damped least-squares step as QP terms, the
+application of a joint-velocity solution, and the closed-form equality-constrained QP."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from fittsbench.plugin.linalg import cholesky, orientation_error
+
+
+@njit(cache=True, fastmath=False)
+def dls_qp_terms(J: np.ndarray, dx: float, dy: float, dz: float, R_des: np.ndarray, R: np.ndarray,
+                 q: np.ndarray, rest: np.ndarray, lower: np.ndarray, upper: np.ndarray,
+                 v_max: np.ndarray, w_o: float, lam2: float, gain: float, dt: float,
+                 P: np.ndarray, g: np.ndarray, lb: np.ndarray, ub: np.ndarray) -> None:  # pragma: no cover - compiled
+    """The damped least-squares step of ``dls_update`` as a QP in joint velocities v [rad/s].
+
+    Fills ``P = Jw^T Jw + lam2 I`` and ``g = -(Jw^T ew + lam2 p) / dt`` (the cost
+    ``|Jw v dt - ew|^2 + lam2 |v dt - p|^2`` divided by ``dt^2``, so its minimiser without bounds
+    is ``dls_update``'s step over ``dt``), and the velocity bounds
+    ``max(-v_max, (lower - q) / dt) <= v <= min(v_max, (upper - q) / dt)``.
+    """
+    n = q.shape[0]
+    rot = orientation_error(R_des, R)
+    e = np.empty(6)
+    e[0], e[1], e[2] = dx, dy, dz
+    e[3], e[4], e[5] = w_o * w_o * rot[0], w_o * w_o * rot[1], w_o * w_o * rot[2]  # Jw^T ew rows
+    w2 = np.empty(6)
+    for r in range(6):
+        w2[r] = 1.0 if r < 3 else w_o * w_o
+    for a in range(n):
+        for b in range(a + 1):
+            s = 0.0
+            for r in range(6):
+                s += w2[r] * J[r, a] * J[r, b]
+            P[a, b] = s
+            P[b, a] = s
+        P[a, a] += lam2
+        s = 0.0
+        for r in range(6):
+            s += J[r, a] * e[r]
+        g[a] = -(s + lam2 * gain * (rest[a] - q[a])) / dt
+        lo = (lower[a] - q[a]) / dt
+        hi = (upper[a] - q[a]) / dt
+        lb[a] = lo if lo > -v_max[a] else -v_max[a]
+        ub[a] = hi if hi < v_max[a] else v_max[a]
+
+
+@njit(cache=True, fastmath=False)
+def apply_velocity(q: np.ndarray, v: np.ndarray, lb: np.ndarray, ub: np.ndarray, dt: float) -> float:  # pragma: no cover - compiled
+    """``q += v dt`` for a QP solution ``v``; returns the smallest distance of ``v`` to its
+    bounds [rad/s] (nan, and ``q`` untouched, when ``v`` is not finite)."""
+    n = q.shape[0]
+    margin = np.inf
+    for c in range(n):
+        if not math.isfinite(v[c]):
+            return np.nan
+        lo = v[c] - lb[c]
+        hi = ub[c] - v[c]
+        if lo < margin:
+            margin = lo
+        if hi < margin:
+            margin = hi
+    for c in range(n):
+        q[c] += v[c] * dt
+    return margin
+
+
+@njit(cache=True, fastmath=False)
+def equality_qp(P: np.ndarray, g: np.ndarray, a: np.ndarray, b: float, use_a: bool,
+                v: np.ndarray) -> bool:  # pragma: no cover - compiled
+    """Minimiser of ``1/2 v^T P v + g^T v`` subject to ``a^T v = b`` (when ``use_a``), by
+    Cholesky of the positive-definite ``P``: ``v0 = -P^-1 g``, then
+    ``v = v0 - P^-1 a (a^T v0 - b) / (a^T P^-1 a)``. False when ``P`` is not positive definite.
+    """
+    n = g.shape[0]
+    L = np.zeros((n, n))
+    if not cholesky(P, L):
+        return False
+    x = np.empty(n)
+    w = np.empty(n)
+    # v0 = -P^-1 g and w = P^-1 a, two triangular solves each.
+    for col in range(2):
+        for i in range(n):
+            s = -g[i] if col == 0 else a[i]
+            for k in range(i):
+                s -= L[i, k] * x[k]
+            x[i] = s / L[i, i]
+        for i in range(n - 1, -1, -1):
+            s = x[i]
+            for k in range(i + 1, n):
+                s -= L[k, i] * x[k]
+            x[i] = s / L[i, i]
+        if col == 0:
+            for i in range(n):
+                v[i] = x[i]
+        else:
+            for i in range(n):
+                w[i] = x[i]
+    if use_a:
+        av = 0.0
+        aw = 0.0
+        for i in range(n):
+            av += a[i] * v[i]
+            aw += a[i] * w[i]
+        if aw <= 0.0:
+            return False
+        lam = (av - b) / aw
+        for i in range(n):
+            v[i] -= lam * w[i]
+    return True

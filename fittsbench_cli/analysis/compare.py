@@ -1,0 +1,496 @@
+"""Compare result folders side by side, and check a candidate against a committed baseline.
+
+:func:`compare_dirs` puts the adapted-Fitts coefficients, R^2 and key measures of every arbiter
+of every folder side by side (``table`` rendered with rich, ``md``, ``json`` or ``csv``). Folders
+of different scenarios (any difference in the manifest's ``scenario`` other than ``seed``) are
+refused with the list of differences unless ``allow_mismatch``.
+
+:func:`check_baseline` is the CI regression check, in the spirit of asv's compare: a value
+**drifts** only when the change is larger than its tolerance *and* statistically distinguishable:
+
+* ``|cand - base| > abs_tol``, and
+* ``|cand - base| > rel_tol * |base|``, and
+* where both folders give a standard error (the mixed-model coefficients and the mean
+  movement time, whose SE is over participants' means), the difference lies
+  outside the combined 95 % interval, ``|cand - base| > 1.96 * sqrt(se_base^2 + se_cand^2)``.
+
+Default tolerances (:data:`DEFAULT_TOLERANCES`):
+
+============================  ============  ============
+value                         abs_tol       rel_tol
+============================  ============  ============
+``a`` [s]                     0.05          0.10
+``b1`` [s/bit]                0.02          0.10
+``b2`` [s]                    0.05          0.10
+``b3`` [s/bit]                0.02          0.10
+``r2_ols``                    0.05          0.0
+``r2_marginal``               0.05          0.0
+``r2_conditional``            0.05          0.0
+``mean_mt_s`` [s]             0.02          0.05
+``throughput_bps`` [bits/s]   0.10          0.05
+============================  ============  ============
+
+An arbiter or a value present in the baseline but missing from the candidate is a drift too;
+a change of the random-effects structure used is reported but not a drift.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, NamedTuple
+
+from fittsbench.core.errors import ResultsError
+from fittsbench.core.schema import COEFFICIENTS_SCHEMA_VERSION
+from fittsbench.runner.manifest import read_manifest
+
+COEFFICIENTS = "coefficients.json"
+FORMATS = ("table", "md", "json", "csv")
+
+#: Two-sided 95 % normal quantile for the combined interval.
+Z_95 = 1.959963984540054
+
+COEFFICIENT_NAMES = ("a", "b1", "b2", "b3")
+SCALAR_NAMES = (
+    "r2_ols",
+    "r2_marginal",
+    "r2_conditional",
+    "mean_mt_s",
+    "throughput_bps",
+)
+
+
+@dataclass(frozen=True)
+class Tolerance:
+    """Tolerance of one value: drift needs ``|diff| > abs_tol`` and ``|diff| > rel_tol*|base|``."""
+
+    abs_tol: float
+    rel_tol: float
+
+    def __post_init__(self) -> None:
+        for name in ("abs_tol", "rel_tol"):
+            value = getattr(self, name)
+            if not (isinstance(value, int | float) and value >= 0 and math.isfinite(value)):
+                raise ResultsError(f"tolerance {name} must be a finite number >= 0, got {value!r}")
+
+
+DEFAULT_TOLERANCES: dict[str, Tolerance] = {
+    "a": Tolerance(0.05, 0.10),
+    "b1": Tolerance(0.02, 0.10),
+    "b2": Tolerance(0.05, 0.10),
+    "b3": Tolerance(0.02, 0.10),
+    "r2_ols": Tolerance(0.05, 0.0),
+    "r2_marginal": Tolerance(0.05, 0.0),
+    "r2_conditional": Tolerance(0.05, 0.0),
+    "mean_mt_s": Tolerance(0.02, 0.05),
+    "throughput_bps": Tolerance(0.10, 0.05),
+}
+
+
+class CompareResult(NamedTuple):
+    """Outcome of :func:`check_baseline`; unpacks as ``ok, text``."""
+
+    ok: bool
+    text: str
+
+
+@dataclass(frozen=True)
+class Drift:
+    """One value checked against the baseline."""
+
+    arbiter: str
+    name: str
+    base: float | None
+    cand: float | None
+    diff: float | None
+    limit: str
+    drifted: bool
+
+
+@dataclass(frozen=True)
+class ResultFolder:
+    """A result folder's manifest and coefficients, validated."""
+
+    path: Path
+    manifest: dict[str, Any]
+    coefficients: dict[str, Any]
+
+    @property
+    def label(self) -> str:
+        """Short name of the folder."""
+        return self.path.name or str(self.path)
+
+
+def _read_json(path: Path) -> Any:
+    if not path.is_file():
+        raise ResultsError(f"{path}: missing; is {path.parent} a scored result folder?")
+    try:
+        return json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+        raise ResultsError(f"{path}: unreadable JSON ({exc})") from None
+
+
+def load_result(folder: Path | str) -> ResultFolder:
+    """Read and validate ``manifest.json`` and ``coefficients.json`` of a result folder.
+
+    Raises:
+        ResultsError: Missing folder or file, unreadable JSON, another schema version, or
+            missing keys; the message names the file.
+    """
+    folder = Path(folder)
+    manifest = read_manifest(folder)
+    coefficients = _read_json(folder / COEFFICIENTS)
+    if not isinstance(coefficients, dict):
+        raise ResultsError(f"{folder / COEFFICIENTS}: not a JSON object")
+    if coefficients.get("schema_version") != COEFFICIENTS_SCHEMA_VERSION:
+        raise ResultsError(
+            f"{folder / COEFFICIENTS}: schema_version {coefficients.get('schema_version')!r}; "
+            f"this fittsbench reads version {COEFFICIENTS_SCHEMA_VERSION}"
+        )
+    if not isinstance(coefficients.get("arbiters"), dict):
+        raise ResultsError(f"{folder / COEFFICIENTS}: lacks the 'arbiters' object")
+    return ResultFolder(folder, manifest, coefficients)
+
+
+def _flatten(value: Any, prefix: str = "") -> dict[str, Any]:
+    if isinstance(value, Mapping):
+        out: dict[str, Any] = {}
+        for key, sub in value.items():
+            out.update(_flatten(sub, f"{prefix}.{key}" if prefix else str(key)))
+        return out
+    if isinstance(value, list):
+        out = {}
+        for i, sub in enumerate(value):
+            out.update(_flatten(sub, f"{prefix}[{i}]"))
+        return out or {prefix: []}
+    return {prefix: value}
+
+
+def scenario_differences(first: ResultFolder, other: ResultFolder) -> list[str]:
+    """Scenario settings that differ between two folders (the seed excluded)."""
+    a = {k: v for k, v in _flatten(first.manifest["scenario"]).items() if k != "seed"}
+    b = {k: v for k, v in _flatten(other.manifest["scenario"]).items() if k != "seed"}
+    missing = object()
+    diffs = []
+    for key in sorted(set(a) | set(b)):
+        va, vb = a.get(key, missing), b.get(key, missing)
+        if va != vb:
+            show_a = "<absent>" if va is missing else json.dumps(va)
+            show_b = "<absent>" if vb is missing else json.dumps(vb)
+            diffs.append(f"{key}: {show_a} ({first.label}) vs {show_b} ({other.label})")
+    return diffs
+
+
+#: Scalar values whose standard error is stored under a sibling key.
+SE_KEYS = {"mean_mt_s": "mean_mt_se_s"}
+
+
+def _estimate(entry: Mapping[str, Any], name: str) -> tuple[float | None, float | None]:
+    value = entry.get(name)
+    if name in SE_KEYS and isinstance(value, int | float) and not isinstance(value, bool):
+        se = entry.get(SE_KEYS[name])
+        return float(value), float(se) if isinstance(se, int | float) else None
+    if isinstance(value, Mapping):
+        est, se = value.get("estimate"), value.get("se")
+        return (
+            float(est) if isinstance(est, int | float) else None,
+            float(se) if isinstance(se, int | float) else None,
+        )
+    if isinstance(value, int | float) and not isinstance(value, bool):
+        return float(value), None
+    return None, None
+
+
+def comparison_rows(folders: Sequence[ResultFolder]) -> list[dict[str, Any]]:
+    """One row per folder x arbiter with the coefficients and key measures."""
+    rows = []
+    for folder in folders:
+        for arbiter, entry in folder.coefficients["arbiters"].items():
+            row: dict[str, Any] = {
+                "result": folder.label,
+                "seed": folder.manifest.get("seed"),
+                "arbiter": arbiter,
+            }
+            for name in COEFFICIENT_NAMES:
+                est, se = _estimate(entry, name)
+                row[name] = est
+                row[f"{name}_se"] = se
+            for name in SCALAR_NAMES:
+                row[name] = _estimate(entry, name)[0]
+            row["random_effects"] = entry.get("random_effects")
+            row["n_participants"] = entry.get("n_participants")
+            rows.append(row)
+    return rows
+
+
+def _num(value: Any, digits: int = 3) -> str:
+    if value is None:
+        return "—"
+    if isinstance(value, float):
+        return f"{value:.{digits}f}" if math.isfinite(value) else "—"
+    return str(value)
+
+
+def _pm(row: Mapping[str, Any], name: str) -> str:
+    est, se = row.get(name), row.get(f"{name}_se")
+    if est is None:
+        return "—"
+    return f"{est:.3f} ± {se:.3f}" if se is not None else f"{est:.3f}"
+
+
+_DISPLAY = [
+    ("result", "result"),
+    ("seed", "seed"),
+    ("arbiter", "arbiter"),
+    ("a", "a [s]"),
+    ("b1", "b1 [s/bit]"),
+    ("b2", "b2 [s]"),
+    ("b3", "b3 [s/bit]"),
+    ("r2_ols", "R² OLS"),
+    ("r2_marginal", "R² marg."),
+    ("r2_conditional", "R² cond."),
+    ("mean_mt_s", "mean MT [s]"),
+    ("throughput_bps", "TPe [bit/s]"),
+    ("random_effects", "random effects"),
+    ("n_participants", "n"),
+]
+
+
+def _display_cells(row: Mapping[str, Any]) -> list[str]:
+    cells = []
+    for key, _ in _DISPLAY:
+        cells.append(_pm(row, key) if key in COEFFICIENT_NAMES else _num(row.get(key)))
+    return cells
+
+
+def format_rows(rows: Sequence[Mapping[str, Any]], fmt: str, notes: Sequence[str] = ()) -> str:
+    """Render comparison rows as ``table`` (rich), ``md``, ``json`` or ``csv``."""
+    if fmt == "json":
+        return json.dumps({"rows": list(rows), "notes": list(notes)}, indent=2)
+    if fmt == "csv":
+        buffer = io.StringIO()
+        fields = list(rows[0]) if rows else ["result", "arbiter"]
+        writer = csv.DictWriter(buffer, fieldnames=fields, lineterminator="\n")
+        writer.writeheader()
+        writer.writerows(rows)
+        return buffer.getvalue().rstrip("\n")
+    headers = [h for _, h in _DISPLAY]
+    if fmt == "md":
+        lines = ["| " + " | ".join(headers) + " |", "|" + "|".join("---" for _ in headers) + "|"]
+        lines += ["| " + " | ".join(_display_cells(r)) + " |" for r in rows]
+        lines += [f"\n{n}" for n in notes]
+        return "\n".join(lines)
+    if fmt == "table":
+        from rich.console import Console
+        from rich.table import Table
+
+        table = Table(title="fittsbench compare", show_lines=False)
+        for header in headers:
+            table.add_column(header, overflow="fold")
+        for row in rows:
+            table.add_row(*_display_cells(row))
+        console = Console(file=io.StringIO(), width=200, color_system=None, record=True)
+        console.print(table)
+        for note in notes:
+            console.print(note, markup=False, highlight=False)
+        return console.export_text().rstrip("\n")
+    raise ResultsError(f"format {fmt!r} is not valid; valid formats are {list(FORMATS)}")
+
+
+def compare_dirs(
+    dirs: Sequence[Path | str], allow_mismatch: bool = False, fmt: str = "table"
+) -> str:
+    """Coefficients, R^2 and key measures of every arbiter of every folder, side by side.
+
+    Args:
+        dirs: Result folders (each with ``manifest.json`` and ``coefficients.json``).
+        allow_mismatch: Compare folders whose scenarios differ (the differences are listed
+            under the table).
+        fmt: ``"table"``, ``"md"``, ``"json"`` or ``"csv"``.
+
+    Returns:
+        The rendered comparison.
+
+    Raises:
+        ResultsError: A folder is missing or corrupt, the format is unknown, or the scenarios
+            differ and ``allow_mismatch`` is false.
+    """
+    if fmt not in FORMATS:
+        raise ResultsError(f"format {fmt!r} is not valid; valid formats are {list(FORMATS)}")
+    if not dirs:
+        raise ResultsError("no result folder to compare")
+    folders = [load_result(d) for d in dirs]
+    notes: list[str] = []
+    for other in folders[1:]:
+        diffs = scenario_differences(folders[0], other)
+        if diffs and not allow_mismatch:
+            listing = "\n  ".join(diffs)
+            raise ResultsError(
+                f"{other.path} was run with a different scenario than {folders[0].path}:\n  "
+                f"{listing}\nuse --allow-mismatch to compare them anyway"
+            )
+        if diffs:
+            notes.append(
+                f"scenario differs ({other.label} vs {folders[0].label}): " + "; ".join(diffs)
+            )
+    return format_rows(comparison_rows(folders), fmt, notes)
+
+
+def parse_tolerances(
+    tolerances: Mapping[str, Any] | None,
+) -> dict[str, Tolerance]:
+    """Merge user tolerances into the defaults.
+
+    Accepted keys: ``"abs"`` / ``"rel"`` (one value for every coefficient), or a value name
+    (``"b1"``, ``"r2_marginal"``, ...) mapped to a :class:`Tolerance`, an ``(abs, rel)`` pair
+    or ``{"abs": ..., "rel": ...}``.
+
+    Raises:
+        ResultsError: Unknown names or invalid numbers.
+    """
+    merged = dict(DEFAULT_TOLERANCES)
+    if not tolerances:
+        return merged
+    global_abs, global_rel = tolerances.get("abs"), tolerances.get("rel")
+    if global_abs is not None or global_rel is not None:
+        merged = {
+            name: Tolerance(
+                float(global_abs) if global_abs is not None else tol.abs_tol,
+                float(global_rel) if global_rel is not None else tol.rel_tol,
+            )
+            for name, tol in merged.items()
+        }
+    for name, value in tolerances.items():
+        if name in ("abs", "rel"):
+            continue
+        if name not in DEFAULT_TOLERANCES:
+            raise ResultsError(
+                f"tolerance for unknown value {name!r}; valid names are "
+                f"{sorted(DEFAULT_TOLERANCES)} or 'abs' / 'rel' for all"
+            )
+        if isinstance(value, Tolerance):
+            merged[name] = value
+        elif isinstance(value, Mapping):
+            merged[name] = Tolerance(
+                float(value.get("abs", merged[name].abs_tol)),
+                float(value.get("rel", merged[name].rel_tol)),
+            )
+        elif isinstance(value, Sequence) and len(value) == 2:
+            merged[name] = Tolerance(float(value[0]), float(value[1]))
+        else:
+            raise ResultsError(f"tolerance for {name!r} must be (abs, rel), got {value!r}")
+    return merged
+
+
+def baseline_drifts(
+    base: ResultFolder, cand: ResultFolder, tolerances: Mapping[str, Tolerance]
+) -> tuple[list[Drift], list[str]]:
+    """Check every value of every baseline arbiter; return the checks and extra notes."""
+    checks: list[Drift] = []
+    notes: list[str] = []
+    base_arbiters = base.coefficients["arbiters"]
+    cand_arbiters = cand.coefficients["arbiters"]
+    if base.coefficients.get("first_movement") != cand.coefficients.get("first_movement"):
+        checks.append(
+            Drift(
+                "*",
+                "first_movement",
+                None,
+                None,
+                None,
+                f"rule {base.coefficients.get('first_movement')!r} -> "
+                f"{cand.coefficients.get('first_movement')!r}",
+                True,
+            )
+        )
+    for arbiter, b_entry in base_arbiters.items():
+        c_entry = cand_arbiters.get(arbiter)
+        if c_entry is None:
+            checks.append(
+                Drift(arbiter, "(arbiter)", None, None, None, "missing in candidate", True)
+            )
+            continue
+        if b_entry.get("random_effects") != c_entry.get("random_effects"):
+            notes.append(
+                f"{arbiter}: random effects {b_entry.get('random_effects')!r} -> "
+                f"{c_entry.get('random_effects')!r}"
+            )
+        for name, tol in tolerances.items():
+            b_val, b_se = _estimate(b_entry, name)
+            c_val, c_se = _estimate(c_entry, name)
+            if b_val is None:
+                continue  # nothing to regress against (e.g. no throughput in the baseline)
+            if c_val is None:
+                checks.append(Drift(arbiter, name, b_val, None, None, "missing in candidate", True))
+                continue
+            diff = c_val - b_val
+            limit = max(tol.abs_tol, tol.rel_tol * abs(b_val))
+            beyond = abs(diff) > tol.abs_tol and abs(diff) > tol.rel_tol * abs(b_val)
+            limit_text = f"tol {limit:.3g}"
+            if b_se is not None and c_se is not None:
+                ci = Z_95 * math.hypot(b_se, c_se)
+                beyond = beyond and abs(diff) > ci
+                limit_text += f", 95% CI {ci:.3g}"
+            checks.append(Drift(arbiter, name, b_val, c_val, diff, limit_text, beyond))
+    for arbiter in cand_arbiters:
+        if arbiter not in base_arbiters:
+            notes.append(f"{arbiter}: new in the candidate (not in the baseline)")
+    return checks, notes
+
+
+def check_baseline(
+    base_dir: Path | str,
+    cand_dir: Path | str,
+    tolerances: Mapping[str, Any] | None = None,
+) -> CompareResult:
+    """CI regression check of a candidate result folder against a baseline.
+
+    Args:
+        base_dir: The committed baseline folder.
+        cand_dir: The freshly computed folder.
+        tolerances: Overrides of :data:`DEFAULT_TOLERANCES` (see :func:`parse_tolerances`).
+
+    Returns:
+        ``CompareResult(ok, text)``: ``ok`` is false when any value drifts; ``text`` lists
+        every checked value, drifts first.
+
+    Raises:
+        ResultsError: A folder is missing or corrupt, or the two were run with different
+            scenarios (the seed excepted): regenerate the baseline instead.
+    """
+    base = load_result(base_dir)
+    cand = load_result(cand_dir)
+    diffs = scenario_differences(base, cand)
+    if diffs:
+        raise ResultsError(
+            f"{cand.path} was run with a different scenario than the baseline {base.path}:\n  "
+            + "\n  ".join(diffs)
+            + "\nregenerate the baseline if the scenario change is intended"
+        )
+    checks, notes = baseline_drifts(base, cand, parse_tolerances(tolerances))
+    drifted = [c for c in checks if c.drifted]
+    lines = [
+        (
+            f"baseline {base.path} (seed {base.manifest.get('seed')}) vs candidate {cand.path} "
+            f"(seed {cand.manifest.get('seed')})"
+        )
+    ]
+    if drifted:
+        lines.append(f"DRIFT: {len(drifted)} value(s) beyond tolerance")
+    else:
+        lines.append(f"ok: {len(checks)} value(s) within tolerance")
+    header = f"{'':2}{'arbiter':<20} {'value':<16} {'baseline':>10} {'candidate':>10} {'diff':>10}  limit"
+    lines.append(header)
+    for check in sorted(checks, key=lambda c: not c.drifted):
+        mark = "!!" if check.drifted else "  "
+        lines.append(
+            f"{mark}{check.arbiter:<20} {check.name:<16} {_num(check.base, 4):>10} "
+            f"{_num(check.cand, 4):>10} {_num(check.diff, 4):>10}  {check.limit}"
+        )
+    lines += [f"note: {n}" for n in notes]
+    return CompareResult(not drifted, "\n".join(lines))

@@ -1,0 +1,424 @@
+"""Readers that turn any supported input table into fittsbench's reaches schema.
+
+Recognised inputs, by their columns rather than their names:
+
+* a fittsbench reaches table (``reaches.parquet`` / ``.csv``, or a result folder holding one);
+* the reference study's ``all_data.csv``: one row per participant x condition, where
+  ``average_mt`` is the mean of **all 8** movements of the trial;
+* the study's ``all_times/`` folder, or one ``partN_all_times.csv``: 7 movements per trial,
+  the first movement already dropped;
+* any other table, through a column mapping ``{our_column: their_column}``.
+
+The study's files number rings differently from its paper, so rings are identified by their
+radius and target width (``ring_id`` 1..4 = (0.06, 0.02), (0.12, 0.02), (0.06, 0.01),
+(0.12, 0.01) m).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from fittsbench.core.errors import DataError
+from fittsbench.core.fitts import ring_label, shannon_id
+
+#: Angle between consecutive targets of the study's 9-target ring [rad].
+MOVE_ANGLE_RAD = math.radians(160.0)
+
+#: The study's ``ring_id`` -> (radius [m], target width [m]), as its data files number them.
+STUDY_RINGS_M: dict[int, tuple[float, float]] = {
+    1: (0.06, 0.02),
+    2: (0.12, 0.02),
+    3: (0.06, 0.01),
+    4: (0.12, 0.01),
+}
+
+#: Arbiter label given to the study's own data (its linear blend).
+STUDY_ARBITER = "linear_blend"
+
+#: Columns a fittsbench reaches table must have to be scored.
+REACHES_REQUIRED = ("arbiter", "participant", "ring", "gamma", "id_bits", "mt_s")
+
+STUDY_ALL_DATA_COLUMNS = ("part_id", "auto_num", "ring_id", "fitts_id_num", "average_mt")
+STUDY_ALL_TIMES_COLUMNS = ("pid", "auto_num", "ring_id", "fitts_id_num", "move_time")
+
+#: The study's effort columns and the reaches-schema names they are also exposed under.
+STUDY_EFFORT_ALIASES = {
+    "human_mean_vel": "human_mean_speed_mps",
+    "human_max_vel": "human_peak_speed_mps",
+    "robot_lead": "robot_lead_m",
+}
+
+
+@dataclass(frozen=True)
+class TableInfo:
+    """What :func:`load_table` recognised and how its rows must be read.
+
+    Attributes:
+        path: The file or folder read.
+        kind: ``"reaches"``, ``"study_all_data"``, ``"study_all_times"`` or ``"mapped"``.
+        rows_are: ``"movement"`` (one row per movement) or ``"condition"`` (one row per
+            participant x condition, already averaged).
+        first_movement: ``None`` when the table flags first movements (``excluded``) so the
+            caller chooses; otherwise the rule already applied by the data's authors
+            (``"include"`` or ``"exclude"``).
+        note: One sentence for the report on how the movement times were formed.
+        measures: Numeric columns available as ``--measure``.
+        trials_path: A trials table found next to the reaches table, if any.
+    """
+
+    path: Path
+    kind: str
+    rows_are: str
+    first_movement: str | None
+    note: str
+    measures: tuple[str, ...] = field(default_factory=tuple)
+    trials_path: Path | None = None
+
+
+def amplitude_m(radius_m: float | np.ndarray) -> float | np.ndarray:
+    """Movement amplitude ``A = 2 R sin(theta / 2)`` for the 160-degree step [m]."""
+    return 2.0 * np.asarray(radius_m, dtype=float) * math.sin(MOVE_ANGLE_RAD / 2.0)
+
+
+def _read_any(path: Path) -> pd.DataFrame:
+    """Read a CSV or parquet file, naming the file in any error."""
+    try:
+        if path.suffix.lower() in (".parquet", ".pq"):
+            return pd.read_parquet(path)
+        return pd.read_csv(path)
+    except FileNotFoundError as exc:
+        raise DataError(f"{path}: file not found") from exc
+    except (OSError, ValueError, pd.errors.ParserError) as exc:
+        raise DataError(f"{path}: cannot read as a table ({exc})") from exc
+
+
+def _numeric_columns(table: pd.DataFrame) -> tuple[str, ...]:
+    return tuple(
+        str(c)
+        for c in table.columns
+        if pd.api.types.is_numeric_dtype(table[c]) and not pd.api.types.is_bool_dtype(table[c])
+    )
+
+
+def _study_rings(path: Path, ring_id: pd.Series) -> tuple[np.ndarray, np.ndarray]:
+    """Map the study's ``ring_id`` to radius and width arrays, refusing unknown ids."""
+    bad = sorted(set(ring_id.dropna().astype(int)) - set(STUDY_RINGS_M))
+    if bad or ring_id.isna().any():
+        raise DataError(
+            f"{path}: ring_id values {bad or ['<missing>']} are not the study's rings; "
+            f"valid ids are {sorted(STUDY_RINGS_M)} = (R, W) {list(STUDY_RINGS_M.values())} m"
+        )
+    ids = ring_id.astype(int).to_numpy()
+    radius = np.array([STUDY_RINGS_M[i][0] for i in ids])
+    width = np.array([STUDY_RINGS_M[i][1] for i in ids])
+    return radius, width
+
+
+def _add_geometry(table: pd.DataFrame, radius: np.ndarray, width: np.ndarray) -> None:
+    table["radius_m"] = radius
+    table["width_m"] = width
+    table["amplitude_m"] = amplitude_m(radius)
+    table["ring"] = [ring_label(r, w) for r, w in zip(radius, width, strict=True)]
+
+
+def from_study_all_data(raw: pd.DataFrame, path: Path) -> pd.DataFrame:
+    """Convert the study's ``all_data.csv`` (one row per participant x condition).
+
+    ``average_mt`` becomes ``mt_s``; every numeric column is kept under its own name so that
+    ``tlx_ave``, ``mdmt_ave``, ``per_auto`` ... can be scored as measures.
+    """
+    out = raw.copy()
+    radius, width = _study_rings(path, raw["ring_id"])
+    out["scenario"] = "autonomyfitts-study"
+    out["arbiter"] = STUDY_ARBITER
+    out["human_model"] = "human"
+    out["participant"] = raw["part_id"].astype(int)
+    if "trial_number" in raw.columns:
+        out["order"] = raw["trial_number"].astype(int)
+        out["trial"] = (out["participant"] - 1) * 12 + out["order"]
+    _add_geometry(out, radius, width)
+    out["id_bits"] = raw["fitts_id_num"].astype(float)
+    out["gamma"] = raw["auto_num"].astype(float)
+    out["mt_s"] = raw["average_mt"].astype(float)
+    out["movement"] = pd.array([pd.NA] * len(out), dtype="Int64")
+    out["excluded"] = False
+    for theirs, ours in STUDY_EFFORT_ALIASES.items():
+        if theirs in raw.columns and ours not in raw.columns:
+            out[ours] = raw[theirs].astype(float)
+    return out
+
+
+def from_study_all_times(raw: pd.DataFrame, path: Path) -> pd.DataFrame:
+    """Convert the study's per-movement ``partN_all_times.csv`` rows (first movement dropped)."""
+    out = pd.DataFrame(index=raw.index)
+    radius, width = _study_rings(path, raw["ring_id"])
+    out["scenario"] = "autonomyfitts-study"
+    out["arbiter"] = STUDY_ARBITER
+    out["human_model"] = "human"
+    out["participant"] = raw["pid"].astype(int)
+    _add_geometry(out, radius, width)
+    out["id_bits"] = raw["fitts_id_num"].astype(float)
+    out["gamma"] = raw["auto_num"].astype(float)
+    out["mt_s"] = raw["move_time"].astype(float)
+    out["move_time"] = out["mt_s"]
+    # The files keep the 7 scored movements in order; the dropped first one was movement 1.
+    out["movement"] = out.groupby(["participant", "gamma", "ring"]).cumcount() + 2
+    out["excluded"] = False
+    return out.reset_index(drop=True)
+
+
+def apply_column_map(raw: pd.DataFrame, column_map: Mapping[str, str], path: Path) -> pd.DataFrame:
+    """Rename another lab's columns into the reaches schema.
+
+    Args:
+        raw: The table as read.
+        column_map: ``{our_column: their_column}``; ours must include ``participant``,
+            ``gamma`` and ``mt_s`` plus either ``id_bits``, or ``radius_m`` and ``width_m``
+            (from which ID is computed for the 160-degree ring), or ``amplitude_m`` and
+            ``width_m``.
+        path: For error messages.
+
+    Returns:
+        A reaches-schema table; unmapped numeric columns are kept under their own names.
+    """
+    missing_theirs = sorted(v for v in column_map.values() if v not in raw.columns)
+    if missing_theirs:
+        raise DataError(
+            f"{path}: column mapping names column(s) {missing_theirs} that the file lacks; "
+            f"its columns are {list(raw.columns)}"
+        )
+    out = raw.copy()
+    for ours, theirs in column_map.items():
+        out[ours] = raw[theirs]
+    needed = {"participant", "gamma", "mt_s"}
+    missing = sorted(needed - set(out.columns))
+    if missing:
+        raise DataError(
+            f"{path}: after the column mapping, column(s) {missing} are still missing; map them "
+            "with OURS=THEIRS (needed: participant, gamma, mt_s and id_bits or radius_m+width_m)"
+        )
+    if "width_m" in out.columns and "amplitude_m" not in out.columns and "radius_m" in out.columns:
+        out["amplitude_m"] = amplitude_m(out["radius_m"].astype(float))
+    if "id_bits" not in out.columns:
+        if not {"amplitude_m", "width_m"} <= set(out.columns):
+            raise DataError(
+                f"{path}: cannot form the index of difficulty; map id_bits, or radius_m and "
+                "width_m, or amplitude_m and width_m"
+            )
+        out["id_bits"] = shannon_id(out["amplitude_m"], out["width_m"])
+    if "ring" not in out.columns:
+        if {"radius_m", "width_m"} <= set(out.columns):
+            out["ring"] = [
+                ring_label(r, w) for r, w in zip(out["radius_m"], out["width_m"], strict=True)
+            ]
+        else:
+            out["ring"] = [f"ID{v:.3f}" for v in out["id_bits"].astype(float)]
+    out["ring"] = out["ring"].astype(str)
+    if "arbiter" not in out.columns:
+        out["arbiter"] = "data"
+    if "excluded" not in out.columns:
+        out["excluded"] = False
+    return out
+
+
+def parse_column_map(
+    items: Mapping[str, str] | Sequence[str] | None,
+) -> dict[str, str]:
+    """Accept ``{ours: theirs}`` or ``["ours=theirs", ...]`` (as typed on a command line)."""
+    if items is None:
+        return {}
+    if isinstance(items, Mapping):
+        return {str(k): str(v) for k, v in items.items()}
+    mapping: dict[str, str] = {}
+    for item in items:
+        ours, sep, theirs = str(item).partition("=")
+        if not sep or not ours.strip() or not theirs.strip():
+            raise DataError(f"column mapping {item!r} must look like OUR_COLUMN=THEIR_COLUMN")
+        mapping[ours.strip()] = theirs.strip()
+    return mapping
+
+
+def _check_reaches(table: pd.DataFrame, path: Path) -> pd.DataFrame:
+    missing = [c for c in REACHES_REQUIRED if c not in table.columns]
+    if missing:
+        raise DataError(
+            f"{path}: missing column(s) {missing}. A fittsbench reaches table needs "
+            f"{list(REACHES_REQUIRED)}; the study's all_data.csv is recognised by "
+            f"{list(STUDY_ALL_DATA_COLUMNS)}, its all_times files by "
+            f"{list(STUDY_ALL_TIMES_COLUMNS)}; other tables need a column mapping"
+        )
+    out = table.copy()
+    out["ring"] = out["ring"].astype(str)
+    if "excluded" not in out.columns:
+        out["excluded"] = False
+    out = out.reset_index(drop=True)
+    for col in ("arbiter", "participant", "ring"):
+        missing_rows = np.flatnonzero(out[col].isna().to_numpy())
+        if len(missing_rows):
+            raise DataError(f"{path}: column {col!r} has an empty cell (row {missing_rows[0] + 1})")
+    for col in REACHES_NUMERIC:
+        if col in out.columns:
+            out[col] = _numeric_column(out[col], col, path, required=col in REACHES_REQUIRED)
+    rows = np.flatnonzero(((out["gamma"] < 0) | (out["gamma"] > 1)).to_numpy())
+    if len(rows):
+        raise DataError(
+            f"{path}: column 'gamma' must lie in [0, 1], got {float(out['gamma'].iloc[rows[0]]):g} "
+            f"(row {rows[0] + 1})"
+        )
+    rows = np.flatnonzero(((out["mt_s"] <= 0) | (out["id_bits"] <= 0)).to_numpy())
+    if len(rows):
+        raise DataError(
+            f"{path}: 'mt_s' and 'id_bits' must be positive, got mt_s = "
+            f"{float(out['mt_s'].iloc[rows[0]]):g}, id_bits = {float(out['id_bits'].iloc[rows[0]]):g} "
+            f"(row {rows[0] + 1})"
+        )
+    flags = out["excluded"].map(_as_flag)
+    rows = np.flatnonzero(flags.isna().to_numpy())
+    if len(rows):
+        raise DataError(
+            f"{path}: column 'excluded' must hold true/false, got "
+            f"{out['excluded'].iloc[rows[0]]!r} (row {rows[0] + 1})"
+        )
+    out["excluded"] = flags.astype(bool)
+    return out
+
+
+#: Numeric columns of the reaches schema (those in REACHES_REQUIRED must be complete).
+REACHES_NUMERIC = ("gamma", "id_bits", "mt_s", "radius_m", "width_m", "amplitude_m",
+                   "movement", "trial")
+
+
+def _numeric_column(values: pd.Series, col: str, path: Path, *, required: bool) -> pd.Series:
+    """``values`` as floats; a DataError naming the first cell that is not a finite number
+    (missing cells are allowed in optional columns)."""
+    numbers = pd.to_numeric(values, errors="coerce").astype(float)
+    bad = numbers.isna() & values.notna() | ~np.isfinite(numbers.fillna(0.0))
+    if required:
+        bad |= numbers.isna()
+    if bad.any():
+        row = int(np.flatnonzero(bad.to_numpy())[0])
+        raise DataError(
+            f"{path}: column {col!r} must hold finite numbers, got {values.iloc[row]!r} "
+            f"(row {row + 1})"
+        )
+    return numbers
+
+
+def _as_flag(value: Any) -> bool | None:
+    if isinstance(value, (bool, np.bool_)):
+        return bool(value)
+    text = str(value).strip().lower()
+    if text in ("true", "1", "1.0"):
+        return True
+    if text in ("false", "0", "0.0"):
+        return False
+    return None
+
+
+def _load_all_times_folder(folder: Path) -> pd.DataFrame:
+    files = sorted(folder.glob("*all_times*.csv")) or sorted(folder.glob("*.csv"))
+    if not files:
+        raise DataError(f"{folder}: no partN_all_times.csv files in this folder")
+    frames = []
+    for file in files:
+        raw = _read_any(file)
+        missing = [c for c in STUDY_ALL_TIMES_COLUMNS if c not in raw.columns]
+        if missing:
+            raise DataError(f"{file}: missing column(s) {missing} of the study's all_times files")
+        frames.append(from_study_all_times(raw, file))
+    return pd.concat(frames, ignore_index=True)
+
+
+def load_table(
+    path: Path | str, column_map: Mapping[str, str] | Sequence[str] | None = None
+) -> tuple[pd.DataFrame, TableInfo]:
+    """Read any supported table and return it in the reaches schema with what was recognised.
+
+    Args:
+        path: A reaches table (parquet/CSV), a result folder holding ``reaches.parquet``, the
+            study's ``all_data.csv``, its ``all_times/`` folder or one ``partN_all_times.csv``,
+            or any table together with ``column_map``.
+        column_map: ``{our_column: their_column}`` (or ``["ours=theirs", ...]``) for other labs'
+            data; when given, the file is read through it whatever its columns.
+
+    Returns:
+        ``(table, info)``: the reaches-schema table and a :class:`TableInfo`.
+
+    Raises:
+        DataError: The path is missing or unreadable, or lacks the columns of every format.
+    """
+    path = Path(path)
+    mapping = parse_column_map(column_map)
+    if not path.exists():
+        raise DataError(f"{path}: no such file or folder")
+
+    if path.is_dir():
+        for name in ("reaches.parquet", "reaches.csv"):
+            if (path / name).is_file():
+                table, info = load_table(path / name, mapping or None)
+                trials = path / "trials.parquet"
+                return table, replace(info, trials_path=trials if trials.is_file() else None)
+        table = _load_all_times_folder(path)
+        return table, TableInfo(
+            path=path,
+            kind="study_all_times",
+            rows_are="movement",
+            first_movement="exclude",
+            note="the study's all_times files: 7 movements per trial, the first movement "
+            "already dropped by the study",
+            measures=_numeric_columns(table),
+        )
+
+    raw = _read_any(path)
+    columns = set(raw.columns)
+    if mapping:
+        table = apply_column_map(raw, mapping, path)
+        return _check_reaches(table, path), TableInfo(
+            path=path,
+            kind="mapped",
+            rows_are="movement" if "movement" in table.columns else "condition",
+            first_movement=None if "excluded" in raw.columns else "include",
+            note=f"columns mapped as {mapping}",
+            measures=_numeric_columns(table),
+        )
+    if set(REACHES_REQUIRED) <= columns:
+        table = _check_reaches(raw, path)
+        return table, TableInfo(
+            path=path,
+            kind="reaches",
+            rows_are="movement",
+            first_movement=None,
+            note="fittsbench reaches table, one row per movement",
+            measures=_numeric_columns(table),
+        )
+    if set(STUDY_ALL_DATA_COLUMNS) <= columns:
+        table = from_study_all_data(raw, path)
+        return table, TableInfo(
+            path=path,
+            kind="study_all_data",
+            rows_are="condition",
+            first_movement="include",
+            note="the study's all_data.csv: one row per participant x condition; average_mt is "
+            "the mean of all 8 movements of the trial (first movement included), as in the "
+            "study's published analysis",
+            measures=_numeric_columns(table),
+        )
+    if set(STUDY_ALL_TIMES_COLUMNS) <= columns:
+        table = from_study_all_times(raw, path)
+        return table, TableInfo(
+            path=path,
+            kind="study_all_times",
+            rows_are="movement",
+            first_movement="exclude",
+            note="the study's all_times file: 7 movements per trial, the first movement "
+            "already dropped by the study",
+            measures=_numeric_columns(table),
+        )
+    return _check_reaches(raw, path), TableInfo(path, "reaches", "movement", None, "")

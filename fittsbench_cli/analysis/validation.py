@@ -1,0 +1,300 @@
+"""Validate a calibrated operator population against the study's real movement times.
+
+``fittsbench validate [SCENARIO] --data DATA [--params FILE]`` runs the scenario (by default
+the study replica) with the population, then compares, per (ring, gamma) cell, the simulated
+and real means over participants of each participant's mean movement time. The gamma = 0
+cells are the calibration's own data; the gamma > 0 cells are **held out** (calibration never
+sees them) and are the test. It also compares the adapted-Fitts coefficients
+(``MT = a + b1*ID + b2*gamma + b3*gamma*ID``) and the spread across participants of their own
+gamma = 0 Fitts slopes, and writes a plot (MT against ID, one line per gamma, simulated dashed,
+real solid), a markdown report, the cell table as CSV and a JSON summary.
+
+Two engines: ``mujoco`` (the real simulator through :mod:`fittsbench.runner.executor`) and
+``kinematic`` (the calibration's replay without the arm, exact when the movement time depends
+on the commands only; see :func:`fittsbench.sim.replay.kinematic_supported`).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+import yaml
+
+from fittsbench.core.errors import DataError, ScenarioError
+from fittsbench.config.scenario import SHIPPED_DIR, Scenario, load_scenario
+
+#: Bars of the synthetic-operator issue.
+BAR_GAMMA0_PCT = 5.0
+BAR_EQUAL_ID_PCT = 5.0
+BAR_HELD_OUT_MAPE_PCT = 15.0
+BAR_B3_REL = 0.5
+BAR_SLOPE_SPREAD_REL = 0.3
+
+
+@dataclass
+class ValidationResult:
+    """What ``validate`` measured.
+
+    Attributes:
+        cells: one row per (ring, gamma): real and simulated mean and SD over participants [s],
+            the error [%] and whether the cell is held out.
+        coefficients: ``{"real": {...}, "simulated": {...}}`` adapted-Fitts estimates.
+        slope_sd: ``{"real": sd, "simulated": sd}`` of per-participant gamma = 0 slopes [s/bit].
+        bars: name -> {value, limit, pass, text}.
+        n_failed: simulated trials that failed.
+        note: engine, population and first-movement rule used.
+        real_means: per-participant cell means of the real data [s].
+        sim_means: per-participant cell means of the simulation [s].
+        files: files written (by :func:`fittsbench.pipelines.validate`).
+    """
+
+    cells: pd.DataFrame
+    coefficients: dict[str, dict[str, float | None]]
+    slope_sd: dict[str, float]
+    bars: dict[str, dict[str, Any]]
+    n_failed: int
+    note: str
+    real_means: pd.DataFrame = field(default_factory=pd.DataFrame)
+    sim_means: pd.DataFrame = field(default_factory=pd.DataFrame)
+    files: list[Path] = field(default_factory=list)
+
+    def table_text(self) -> str:
+        """The cell table and the bars as plain text."""
+        lines = [
+            f"{'ring':<12} {'ID':>5} {'gamma':>5}  {'real MT':>8} {'SD':>6}  {'sim MT':>8} {'SD':>6}  {'err %':>6}",
+        ]
+        for r in self.cells.itertuples():
+            mark = "  held out" if r.held_out else ""
+            lines.append(
+                f"{r.ring:<12} {r.id_bits:5.2f} {r.gamma:5.1f}  {r.real_mean_s:8.3f} {r.real_sd_s:6.3f}  "
+                f"{r.sim_mean_s:8.3f} {r.sim_sd_s:6.3f}  {r.error_pct:+6.1f}{mark}"
+            )
+        lines.append("")
+        for name, b in self.bars.items():
+            lines.append(f"{'PASS' if b['pass'] else 'FAIL'}  {name}: {b['text']}")
+        return "\n".join(lines)
+
+
+def _cell_means(reaches: pd.DataFrame) -> pd.DataFrame:
+    """Per participant x ring x gamma mean MT."""
+    return (
+        reaches.groupby(["participant", "ring", "gamma"], sort=True)
+        .agg(id_bits=("id_bits", "first"), mt_s=("mt_s", "mean"))
+        .reset_index()
+    )
+
+
+def _slopes(means: pd.DataFrame) -> np.ndarray:
+    out = []
+    for _, d in means[np.isclose(means["gamma"], 0.0)].groupby("participant"):
+        if d["id_bits"].nunique() >= 2:
+            out.append(np.polyfit(d["id_bits"].to_numpy(float), d["mt_s"].to_numpy(float), 1)[0])
+    return np.array(out)
+
+
+def _coefficients(means: pd.DataFrame) -> dict[str, float | None]:
+    from fittsbench.analysis.scoring.adapted_fitts import fit_adapted_fitts
+
+    fit = fit_adapted_fitts(means.assign(arbiter="x"))
+    return {k: (v.estimate if v is not None else None) for k, v in fit.coefficients.items()}
+
+
+def simulate(
+    scenario: Scenario, engine: str = "mujoco", jobs: int = 1, first_movement: str = "exclude",
+    progress: Callable[[int, int], None] | None = None,
+) -> tuple[pd.DataFrame, int]:
+    """Run every trial of ``scenario``; return its scored movements and the failures.
+
+    Returns:
+        ``(reaches, n_failed)``: one row per kept movement with ``participant, ring, gamma,
+        id_bits, mt_s`` (the first movement dropped when ``first_movement`` is ``exclude``).
+    """
+    from fittsbench.sim.replay import KinematicSetup, kinematic_supported, kinematic_trial
+    from fittsbench.runner.executor import (
+        ExecutorOptions,
+        expand_trials,
+        preflight,
+        run_trials,
+        trial_rng,
+    )
+    from fittsbench.sim.task import build_rings
+    from fittsbench.sim.trial import make_human
+
+    specs = expand_trials(scenario)
+    rings = build_rings(scenario.task, scenario.ring, scenario.autonomy.duration_s)
+    rows: list[dict[str, Any]] = []
+    failed = 0
+    done = 0
+
+    def keep(spec: Any, times: list[float], ok: bool) -> None:
+        nonlocal failed, done
+        done += 1
+        if progress:
+            progress(done, len(specs))
+        if not ok:
+            failed += 1
+            return
+        ring = rings[spec.ring_index]
+        gamma = scenario.autonomy.levels[spec.gamma_index]
+        for m, t in enumerate(times, start=1):
+            if m == 1 and first_movement == "exclude":
+                continue
+            rows.append({"participant": spec.participant, "ring": ring.label, "gamma": gamma,
+                         "id_bits": ring.id_bits, "radius_m": ring.radius_m,
+                         "width_m": ring.width_m, "movement": m, "mt_s": t})
+
+    if engine == "kinematic":
+        why = kinematic_supported(scenario)
+        if why:
+            raise ScenarioError(f"--engine kinematic: {why}; use --engine mujoco")
+        setup = KinematicSetup.from_scenario(scenario)
+        for spec in specs:
+            human = make_human(scenario)
+            times, ok = kinematic_trial(human, dict(spec.params), rings[spec.ring_index],
+                                        scenario.autonomy.levels[spec.gamma_index],
+                                        trial_rng(scenario, spec), setup)
+            keep(spec, times, ok)
+    elif engine == "mujoco":
+        preflight(scenario)
+
+        def on_result(res: Any) -> None:
+            keep(res.spec, [r["mt_s"] for r in res.reaches], res.status == "ok")
+
+        run_trials(scenario, specs, ExecutorOptions(jobs=jobs), on_result)
+    else:
+        raise ScenarioError(f"--engine: {engine!r} is not valid; valid: mujoco, kinematic")
+    return pd.DataFrame(rows), failed
+
+
+def with_population(scenario: Scenario, params: Path | None, participants: int | None) -> Scenario:
+    """``scenario`` with its operator population replaced by a calibrated file."""
+    human = scenario.human.model_copy()
+    if params is not None:
+        params = Path(params)
+        try:
+            loaded = yaml.safe_load(params.read_text(encoding="utf-8")) or {}
+        except (OSError, yaml.YAMLError) as err:
+            raise ScenarioError(f"--params: cannot read {params}: {err}") from None
+        if not isinstance(loaded, dict) or not isinstance(loaded.get("parameters"), dict):
+            raise ScenarioError(f"--params: {params} must map 'parameters' to a mapping")
+        model = loaded.get("model")
+        update: dict[str, Any] = {"population": str(params.resolve())}
+        if isinstance(model, str) and model:
+            update["name"] = model
+            update["params"] = {}
+        human = human.model_copy(update=update)
+    if participants is not None:
+        if participants < 1:
+            raise ScenarioError(f"--participants: {participants} is not valid; valid: 1 or more")
+        human = human.model_copy(update={"participants": participants})
+    return scenario.model_copy(update={"human": human})
+
+
+def validate(
+    data: Path | str,
+    scenario_path: Path | str | None = None,
+    *,
+    params: Path | str | None = None,
+    participants: int | None = None,
+    engine: str = "mujoco",
+    jobs: int = 1,
+    progress: Callable[[int, int], None] | None = None,
+) -> ValidationResult:
+    """Simulate the scenario with the population and compare it with the real data.
+
+    Args:
+        data: real movements (any table ``fittsbench score`` reads: the study's ``all_times/``
+            or ``all_data.csv``, a reaches table).
+        scenario_path: the scenario (default: the shipped study replica).
+        params: a population YAML from ``fittsbench calibrate`` (default: the scenario's).
+        participants: override the number of synthetic participants.
+        engine: ``mujoco`` or ``kinematic``.
+        jobs: worker processes for the mujoco engine.
+        progress: optional callable ``progress(done, total)``.
+
+    Raises:
+        DataError: unusable data; ScenarioError: bad scenario or options.
+    """
+    from fittsbench.analysis.scoring.study_data import load_table
+
+    sc = load_scenario(scenario_path if scenario_path is not None else SHIPPED_DIR / "pan2025.yaml")
+    sc = with_population(sc, Path(params) if params is not None else None, participants)
+    real_rows, info = load_table(data)
+    first = info.first_movement or sc.task.first_movement
+    if info.first_movement is None and first == "exclude" and "excluded" in real_rows.columns:
+        real_rows = real_rows[~real_rows["excluded"].fillna(False).astype(bool)]
+    real_rows = real_rows.assign(gamma=real_rows["gamma"].astype(float).round(6),
+                                 ring=real_rows["ring"].astype(str))
+    sim_rows, n_failed = simulate(sc, engine, jobs, first, progress)
+    if sim_rows.empty:
+        raise DataError("the simulation produced no movements (every trial failed)")
+    sim_rows["gamma"] = sim_rows["gamma"].astype(float).round(6)
+    real_m = _cell_means(real_rows)
+    sim_m = _cell_means(sim_rows)
+
+    def cell_stats(m: pd.DataFrame, tag: str) -> pd.DataFrame:
+        g = m.groupby(["ring", "gamma"]).agg(id_bits=("id_bits", "first"),
+                                             mean=("mt_s", "mean"), sd=("mt_s", "std"))
+        return g.rename(columns={"mean": f"{tag}_mean_s", "sd": f"{tag}_sd_s", "id_bits": f"{tag}_id"})
+
+    cells = cell_stats(real_m, "real").join(cell_stats(sim_m, "sim"), how="inner").reset_index()
+    if cells.empty:
+        raise DataError(
+            f"{data}: no (ring, gamma) cell in common with scenario {sc.name}; real rings "
+            f"{sorted(real_m['ring'].unique())}, simulated {sorted(sim_m['ring'].unique())}"
+        )
+    cells["id_bits"] = cells["sim_id"]
+    cells["error_pct"] = 100.0 * (cells["sim_mean_s"] / cells["real_mean_s"] - 1.0)
+    cells["held_out"] = ~np.isclose(cells["gamma"], 0.0)
+    cells = cells.sort_values(["gamma", "id_bits", "ring"]).reset_index(drop=True)
+    cells = cells[["ring", "id_bits", "gamma", "real_mean_s", "real_sd_s", "sim_mean_s",
+                   "sim_sd_s", "error_pct", "held_out"]]
+
+    coefficients = {"real": _coefficients(real_m), "simulated": _coefficients(sim_m)}
+    slope_sd = {"real": float(np.std(_slopes(real_m), ddof=1)) if len(_slopes(real_m)) > 1 else math.nan,
+                "simulated": float(np.std(_slopes(sim_m), ddof=1)) if len(_slopes(sim_m)) > 1 else math.nan}
+    bars = _bars(cells, sim_m, coefficients, slope_sd)
+    model_name = sc.human.name
+    note = (f"engine {engine}; operator {model_name}, {sc.human.participants} participants, "
+            f"population {sc.human.population or 'model defaults'}; real data {info.path} "
+            f"({info.note}); first movement: {first}")
+    return ValidationResult(cells, coefficients, slope_sd, bars, n_failed, note, real_m, sim_m)
+
+
+def _bars(cells: pd.DataFrame, sim_m: pd.DataFrame, coef: dict[str, dict[str, float | None]],
+          slope_sd: dict[str, float]) -> dict[str, dict[str, Any]]:
+    bars: dict[str, dict[str, Any]] = {}
+    g0 = cells[~cells["held_out"]]
+    if len(g0):
+        worst = float(g0["error_pct"].abs().max())
+        bars["gamma0_cells"] = {"value": worst, "limit": BAR_GAMMA0_PCT, "pass": worst <= BAR_GAMMA0_PCT,
+                                "text": f"largest |error| of the gamma = 0 cells {worst:.1f} % (bar {BAR_GAMMA0_PCT:g} %)"}
+        ids = g0.groupby(g0["id_bits"].round(3))
+        diffs = [abs(d["sim_mean_s"].iloc[0] / d["sim_mean_s"].iloc[1] - 1) * 100 for _, d in ids if len(d) == 2]
+        if diffs:
+            v = float(max(diffs))
+            bars["equal_id_rings"] = {"value": v, "limit": BAR_EQUAL_ID_PCT, "pass": v <= BAR_EQUAL_ID_PCT,
+                                      "text": f"simulated gamma = 0 rings of equal ID differ by {v:.1f} % (bar {BAR_EQUAL_ID_PCT:g} %)"}
+    held = cells[cells["held_out"]]
+    if len(held):
+        mape = float(held["error_pct"].abs().mean())
+        bars["held_out_mape"] = {"value": mape, "limit": BAR_HELD_OUT_MAPE_PCT, "pass": mape <= BAR_HELD_OUT_MAPE_PCT,
+                                 "text": f"MAPE of the held-out gamma > 0 cells {mape:.1f} % (bar {BAR_HELD_OUT_MAPE_PCT:g} %, aim 10 %)"}
+    b3r, b3s = coef["real"].get("b3"), coef["simulated"].get("b3")
+    if b3r is not None and b3s is not None:
+        rel = b3s / b3r - 1.0 if b3r else math.inf
+        ok = b3s < 0 and abs(rel) <= BAR_B3_REL
+        bars["b3_interaction"] = {"value": b3s, "limit": BAR_B3_REL, "pass": bool(ok),
+                                  "text": f"b3 simulated {b3s:+.3f} vs real {b3r:+.3f} s/bit ({100 * rel:+.0f} %; bar: negative, within +/-{100 * BAR_B3_REL:g} %)"}
+    sr, ss = slope_sd["real"], slope_sd["simulated"]
+    if math.isfinite(sr) and math.isfinite(ss) and sr > 0:
+        rel = ss / sr - 1.0
+        bars["slope_spread"] = {"value": ss, "limit": BAR_SLOPE_SPREAD_REL, "pass": abs(rel) <= BAR_SLOPE_SPREAD_REL,
+                                "text": f"SD of per-participant gamma = 0 slopes simulated {ss:.3f} vs real {sr:.3f} s/bit ({100 * rel:+.0f} %; bar +/-{100 * BAR_SLOPE_SPREAD_REL:g} %)"}
+    return bars

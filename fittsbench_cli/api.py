@@ -1,0 +1,188 @@
+"""The Python API for notebooks and scripts: run, load, score and compare.
+
+Every function imports the heavy parts (MuJoCo, Pinocchio, statsmodels, matplotlib) when it is
+called, so ``import fittsbench`` stays cheap. See ``docs/api.md`` for a worked example.
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:
+    import pandas as pd
+
+    from fittsbench.config.scenario import Scenario
+    from fittsbench.pipelines import ScoreSummary
+    from fittsbench.runner.session import RunSummary
+
+
+def load_scenario(scenario: str | Path | Scenario = "pan2025") -> Scenario:
+    """A validated scenario.
+
+    Args:
+        scenario: a shipped scenario's name (``"pan2025"``, ``"quick"``, ...), a YAML file, a
+            mapping with the YAML's content, or a ``Scenario`` (returned as is).
+
+    Raises:
+        ScenarioError: for an unknown name, a missing file or invalid values.
+    """
+    from fittsbench.config.scenario import Scenario, load_scenario as load_file, parse_scenario
+
+    if isinstance(scenario, Scenario):
+        return scenario
+    if isinstance(scenario, dict):
+        return parse_scenario(scenario)
+    return load_file(scenario)
+
+
+def run(
+    scenario: str | Path | Scenario = "pan2025",
+    out: str | Path | None = None,
+    *,
+    seed: int | None = None,
+    jobs: int | None = None,
+    progress: bool = False,
+) -> RunSummary:
+    """Run a scenario into a scored result folder (what ``fittsbench run`` does).
+
+    Args:
+        scenario: see :func:`load_scenario`.
+        out: the result folder, new or empty (default: ``runs/<name>-<time stamp>``).
+        seed: override the scenario's seed.
+        jobs: worker processes (default: all cores; 1 runs in this process).
+        progress: show a progress bar.
+
+    Returns:
+        How the run ended (``out_dir``, ``n_trials``, ``n_failed``, ``failures``, ...).
+
+    Raises:
+        ScenarioError: for a scenario that cannot run (nothing is written).
+        ResultsError: for an output folder that is not empty.
+    """
+    from fittsbench.pipelines import run_scenario
+    from fittsbench.runner.executor import ExecutorOptions, default_jobs
+    from fittsbench.runner.session import default_out_dir
+
+    sc = load_scenario(scenario)
+    if seed is not None:
+        sc = sc.model_copy(update={"seed": seed})
+    out_dir = Path(out) if out is not None else default_out_dir(sc)
+    options = ExecutorOptions(jobs=jobs or default_jobs())
+    return run_scenario(sc, out_dir, options, progress=progress)
+
+
+@dataclass(frozen=True)
+class Result:
+    """A result folder loaded into pandas.
+
+    Attributes:
+        path: the folder.
+        manifest: ``manifest.json`` (scenario, seed, versions, status, ...).
+        reaches: one row per movement (``reaches.parquet``).
+        trials: one row per trial (``trials.parquet``).
+        coefficients: ``coefficients.json`` (empty when the folder is not scored).
+    """
+
+    path: Path
+    manifest: dict[str, Any]
+    reaches: pd.DataFrame
+    trials: pd.DataFrame
+    coefficients: dict[str, Any]
+
+    def trajectories(self, trials: Sequence[int] | None = None) -> pd.DataFrame:
+        """The log-rate trajectories (``trajectories.parquet``), optionally of some trials.
+
+        Args:
+            trials: trial numbers to read (default: every trial; this can be large).
+        """
+        import pyarrow.parquet as pq
+
+        filters = None if trials is None else [("trial", "in", [int(t) for t in trials])]
+        return pq.read_table(self.path / "trajectories.parquet", filters=filters).to_pandas()
+
+
+def load(result_dir: str | Path) -> Result:
+    """Load a result folder of ``fittsbench run``.
+
+    Args:
+        result_dir: the folder.
+
+    Raises:
+        ResultsError: for a missing folder, another schema version or missing tables.
+    """
+    from fittsbench.runner import results
+
+    folder = Path(result_dir)
+    manifest = results.read_manifest(folder)
+    coefficients_path = folder / "coefficients.json"
+    coefficients = (
+        json.loads(coefficients_path.read_text(encoding="utf-8"))
+        if coefficients_path.is_file() else {}
+    )
+    return Result(
+        path=folder,
+        manifest=manifest,
+        reaches=results.read_table(folder, "reaches.parquet"),
+        trials=results.read_table(folder, "trials.parquet"),
+        coefficients=coefficients,
+    )
+
+
+def score(
+    data: str | Path | pd.DataFrame,
+    out: str | Path,
+    *,
+    measures: Sequence[str] = (),
+    first_movement: str = "exclude",
+    column_map: dict[str, str] | None = None,
+) -> ScoreSummary:
+    """Score a reaches table (what ``fittsbench score`` does): coefficients, tables, reports.
+
+    Args:
+        data: a reaches DataFrame, a reaches file, a result folder, or the study's files.
+        out: folder for the outputs (``coefficients.json``, ``report.md``, ``report.html``, ...).
+        measures: columns to analyse besides ``mt_s``.
+        first_movement: ``exclude`` or ``include`` the first movement of each trial.
+        column_map: for files, ``{ours: theirs}`` column names.
+
+    Raises:
+        DataError: for a table that cannot be scored.
+    """
+    import pandas as pd
+
+    from fittsbench.core.errors import DataError
+    from fittsbench.pipelines import score_file, score_tables
+    from fittsbench.report.html_report import write_html_report
+
+    if first_movement not in ("exclude", "include"):
+        raise DataError(f"first_movement {first_movement!r} is not valid; valid: exclude, include")
+    if isinstance(data, pd.DataFrame):
+        summary = score_tables(data, out, measures=measures, first_movement=first_movement)
+    else:
+        summary = score_file(data, out, measures=tuple(measures), first_movement=first_movement,
+                             column_map=column_map or {})
+    write_html_report(Path(out))
+    return summary
+
+
+def compare(dirs: Sequence[str | Path], *, allow_mismatch: bool = False) -> pd.DataFrame:
+    """Coefficients, R^2 and key measures of every arbiter of every folder, one row each.
+
+    Args:
+        dirs: scored result folders.
+        allow_mismatch: compare folders whose scenarios differ.
+
+    Raises:
+        ResultsError: a folder is missing or corrupt, or the scenarios differ and
+            ``allow_mismatch`` is false.
+    """
+    import pandas as pd
+
+    from fittsbench.analysis.compare import compare_dirs
+
+    payload = json.loads(compare_dirs(dirs, allow_mismatch=allow_mismatch, fmt="json"))
+    return pd.DataFrame(payload["rows"])

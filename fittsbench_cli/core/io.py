@@ -1,0 +1,98 @@
+"""Atomic writers of every file fittsbench leaves in a result folder (text, JSON, CSV, parquet).
+
+Every file is written to a temporary file in the destination folder and then moved into place
+with :func:`os.replace`, so a reader never sees a half-written ``coefficients.json`` even when a
+run is interrupted.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import tempfile
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
+from pathlib import Path
+from typing import IO, Any
+
+import numpy as np
+import pandas as pd
+
+from fittsbench.core.errors import ResultsError
+
+
+@contextmanager
+def atomic_path(path: Path, suffix: str) -> Iterator[Path]:
+    """Yield a temporary path next to ``path``; move it onto ``path`` on success."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp_name = tempfile.mkstemp(prefix=f".{path.name}.", suffix=suffix, dir=path.parent)
+    os.close(fd)
+    tmp = Path(tmp_name)
+    try:
+        yield tmp
+        os.replace(tmp, path)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
+
+
+def write_text_atomic(path: Path, text: str) -> Path:
+    """Write ``text`` (UTF-8) to ``path`` atomically and return ``path``."""
+    try:
+        with atomic_path(path, ".tmp") as tmp:
+            tmp.write_text(text, encoding="utf-8")
+    except OSError as exc:
+        raise ResultsError(f"cannot write {path}: {exc.strerror or exc}") from exc
+    return path
+
+
+def write_with_atomic(path: Path, writer: Callable[[IO[bytes]], None]) -> Path:
+    """Call ``writer`` on a binary file object that atomically becomes ``path``."""
+    try:
+        with atomic_path(path, path.suffix or ".tmp") as tmp, tmp.open("wb") as handle:
+            writer(handle)
+    except OSError as exc:
+        raise ResultsError(f"cannot write {path}: {exc.strerror or exc}") from exc
+    return path
+
+
+def to_jsonable(value: Any) -> Any:
+    """Convert numpy scalars, NaN and containers to plain JSON values (NaN -> ``null``)."""
+    if isinstance(value, dict):
+        return {str(k): to_jsonable(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [to_jsonable(v) for v in value]
+    if isinstance(value, np.ndarray):
+        return [to_jsonable(v) for v in value.tolist()]
+    if isinstance(value, np.bool_ | bool):
+        return bool(value)
+    if isinstance(value, np.integer):
+        return int(value)
+    if isinstance(value, np.floating | float):
+        number = float(value)
+        return None if not math.isfinite(number) else number
+    return value
+
+
+def write_json_atomic(path: Path, payload: Any) -> Path:
+    """Write ``payload`` as indented JSON (NaN and infinities as ``null``) atomically."""
+    text = json.dumps(to_jsonable(payload), indent=2, sort_keys=False, allow_nan=False)
+    return write_text_atomic(path, text + "\n")
+
+
+def write_csv_atomic(path: Path, table: pd.DataFrame) -> Path:
+    """Write ``table`` as CSV without the index, atomically."""
+    return write_text_atomic(path, table.to_csv(index=False, lineterminator="\n"))
+
+
+def write_parquet_atomic(path: Path, table: Any) -> Path:
+    """Write a pyarrow table as parquet atomically."""
+    import pyarrow.parquet as pq
+
+    try:
+        with atomic_path(path, ".tmp") as tmp:
+            pq.write_table(table, tmp)
+    except OSError as exc:
+        raise ResultsError(f"cannot write {path}: {exc.strerror or exc}") from exc
+    return path

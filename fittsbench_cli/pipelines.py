@@ -1,0 +1,525 @@
+"""Pipelines: the compositions that both compute and write (the top layer, beside the API).
+
+- :func:`score_tables` / :func:`score_file`: a reaches table -> the statistics of
+  :mod:`fittsbench.analysis.scoring` (condition means, adapted Fitts' law, Fitts lines,
+  RM-ANOVA, post-hoc tests, ISO throughput, effort) -> ``coefficients.json``, the CSV tables
+  and the report of :mod:`fittsbench.report.markdown`, each written atomically.
+- :func:`run_scenario`: a run session (:mod:`fittsbench.runner.session`) whose assembled tables
+  are scored (:func:`score_run`) before the folder is marked complete, and ``report.html``.
+- :func:`validate`: the validation of :mod:`fittsbench.analysis.validation` and its files.
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+import pandas as pd
+
+from fittsbench.core.errors import DataError
+from fittsbench.report.html_report import write_html_report
+from fittsbench.core.schema import COEFFICIENTS_SCHEMA_VERSION
+from fittsbench.analysis.scoring.adapted_fitts import AdaptedFitts, fit_adapted_fitts
+from fittsbench.analysis.scoring.anova import (
+    ANOVA_COLUMNS,
+    NORMALITY_COLUMNS,
+    POSTHOC_COLUMNS,
+    normality,
+    posthoc_tests,
+    rm_anova_ring_gamma,
+)
+from fittsbench.analysis.scoring.effort import EFFORT_MEASURES, effort_from_trajectories, effort_summary
+from fittsbench.analysis.scoring.fitts_line import effective_id, fitts_lines
+from fittsbench.analysis.scoring.iso import iso_throughput
+from fittsbench.analysis.scoring.means import condition_means, gamma_key, group_labels
+from fittsbench.core.io import write_csv_atomic, write_json_atomic, write_text_atomic
+from fittsbench.report.markdown import (
+    PLOTS_DIR,
+    REPORT_NAME,
+    append_section,
+    build_report,
+    plot_box,
+    plot_mt_vs_id,
+    slug,
+)
+from fittsbench.analysis.scoring.study_data import TableInfo, load_table
+
+if TYPE_CHECKING:  # the run and the validation are imported when called (they load MuJoCo)
+    from fittsbench.analysis.validation import ValidationResult
+    from fittsbench.config.scenario import Scenario
+    from fittsbench.runner.executor import ExecutorOptions
+    from fittsbench.runner.session import RunSummary, RunTables
+
+__all__ = [
+    "COEFFICIENTS_SCHEMA_VERSION",
+    "ScoreSummary",
+    "append_section",
+    "load_table",
+    "run_scenario",
+    "score_file",
+    "score_run",
+    "score_tables",
+    "validate",
+]
+
+
+#: Movement-time column the Fitts models are fitted to.
+MT_COLUMN = "mt_s"
+
+
+@dataclass(frozen=True)
+class ScoreSummary:
+    """What a scoring run computed and wrote.
+
+    Attributes:
+        out_dir: The result folder.
+        files: Every file written (relative to ``out_dir``).
+        coefficients: The content of ``coefficients.json``.
+        anova: The ANOVA table (``anova.csv``).
+        first_movement: The first-movement rule applied.
+        warnings: Things the report flags (non-converged fits, dropped participants, ...).
+    """
+
+    out_dir: Path
+    files: tuple[str, ...]
+    coefficients: dict[str, Any]
+    anova: pd.DataFrame
+    first_movement: str
+    warnings: tuple[str, ...] = field(default_factory=tuple)
+
+    @property
+    def arbiters(self) -> tuple[str, ...]:
+        """Analysis groups scored."""
+        return tuple(self.coefficients["arbiters"])
+
+    @property
+    def text(self) -> str:
+        """A few lines for the console: coefficients per arbiter, then the warnings."""
+        lines = [f"first movement: {self.first_movement}"]
+        for group, entry in self.coefficients["arbiters"].items():
+            terms = []
+            for key in ("a", "b1", "b2", "b3"):
+                coef = entry.get(key)
+                terms.append(
+                    f"{key}={coef['estimate']:.3f}±{coef['se']:.3f}" if coef else f"{key}=—"
+                )
+            lines.append(
+                f"{group}: "
+                + " ".join(terms)
+                + f"  R²(marginal)={entry['r2_marginal']:.3f} random effects: "
+                f"{entry['random_effects']}"
+            )
+        lines += [f"warning: {w}" for w in self.warnings]
+        lines.append(f"report: {self.out_dir / REPORT_NAME}")
+        return "\n".join(lines)
+
+
+def _coefficients_entry(
+    fit: AdaptedFitts,
+    lines: pd.DataFrame,
+    block: pd.DataFrame,
+    iso: Any,
+    effort: dict[str, dict[str, float]],
+) -> dict[str, Any]:
+    entry: dict[str, Any] = {}
+    for key, coef in fit.coefficients.items():
+        entry[key] = None if coef is None else coef.as_dict()
+    entry.update(
+        {
+            "model": fit.model,
+            "model_note": fit.note,
+            "random_effects": fit.random_effects,
+            "converged": fit.converged,
+            "random_effects_tried": [
+                {"structure": a.structure, "problem": a.problem} for a in fit.attempts
+            ],
+            "random_effects_cov": fit.random_effects_cov,
+            "residual_variance": fit.residual_variance,
+            "r2_ols": fit.r2_ols,
+            "r2_marginal": fit.r2_marginal,
+            "r2_conditional": fit.r2_conditional,
+            "n_participants": fit.n_participants,
+            "n_observations": fit.n_observations,
+            "fitts_by_gamma": {
+                gamma_key(r.gamma): {"a": r.a, "b": r.b, "r2": r.r2} for r in lines.itertuples()
+            },
+            "mean_mt_s": float(block[MT_COLUMN].mean()),
+            "mean_mt_se_s": _participant_se(block[["participant", MT_COLUMN]]),
+            "mean_mt_by_gamma_s": {
+                gamma_key(g): float(v) for g, v in block.groupby("gamma")[MT_COLUMN].mean().items()
+            },
+            "effective_id_bits": {
+                gamma_key(g): (float(v) if np.isfinite(v) else None)
+                for g, v in block.groupby("gamma")["effective_id_bits"].mean().items()
+            },
+            "throughput_bps": iso.throughput_bps,
+            "throughput_note": iso.reason,
+            "iso_effective_id_bits": iso.effective_id_bits,
+            "effective_width_m": iso.effective_width_m,
+            "error_rate": iso.error_rate,
+            "effort": effort,
+        }
+    )
+    return entry
+
+
+def _participant_se(data: pd.DataFrame) -> float:
+    """Standard error of the mean movement time over participants' means [s]."""
+    per_participant = data.groupby("participant")[MT_COLUMN].mean()
+    if len(per_participant) < 2:
+        return float("nan")
+    return float(per_participant.std(ddof=1) / np.sqrt(len(per_participant)))
+
+
+def _scored_rows(
+    reaches: pd.DataFrame, trials: pd.DataFrame | None, first_movement: str
+) -> pd.DataFrame:
+    """The movements that enter the means (for the ISO computation on raw end points)."""
+    table = reaches
+    if trials is not None and len(trials) and "trial" in reaches.columns:
+        ok = set(trials.loc[trials["status"].astype(str) == "ok", "trial"])
+        table = table[table["trial"].isin(ok)]
+    if first_movement == "exclude" and "excluded" in table.columns:
+        table = table[~table["excluded"].fillna(False).astype(bool)]
+    return table.assign(group=group_labels(table), ring=table["ring"].astype(str))
+
+
+def score_tables(
+    reaches: pd.DataFrame,
+    out_dir: Path,
+    *,
+    trials: pd.DataFrame | None = None,
+    trajectories: pd.DataFrame | None = None,
+    first_movement: str = "exclude",
+    measures: Sequence[str] = ("mt_s",),
+    reach_rule: str = "command",
+    title: str = "",
+    preamble: str = "",
+    source_note: str = "",
+    first_movement_note: str = "",
+) -> ScoreSummary:
+    """Score a reaches table and write the result files into ``out_dir``.
+
+    Writes ``coefficients.json``, ``fitts.csv``, ``means.csv``, ``anova.csv``, ``posthoc.csv``,
+    ``normality.csv``, ``report.md`` and ``plots/*.png``, each atomically.
+
+    Args:
+        reaches: Reaches-schema table (one row per movement, or per condition for study data).
+        out_dir: Result folder (created if needed).
+        trials: Optional trials table; only trials with status ``"ok"`` are scored.
+        trajectories: Optional 40 Hz trajectories, used to fill missing effort columns.
+        first_movement: ``"exclude"`` drops rows flagged ``excluded``; ``"include"`` keeps all.
+        measures: Columns that each get the RM-ANOVA, post-hoc tests and normality checks.
+        reach_rule: The scenario's reach rule; ``"command"`` has no end-point spread, so the
+            ISO throughput is reported as unavailable.
+        title: Report title.
+        preamble: Markdown inserted at the top of ``report.md`` (run summary, manifest ...).
+        source_note: One line describing the data source for the report.
+        first_movement_note: Extra explanation of the first-movement rule for the report.
+
+    Returns:
+        A :class:`ScoreSummary`.
+
+    Raises:
+        DataError: The table lacks required columns, a measure is not numeric, or an option
+            value is invalid.
+    """
+    out_dir = Path(out_dir)
+    measures = list(dict.fromkeys(measures)) or [MT_COLUMN]
+    if trajectories is not None and len(trajectories):
+        reaches = effort_from_trajectories(reaches, trajectories)
+    effort_cols = [c for c in EFFORT_MEASURES if c in reaches.columns and c not in measures]
+    result = condition_means(
+        reaches, [*measures, *effort_cols], first_movement=first_movement, trials=trials
+    )
+    means = result.means
+    means["effective_id_bits"] = effective_id(means, MT_COLUMN)
+    movements = _scored_rows(reaches, trials, first_movement)
+
+    warnings_list: list[str] = []
+    arbiters: dict[str, Any] = {}
+    anova_parts, posthoc_parts, normality_parts = [], [], []
+    lines = fitts_lines(means, MT_COLUMN)
+    for group in result.groups:
+        block = means[means["group"] == group]
+        fit = fit_adapted_fitts(block, MT_COLUMN)
+        if not fit.converged:
+            warnings_list.append(
+                f"{group}: no mixed model converged; OLS coefficients reported "
+                "(random_effects = none)"
+            )
+        elif fit.random_effects != "intercept+gamma+id":
+            warnings_list.append(
+                f"{group}: random effects simplified to '{fit.random_effects}' "
+                "(see 'richer structures rejected')"
+            )
+        if fit.note:
+            warnings_list.append(f"{group}: {fit.note}")
+        iso = iso_throughput(movements[movements["group"] == group], reach_rule=reach_rule)
+        arbiters[group] = _coefficients_entry(
+            fit, lines[lines["arbiter"] == group], block, iso, effort_summary(means, group)
+        )
+        for measure in measures:
+            anova = rm_anova_ring_gamma(block, measure, group)
+            n_complete = (
+                block.dropna(subset=[measure])
+                .groupby("participant")
+                .size()
+                .eq(block["ring"].nunique() * block["gamma"].nunique())
+                .sum()
+            )
+            n_all = block["participant"].nunique()
+            if n_complete < n_all:
+                warnings_list.append(
+                    f"{group}, {measure}: {n_all - n_complete} participant(s) without every "
+                    "ring x gamma cell left out of the ANOVA (listwise deletion)"
+                )
+            anova_parts.append(anova)
+            posthoc_parts.append(posthoc_tests(block, measure, group))
+            normality_parts.append(normality(block, measure, group))
+
+    anova_all = _concat(anova_parts, ANOVA_COLUMNS)
+    posthoc_all = _concat(posthoc_parts, POSTHOC_COLUMNS)
+    normality_all = _concat(normality_parts, NORMALITY_COLUMNS)
+    coefficients = {
+        "schema_version": COEFFICIENTS_SCHEMA_VERSION,
+        "first_movement": result.first_movement,
+        "first_movement_note": first_movement_note,
+        "measure": MT_COLUMN,
+        "reach_rule": reach_rule,
+        "source": source_note,
+        "arbiters": arbiters,
+    }
+
+    written: list[str] = []
+    out_dir.mkdir(parents=True, exist_ok=True)
+    write_json_atomic(out_dir / "coefficients.json", coefficients)
+    written.append("coefficients.json")
+    write_csv_atomic(out_dir / "fitts.csv", lines)
+    means_out = means.rename(columns={"group": "arbiter_group"})
+    write_csv_atomic(out_dir / "means.csv", means_out)
+    write_csv_atomic(out_dir / "anova.csv", anova_all)
+    write_csv_atomic(out_dir / "posthoc.csv", posthoc_all)
+    write_csv_atomic(out_dir / "normality.csv", normality_all)
+    written += ["fitts.csv", "means.csv", "anova.csv", "posthoc.csv", "normality.csv"]
+
+    plots: dict[str, str] = {}
+    plot_dir = out_dir / PLOTS_DIR
+    plot_mt_vs_id(means, lines, plot_dir / "mt_vs_id.png", MT_COLUMN)
+    plots["mt_vs_id"] = f"{PLOTS_DIR}/mt_vs_id.png"
+    for group in result.groups:
+        for measure in measures:
+            name = f"box_{slug(group)}_{slug(measure)}.png"
+            plot_box(means, group, measure, plot_dir / name)
+            plots[f"box:{measure} — {group}"] = f"{PLOTS_DIR}/{name}"
+    written += list(dict.fromkeys(plots.values()))
+
+    report = build_report(
+        title=title,
+        preamble=preamble,
+        source_note=source_note,
+        first_movement=result.first_movement,
+        first_movement_note=first_movement_note,
+        coefficients=arbiters,
+        fitts=lines,
+        anova=anova_all,
+        posthoc=posthoc_all,
+        normality=normality_all,
+        plots=plots,
+        counts={
+            "n_rows_in": result.n_rows_in,
+            "n_rows_used": result.n_rows_used,
+            "n_failed_trials": result.n_failed_trials,
+        },
+        warnings_list=warnings_list,
+    )
+    write_text_atomic(out_dir / REPORT_NAME, report)
+    written.append(REPORT_NAME)
+    return ScoreSummary(
+        out_dir=out_dir,
+        files=tuple(written),
+        coefficients=coefficients,
+        anova=anova_all,
+        first_movement=result.first_movement,
+        warnings=tuple(warnings_list),
+    )
+
+
+def _concat(parts: list[pd.DataFrame], columns: list[str]) -> pd.DataFrame:
+    parts = [p for p in parts if not p.empty]
+    return pd.concat(parts, ignore_index=True)[columns] if parts else pd.DataFrame(columns=columns)
+
+
+def _find_key(payload: Any, key: str) -> Any:
+    """First value of ``key`` anywhere in a nested dict/list (for manifest look-ups)."""
+    if isinstance(payload, Mapping):
+        if key in payload:
+            return payload[key]
+        for value in payload.values():
+            found = _find_key(value, key)
+            if found is not None:
+                return found
+    elif isinstance(payload, list):
+        for value in payload:
+            found = _find_key(value, key)
+            if found is not None:
+                return found
+    return None
+
+
+def _reach_rule_for(info: TableInfo) -> str:
+    if info.kind in ("study_all_data", "study_all_times"):
+        return "command"  # the study counted the commanded position entering the target
+    folder = info.path if info.path.is_dir() else info.path.parent
+    manifest = folder / "manifest.json"
+    if manifest.is_file():
+        try:
+            rule = _find_key(json.loads(manifest.read_text(encoding="utf-8")), "reach_rule")
+        except (OSError, ValueError):
+            rule = None
+        if isinstance(rule, str):
+            return rule
+    return "command"
+
+
+def score_file(
+    data_path: Path | str,
+    out_dir: Path | str,
+    measures: Sequence[str] = ("mt_s",),
+    first_movement: str = "exclude",
+    column_map: Mapping[str, str] | Sequence[str] | None = None,
+    *,
+    reach_rule: str | None = None,
+    title: str = "",
+    preamble: str = "",
+) -> ScoreSummary:
+    """Score any table :func:`~fittsbench.analysis.scoring.study_data.load_table` recognises.
+
+    Args:
+        data_path: Reaches table or result folder, the study's ``all_data.csv`` or
+            ``all_times/``, or any table with ``column_map``.
+        out_dir: Result folder to write.
+        measures: Columns to run the ANOVA on (e.g. ``average_mt``, ``tlx_ave``).
+        first_movement: ``"exclude"`` or ``"include"``. For the study's files the rule is
+            fixed by the data (``all_data.csv`` averages all 8 movements, ``all_times`` holds
+            7); the rule actually applied is recorded and a different request is flagged.
+        column_map: ``{our_column: their_column}`` or ``["ours=theirs", ...]``.
+        reach_rule: Override the reach rule (default: ``"command"`` for the study's data, the
+            manifest's ``reach_rule`` for a result folder, else ``"command"``).
+        title: Report title (default: the file name).
+        preamble: Markdown inserted at the top of the report.
+
+    Returns:
+        A :class:`ScoreSummary`.
+
+    Raises:
+        DataError: Unreadable input, missing columns or invalid options.
+    """
+    table, info = load_table(data_path, column_map)
+    trials = None
+    if info.trials_path is not None:
+        try:
+            trials = pd.read_parquet(info.trials_path)
+        except (OSError, ValueError) as exc:
+            raise DataError(f"{info.trials_path}: cannot read the trials table ({exc})") from exc
+    rule = first_movement
+    note = info.note
+    if info.first_movement is not None:
+        rule = info.first_movement
+        if first_movement != info.first_movement:
+            note += (
+                f"; the requested first-movement rule '{first_movement}' cannot be applied to "
+                f"these data, which fix it as '{info.first_movement}'"
+            )
+    return score_tables(
+        table,
+        Path(out_dir),
+        trials=trials,
+        first_movement=rule,
+        measures=tuple(measures),
+        reach_rule=reach_rule or _reach_rule_for(info),
+        title=title or f"Scoring of {Path(data_path).name}",
+        preamble=preamble,
+        source_note=f"`{Path(data_path).name}` ({info.kind})",
+        first_movement_note=note,
+    )
+
+
+def run_scenario(scenario: Scenario, out_dir: Path, options: ExecutorOptions, *,
+                 resume: bool = False, progress: bool = True) -> RunSummary:
+    """Run every (missing) trial of ``scenario`` into ``out_dir`` and score the result.
+
+    Args:
+        scenario: the scenario.
+        out_dir: the result folder (new, or the one to resume).
+        options: executor and workers.
+        resume: continue the interrupted run in ``out_dir``.
+        progress: show a progress bar.
+
+    Raises:
+        ScenarioError: before anything is written, for a scenario that cannot run.
+        ResultsError: for an output folder that cannot be used.
+        KeyboardInterrupt: after saving the finished trials and marking the folder interrupted.
+    """
+    from fittsbench.runner import session
+
+    return session.run_scenario(scenario, out_dir, options, resume=resume, progress=progress,
+                                finish=score_run)
+
+
+def score_run(run: RunTables) -> None:
+    """Write the scoring outputs and the reports (``report.md``, ``report.html``) of a
+    finished run."""
+    from fittsbench.runner import results
+
+    out_dir, scenario, trials, manifest = run.out_dir, run.scenario, run.trials, run.manifest
+    reaches, failures = run.reaches, run.failures
+    lines = [
+        f"- scenario sha256: `{manifest['scenario_sha256']}`",
+        f"- seed: {scenario.seed}",
+        f"- trials: {len(trials)} ({int((trials['status'] != 'ok').sum())} failed)",
+        f"- arbiters: {', '.join(a.display for a in scenario.arbiters)}; human model: {scenario.human.display} "
+        f"x {scenario.human.participants} participants",
+        f"- reach rule: {scenario.task.reach_rule}; first movement: {scenario.task.first_movement}",
+        f"- fittsbench {manifest['versions']['fittsbench']}, mujoco {manifest['versions']['mujoco']}, "
+        f"pin {manifest['versions']['pin']}; commit {manifest.get('git_commit') or 'unknown'}",
+        "",
+    ]
+    if failures:
+        lines += ["## Failed trials", ""] + [f"- {f}" for f in failures] + [""]
+    try:
+        score_tables(
+            reaches, out_dir, trials=trials, first_movement=scenario.task.first_movement,
+            reach_rule=scenario.task.reach_rule, title=scenario.name, preamble="\n".join(lines),
+        )
+    except DataError as err:
+        # Nothing scoreable (e.g. every trial failed): the run's tables stay, the report says why.
+        lines += ["## Scoring", "", f"Not scored: {err}", ""]
+        results.write_text(out_dir / "report.md", f"# {scenario.name}\n\n" + "\n".join(lines))
+
+    write_html_report(out_dir)  # report.html beside report.md, from the folder's files
+
+
+def validate(data: Path | str, scenario_path: Path | str | None = None, *,
+             out: Path | str | None = None, **options: Any) -> ValidationResult:
+    """Validate a population against real data and write its files into ``out``.
+
+    Args:
+        data: real movements (see :func:`fittsbench.analysis.validation.validate`).
+        scenario_path: the scenario (default: the shipped study replica).
+        out: folder for the plot, the markdown report, the CSV and the JSON summary (none
+            written when ``None``).
+        **options: ``params``, ``participants``, ``engine``, ``jobs``, ``progress`` of
+            :func:`fittsbench.analysis.validation.validate`.
+    """
+    from fittsbench.analysis.validation import validate as compute
+    from fittsbench.report.validation_report import write_outputs
+
+    result = compute(data, scenario_path, **options)
+    if out is not None:
+        result.files = write_outputs(result, Path(out))
+    return result

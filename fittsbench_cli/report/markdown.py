@@ -1,0 +1,427 @@
+"""``report.md`` and its PNG plots (MT against ID per gamma and arbiter; box plots per ring x gamma).
+
+Figures are drawn with matplotlib's object API (:class:`matplotlib.figure.Figure`), so no
+global backend is touched, and saved atomically into ``out_dir/plots/``; the report links them
+relatively.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+from matplotlib.figure import Figure
+
+from fittsbench.core.errors import ResultsError
+from fittsbench.core.io import write_text_atomic
+from fittsbench.report.figures import save_figure_atomic
+
+PLOTS_DIR = "plots"
+REPORT_NAME = "report.md"
+
+
+def slug(text: str) -> str:
+    """File-name-safe form of a label."""
+    return re.sub(r"[^A-Za-z0-9._-]+", "_", str(text)).strip("_") or "x"
+
+
+def fmt(value: Any, digits: int = 3) -> str:
+    """Compact number for tables; em dash for missing values."""
+    if value is None:
+        return "—"
+    if isinstance(value, bool | np.bool_):
+        return "yes" if value else "no"
+    if isinstance(value, int | np.integer):
+        return str(int(value))
+    try:
+        number = float(value)
+    except (TypeError, ValueError):
+        return str(value)
+    if not math.isfinite(number):
+        return "—"
+    if number != 0 and (abs(number) < 10 ** (-digits) or abs(number) >= 1e5):
+        return f"{number:.{digits}g}" if abs(number) >= 1e5 else f"{number:.2e}"
+    return f"{number:.{digits}f}"
+
+
+def fmt_p(p: Any) -> str:
+    """p-value as journals print it."""
+    try:
+        value = float(p)
+    except (TypeError, ValueError):
+        return "—"
+    if not math.isfinite(value):
+        return "—"
+    return "< .001" if value < 0.001 else f"{value:.3f}"
+
+
+def md_table(header: Sequence[str], rows: Sequence[Sequence[Any]]) -> str:
+    """A GitHub-flavoured Markdown table."""
+    lines = ["| " + " | ".join(header) + " |", "|" + "|".join("---" for _ in header) + "|"]
+    lines += ["| " + " | ".join(str(c) for c in row) + " |" for row in rows]
+    return "\n".join(lines)
+
+
+def plot_mt_vs_id(means: pd.DataFrame, lines: pd.DataFrame, path: Path, measure: str) -> Path:
+    """MT against ID: per-ring means (+- SE over participants) and the Fitts line per gamma."""
+    figure = Figure(figsize=(6.4, 4.4))
+    axes = figure.add_subplot()
+    groups = sorted(means["group"].unique())
+    markers = "osD^v<>"
+    colors = ["#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b", "#e377c2"]
+    for gi, group in enumerate(groups):
+        block = means[means["group"] == group]
+        for ci, gamma in enumerate(sorted(block["gamma"].unique())):
+            sub = block[block["gamma"] == gamma]
+            per_ring = sub.groupby("ring").agg(
+                id_bits=("id_bits", "first"),
+                mt=(measure, "mean"),
+                se=(measure, lambda s: s.std(ddof=1) / np.sqrt(len(s)) if len(s) > 1 else 0.0),
+            )
+            color = colors[ci % len(colors)]
+            label = f"{group}, γ={gamma:g}" if len(groups) > 1 else f"γ={gamma:g}"
+            axes.errorbar(
+                per_ring["id_bits"],
+                per_ring["mt"],
+                yerr=per_ring["se"],
+                fmt=markers[gi % 7],
+                color=color,
+                capsize=3,
+                label=label,
+                alpha=0.9,
+            )
+            row = lines[(lines["arbiter"] == group) & np.isclose(lines["gamma"], gamma)]
+            if len(row) and np.isfinite(row["b"].iloc[0]):
+                xs = np.linspace(per_ring["id_bits"].min(), per_ring["id_bits"].max(), 20)
+                axes.plot(
+                    xs,
+                    row["a"].iloc[0] + row["b"].iloc[0] * xs,
+                    color=color,
+                    linestyle=["-", "--", ":", "-."][gi % 4],
+                    linewidth=1.2,
+                )
+    axes.set_xlabel("index of difficulty ID [bits]")
+    axes.set_ylabel("movement time [s]")
+    axes.set_title("Movement time against ID")
+    axes.grid(alpha=0.3)
+    axes.legend(fontsize=8)
+    return save_figure_atomic(path, figure)
+
+
+def plot_box(means: pd.DataFrame, group: str, measure: str, path: Path) -> Path:
+    """Box plot of one measure per ring, one box per gamma level (as the study drew them)."""
+    block = means[means["group"] == group]
+    rings = sorted(
+        block["ring"].unique(), key=lambda r: (block.loc[block["ring"] == r, "id_bits"].iloc[0], r)
+    )
+    gammas = sorted(block["gamma"].unique())
+    figure = Figure(figsize=(6.4, 4.2))
+    axes = figure.add_subplot()
+    width = 0.8 / max(len(gammas), 1)
+    colors = ["#0073C2", "#EFC000", "#868686", "#CD534C", "#7AA6DC"]
+    for ci, gamma in enumerate(gammas):
+        data = [
+            block[(block["ring"] == r) & (block["gamma"] == gamma)][measure].dropna().to_numpy()
+            for r in rings
+        ]
+        positions = np.arange(len(rings)) + (ci - (len(gammas) - 1) / 2) * width
+        parts = axes.boxplot(data, positions=positions, widths=width * 0.9, patch_artist=True)
+        for box in parts["boxes"]:
+            box.set_facecolor(colors[ci % len(colors)])
+            box.set_alpha(0.6)
+        axes.plot(
+            [], [], color=colors[ci % len(colors)], linewidth=6, alpha=0.6, label=f"γ={gamma:g}"
+        )
+    axes.set_xticks(np.arange(len(rings)))
+    axes.set_xticklabels(rings, fontsize=8)
+    axes.set_xlabel("ring (radius R, target width W)")
+    axes.set_ylabel(measure)
+    axes.set_title(f"{measure} per ring and autonomy — {group}")
+    axes.grid(alpha=0.3, axis="y")
+    axes.legend(fontsize=8)
+    return save_figure_atomic(path, figure)
+
+
+def _coef_rows(group: str, entry: Mapping[str, Any]) -> list[list[str]]:
+    rows = []
+    for key, meaning in (
+        ("a", "intercept [s]"),
+        ("b1", "ID slope [s/bit]"),
+        ("b2", "gamma effect [s]"),
+        ("b3", "gamma x ID [s/bit]"),
+    ):
+        coef = entry.get(key)
+        if coef is None:
+            rows.append([group, key, meaning, "—", "—", "—", "—"])
+        else:
+            rows.append(
+                [
+                    group,
+                    key,
+                    meaning,
+                    fmt(coef["estimate"]),
+                    fmt(coef["se"]),
+                    f"[{fmt(coef['ci_low'])}, {fmt(coef['ci_high'])}]",
+                    fmt_p(coef["p"]),
+                ]
+            )
+    return rows
+
+
+def build_report(
+    *,
+    title: str,
+    preamble: str,
+    source_note: str,
+    first_movement: str,
+    first_movement_note: str,
+    coefficients: Mapping[str, Any],
+    fitts: pd.DataFrame,
+    anova: pd.DataFrame,
+    posthoc: pd.DataFrame,
+    normality: pd.DataFrame,
+    plots: Mapping[str, str],
+    counts: Mapping[str, Any],
+    warnings_list: Sequence[str],
+) -> str:
+    """Compose ``report.md`` from the computed tables (all paths relative to the report)."""
+    out: list[str] = [f"# {title or 'fittsbench scoring report'}", ""]
+    if preamble.strip():
+        out += [preamble.rstrip(), ""]
+    rule = (
+        "first movement of each trial **excluded** (rows flagged `excluded`)"
+        if first_movement == "exclude"
+        else "**all movements included** (first movement of each trial kept)"
+    )
+    out += ["## Data", "", f"- Source: {source_note}" if source_note else "- Source: reaches table"]
+    out += [f"- First-movement rule: {rule}."]
+    if first_movement_note:
+        out += [f"- Note: {first_movement_note}"]
+    out += [
+        (
+            f"- Rows read: {counts['n_rows_in']}; rows scored: {counts['n_rows_used']}; "
+            f"failed trials dropped: {counts['n_failed_trials']}."
+        ),
+        "- Every statistic below is computed on participant x condition means.",
+    ]
+    for warning in warnings_list:
+        out += [f"- Warning: {warning}"]
+    out += [""]
+
+    out += [
+        "## Adapted Fitts' law",
+        "",
+        (
+            "MT = a + b1·ID + b2·γ + b3·γ·ID, linear mixed model "
+            "(REML), random effects per participant as listed; Wald 95 % intervals."
+        ),
+        "",
+    ]
+    rows = []
+    for group, entry in coefficients.items():
+        rows += _coef_rows(group, entry)
+    out += [md_table(["arbiter", "term", "meaning", "estimate", "SE", "95 % CI", "p"], rows), ""]
+    fit_rows = []
+    for group, entry in coefficients.items():
+        tried = "; ".join(
+            f"{t['structure']}: {t['problem']}"
+            for t in entry["random_effects_tried"]
+            if t["problem"]
+        )
+        fit_rows.append(
+            [
+                group,
+                entry["random_effects"],
+                fmt(entry["converged"]),
+                fmt(entry["r2_ols"]),
+                fmt(entry["r2_marginal"]),
+                fmt(entry["r2_conditional"]),
+                entry["n_participants"],
+                entry["n_observations"],
+                tried or "—",
+            ]
+        )
+    out += [
+        md_table(
+            [
+                "arbiter",
+                "random effects used",
+                "converged",
+                "R² (OLS)",
+                "R² marginal",
+                "R² conditional",
+                "participants",
+                "observations",
+                "richer structures rejected",
+            ],
+            fit_rows,
+        ),
+        "",
+        (
+            "R² (OLS): OLS fit of the same fixed-effects formula. Marginal / conditional: "
+            "Nakagawa & Schielzeth (fixed effects / fixed + random effects)."
+        ),
+        "",
+    ]
+    for group, entry in coefficients.items():
+        if entry.get("model_note"):
+            out += [f"- {group}: {entry['model_note']}."]
+    out += [""]
+
+    out += [
+        "## Fitts line per autonomy level",
+        "",
+        "MT = a + b·ID fitted to the per-ring means over participants.",
+        "",
+    ]
+    out += [
+        md_table(
+            ["arbiter", "γ", "a [s]", "b [s/bit]", "r²", "points"],
+            [
+                [r.arbiter, f"{r.gamma:g}", fmt(r.a), fmt(r.b), fmt(r.r2), r.n_points]
+                for r in fitts.itertuples()
+            ],
+        ),
+        "",
+    ]
+    if "mt_vs_id" in plots:
+        out += [f"![MT against ID]({plots['mt_vs_id']})", ""]
+
+    out += [
+        "## Effective ID under assistance",
+        "",
+        "MT of each condition inverted through the participant's own γ = 0 Fitts line.",
+        "",
+    ]
+    eff_rows = []
+    for group, entry in coefficients.items():
+        for gamma, value in (entry.get("effective_id_bits") or {}).items():
+            eff_rows.append([group, gamma, fmt(value), fmt(entry["mean_mt_by_gamma_s"].get(gamma))])
+    out += [md_table(["arbiter", "γ", "mean effective ID [bits]", "mean MT [s]"], eff_rows), ""]
+
+    out += [
+        "## Repeated-measures ANOVA (ring × γ)",
+        "",
+        (
+            "Greenhouse-Geisser correction where Mauchly's test rejects sphericity (p < .05); "
+            "df are those used for p; ges = generalized eta squared."
+        ),
+        "",
+    ]
+    if anova.empty:
+        out += [
+            (
+                "No ANOVA: fewer than two levels of both factors, or fewer than two complete "
+                "participants."
+            ),
+            "",
+        ]
+    else:
+        out += [
+            md_table(
+                [
+                    "arbiter",
+                    "measure",
+                    "effect",
+                    "df",
+                    "F",
+                    "p",
+                    "ges",
+                    "ε (GG)",
+                    "Mauchly p",
+                    "GG corrected",
+                ],
+                [
+                    [
+                        r.arbiter,
+                        r.measure,
+                        r.effect,
+                        f"{fmt(r.df_num, 2)}, {fmt(r.df_den, 2)}",
+                        fmt(r.F, 2),
+                        fmt_p(r.p),
+                        fmt(r.ges),
+                        fmt(r.epsilon),
+                        fmt_p(r.sphericity_p),
+                        fmt(bool(r.corrected)),
+                    ]
+                    for r in anova.itertuples()
+                ],
+            ),
+            "",
+        ]
+    if not normality.empty:
+        rejected = normality[normality["normal"].map(lambda v: v is False or v is np.False_)]
+        out += [
+            (
+                f"Shapiro-Wilk per ring × γ cell: {len(rejected)} of {len(normality)} cells reject "
+                "normality at .05 (`normality.csv`)."
+            ),
+            "",
+        ]
+    if not posthoc.empty:
+        significant = posthoc[posthoc["p_holm"] < 0.05]
+        out += [
+            (
+                f"Post-hoc paired t-tests, Holm-corrected within each level of the other factor: "
+                f"{len(significant)} of {len(posthoc)} comparisons significant at .05 "
+                "(`posthoc.csv`)."
+            ),
+            "",
+        ]
+    box_links = [(k, v) for k, v in plots.items() if k.startswith("box:")]
+    for key, link in box_links:
+        out += [f"![{key[4:]}]({link})", ""]
+
+    out += ["## ISO 9241-411 throughput", ""]
+    for group, entry in coefficients.items():
+        if entry.get("throughput_bps") is None:
+            out += [f"- {group}: not computed — {entry.get('throughput_note', '')}."]
+        else:
+            out += [
+                (
+                    f"- {group}: TPe = {fmt(entry['throughput_bps'])} bits/s (mean of means), "
+                    f"IDe = {fmt(entry['iso_effective_id_bits'])} bits, "
+                    f"We = {fmt(entry['effective_width_m'], 4)} m, "
+                    f"error rate = {fmt(entry['error_rate'])}."
+                )
+            ]
+    out += [""]
+
+    effort_rows = []
+    for group, entry in coefficients.items():
+        for measure, per_gamma in (entry.get("effort") or {}).items():
+            for gamma, value in per_gamma.items():
+                effort_rows.append([group, measure, gamma, fmt(value, 4)])
+    if effort_rows:
+        out += [
+            "## Human effort",
+            "",
+            md_table(["arbiter", "measure", "γ", "mean"], effort_rows),
+            "",
+        ]
+    out += [
+        (
+            "Files: `coefficients.json`, `fitts.csv`, `means.csv`, `anova.csv`, `posthoc.csv`, "
+            "`normality.csv`."
+        ),
+        "",
+    ]
+    return "\n".join(out)
+
+
+def append_section(out_dir: Path | str, markdown: str) -> Path:
+    """Append a Markdown section to ``out_dir/report.md`` atomically.
+
+    Raises:
+        ResultsError: There is no report to append to.
+    """
+    path = Path(out_dir) / REPORT_NAME
+    if not path.is_file():
+        raise ResultsError(f"{path}: no report to append to; score the results first")
+    text = path.read_text(encoding="utf-8").rstrip("\n")
+    return write_text_atomic(path, text + "\n\n" + markdown.strip("\n") + "\n")

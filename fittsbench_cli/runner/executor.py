@@ -1,0 +1,277 @@
+"""A run: expand a scenario into trials, run them (serially or in worker processes), stream each
+trial to disk as it finishes, then assemble the result tables.
+
+Randomness is keyed, never sequential: participants' parameters come from the seed alone and
+each trial's generator from (seed, participant, ring, gamma), so results do not depend on the
+number of workers or the order trials finish in. The same participant meets the same noise
+under every arbiter (common random numbers), which sharpens comparisons between arbiters.
+"""
+
+from __future__ import annotations
+
+import json
+from importlib import resources
+import os
+import signal
+from collections.abc import Callable, Iterator
+from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
+from concurrent.futures.process import BrokenProcessPool
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import yaml
+
+from fittsbench.core.errors import PluginError, RunError, ScenarioError
+from fittsbench.config.scenario import Scenario
+from fittsbench.sim.trial import (
+    TrialEnvironment,
+    TrialResult,
+    TrialSpec,
+    make_arbiter,
+    make_human,
+    run_trial,
+)
+from fittsbench.human_models import HUMAN_MODELS
+
+
+def williams_square(n: int) -> list[list[int]]:
+    """Balanced Latin square (Williams design) of ``n`` conditions: each condition precedes each
+    other equally often (``n`` even) or twice over the square and its mirror (``n`` odd)."""
+    first = [0]
+    lo, hi = 1, n - 1
+    for j in range(1, n):
+        if j % 2 == 1:
+            first.append(lo)
+            lo += 1
+        else:
+            first.append(hi)
+            hi -= 1
+    rows = [[(c + r) % n for c in first] for r in range(n)]
+    if n % 2 == 1:
+        rows += [list(reversed(row)) for row in rows]
+    return rows
+
+
+SHIPPED_POPULATIONS = Path(str(resources.files("fittsbench.human_models"))) / "populations"
+
+
+def population_path(scenario: Scenario) -> Path:
+    """The population file a scenario names: a shipped population's name or a path.
+
+    Raises:
+        ScenarioError: when neither exists, listing the shipped populations.
+    """
+    ref = scenario.human.population or ""
+    if "/" not in ref and "\\" not in ref and not ref.endswith((".yaml", ".yml")):
+        path = SHIPPED_POPULATIONS / f"{ref}.yaml"
+    else:
+        path = scenario.resolve(ref)
+    if not path.is_file():
+        shipped = ", ".join(sorted(p.stem for p in SHIPPED_POPULATIONS.glob("*.yaml")))
+        raise ScenarioError(
+            f"human.population: {ref!r} is neither a shipped population ({shipped}) nor a file"
+        )
+    return path
+
+
+def population(scenario: Scenario) -> list[dict[str, float]]:
+    """The synthetic participants' parameters, drawn from the seed alone."""
+    cls = HUMAN_MODELS.get(scenario.human.name)
+    overrides: dict[str, Any] = {}
+    if scenario.human.population:
+        path = population_path(scenario)
+        try:
+            loaded = yaml.safe_load(path.read_text(encoding="utf-8")) or {}
+        except (OSError, yaml.YAMLError) as err:
+            raise ScenarioError(f"human.population: cannot read {path}: {err}") from None
+        if not isinstance(loaded, dict) or not isinstance(loaded.get("parameters", {}), dict):
+            raise ScenarioError(f"human.population: {path} must map 'parameters' to a mapping")
+        overrides.update(loaded.get("parameters", {}))
+        if "correlations" in loaded:
+            overrides["correlations"] = loaded["correlations"]
+    rng = np.random.default_rng(np.random.SeedSequence([scenario.seed, 1]))
+    try:
+        return cls.sample_population(scenario.human.participants, rng, overrides)
+    except ValueError as err:
+        raise ScenarioError(f"human.population: {err}") from None
+
+
+def expand_trials(scenario: Scenario) -> list[TrialSpec]:
+    """Every trial of the run, numbered 0..n-1 (arbiter-major, then participant, then order)."""
+    people = population(scenario)
+    n_rings = len(scenario.task.rings)
+    n_gamma = len(scenario.autonomy.levels)
+    conditions = [(r, g) for r in range(n_rings) for g in range(n_gamma)]
+    square = williams_square(len(conditions))
+    specs: list[TrialSpec] = []
+    trial = 0
+    for a in range(len(scenario.arbiters)):
+        for p, params in enumerate(people, start=1):
+            row = square[(p - 1) % len(square)] if scenario.counterbalance == "latin_square" else list(range(len(conditions)))
+            for pos, c in enumerate(row, start=1):
+                r, g = conditions[c]
+                specs.append(TrialSpec(trial, a, p, pos, r, g, tuple(sorted(params.items()))))
+                trial += 1
+    return specs
+
+
+def trial_rng(scenario: Scenario, spec: TrialSpec) -> np.random.Generator:
+    """The trial's generator: keyed by seed, participant and condition (not by arbiter)."""
+    return np.random.default_rng(
+        np.random.SeedSequence([scenario.seed, 2, spec.participant, spec.ring_index, spec.gamma_index])
+    )
+
+
+def validate_plugins(scenario: Scenario) -> None:
+    """Instantiate every arbiter and the human model once, so bad names or parameters fail
+    before any trial runs.
+
+    Raises:
+        ScenarioError: naming the arbiter or human model and the problem.
+    """
+    for i, a in enumerate(scenario.arbiters):
+        try:
+            make_arbiter(scenario, i)
+        except PluginError as err:
+            raise ScenarioError(f"arbiters[{i}].name: {err}") from None
+        except (TypeError, ValueError) as err:
+            raise ScenarioError(f"arbiters[{i}].params ({a.name}): {err}") from None
+    try:
+        make_human(scenario)
+    except PluginError as err:
+        raise ScenarioError(f"human.name: {err}") from None
+    except (TypeError, ValueError) as err:
+        raise ScenarioError(f"human.params ({scenario.human.name}): {err}") from None
+
+
+def preflight(scenario: Scenario) -> TrialEnvironment:
+    """Check everything that can be checked before the first trial: plugins, the robot model,
+    and that the arm reaches every target of every ring."""
+    validate_plugins(scenario)
+    env = TrialEnvironment(scenario)
+    reach = scenario.human.input_scale * scenario.human.workspace_m
+    for r, ring in enumerate(env.rings):
+        if ring.radius_m + 0.5 * ring.width_m > reach * 1.0000001:
+            raise ScenarioError(
+                f"task.rings[{r}] ({ring.label}): radius {ring.radius_m:.4g} m is beyond the stick's "
+                f"reach of {reach:.4g} m (human.input_scale x human.workspace_m); valid: radius + "
+                f"width/2 <= {reach:.4g} m"
+            )
+        env.start_posture(r)
+    return env
+
+
+# --- workers -------------------------------------------------------------------------------
+
+_WORKER_ENV: dict[str, TrialEnvironment] = {}
+
+
+def _environment(scenario_json: str) -> TrialEnvironment:
+    env = _WORKER_ENV.get(scenario_json)
+    if env is None:
+        scenario = Scenario.model_validate_json(scenario_json)
+        env = TrialEnvironment(scenario)
+        _WORKER_ENV.clear()
+        _WORKER_ENV[scenario_json] = env
+    return env
+
+
+def execute(scenario_json: str, spec: TrialSpec) -> TrialResult:
+    """Run one trial in this process (the unit of work for every executor)."""
+    env = _environment(scenario_json)
+    return run_trial(env, spec, trial_rng(env.scenario, spec))
+
+
+def _with_base(scenario: Scenario) -> str:
+    """The scenario as JSON for workers, loader-only fields included."""
+    data = scenario.model_dump(mode="json")
+    data["base_dir"] = scenario.base_dir
+    return json.dumps(data, sort_keys=True)
+
+
+@dataclass
+class ExecutorOptions:
+    """How trials are spread: ``jobs`` local processes (1 = in this process), or Dask."""
+
+    jobs: int = 1
+    executor: str = "local"  # "local" | "dask"
+    scheduler: str | None = None
+
+
+def default_jobs() -> int:
+    """All cores this process may use."""
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except AttributeError:  # pragma: no cover - not Linux
+        return max(1, os.cpu_count() or 1)
+
+
+def run_trials(scenario: Scenario, specs: list[TrialSpec], options: ExecutorOptions,
+               on_result: Callable[[TrialResult], None]) -> None:
+    """Run ``specs`` and hand each result to ``on_result`` as it finishes (any order)."""
+    payload = _with_base(scenario)
+    for result in _results(payload, specs, options):
+        on_result(result)
+
+
+def _results(payload: str, specs: list[TrialSpec], options: ExecutorOptions) -> Iterator[TrialResult]:
+    if not specs:
+        return
+    if options.executor == "dask":
+        yield from _dask_results(payload, specs, options.scheduler)
+        return
+    if options.jobs <= 1 or len(specs) == 1:
+        for spec in specs:
+            yield execute(payload, spec)
+        return
+    pool = ProcessPoolExecutor(max_workers=min(options.jobs, len(specs)), initializer=_worker_init)
+    try:
+        pending: set[Future[TrialResult]] = set()
+        window = 4 * options.jobs  # bounded in-flight work keeps memory flat
+        for spec in specs:
+            pending.add(pool.submit(execute, payload, spec))
+            if len(pending) >= window:
+                done, pending = wait(pending, return_when=FIRST_COMPLETED)
+                for f in done:
+                    yield _result(f)
+        while pending:
+            done, pending = wait(pending, return_when=FIRST_COMPLETED)
+            for f in done:
+                yield _result(f)
+    finally:
+        # On an interrupt, queued trials are dropped at once (resume runs them); the running
+        # ones finish in well under a second.
+        pool.shutdown(wait=True, cancel_futures=True)
+
+
+def _worker_init() -> None:
+    """Workers leave Ctrl-C to the main process, which saves what finished and exits."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+def _result(future: Future[TrialResult]) -> TrialResult:
+    try:
+        return future.result()
+    except BrokenProcessPool:
+        raise RunError(
+            "a worker process died (killed, or out of memory); the finished trials are saved: "
+            "continue with `fittsbench run --resume DIR`"
+        ) from None
+
+
+def _dask_results(payload: str, specs: list[TrialSpec], scheduler: str | None) -> Iterator[TrialResult]:
+    try:
+        from distributed import Client, as_completed
+    except ImportError:
+        raise ScenarioError(
+            "--executor dask needs the optional extra: pip install 'fittsbench[dask]'"
+        ) from None
+    client = Client(scheduler) if scheduler else Client(processes=True)
+    try:
+        futures = client.map(execute, [payload] * len(specs), specs, pure=False)
+        for fut in as_completed(futures):
+            yield fut.result()
+    finally:
+        client.close()

@@ -1,0 +1,163 @@
+"""Result folders: a versioned artefact written atomically, trial by trial.
+
+Layout::
+
+    manifest.json          schema version, scenario and its sha256, seed, versions, commit, times
+    parts/trial-NNNNNN.*   one finished trial: .json (status), .reaches.parquet, .traj.parquet
+    reaches.parquet/.csv   one row per movement, sorted by trial and movement
+    trials.parquet/.csv    one row per trial: status ("ok" | "failed") and reason
+    trajectories.parquet   the log-rate trajectories of every trial
+    coefficients.json, fitts.csv, anova.csv, posthoc.csv, report.md, plots/   (scoring)
+
+Every file is written to a temporary name in the same folder and renamed, so a killed run
+leaves whole files only; the parts make ``--resume`` possible.
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Iterable
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+import pyarrow as pa
+import pyarrow.parquet as pq
+
+from fittsbench.core.errors import ResultsError
+from fittsbench.runner.manifest import MANIFEST, SCHEMA_VERSION, new_manifest, read_manifest  # noqa: F401 (re-exported)
+from fittsbench.config.scenario import Scenario
+from fittsbench.core.io import (
+    atomic_path,
+    write_csv_atomic,
+    write_json_atomic,
+    write_parquet_atomic,
+    write_text_atomic,
+)
+from fittsbench.core.schema import REACH_COLUMNS, REACH_TYPES, ReachRecord, TrialResult, TrialSpec
+from fittsbench.plugin.geometry import RingGeometry
+
+PARTS = "parts"
+
+__all__ = ["REACH_COLUMNS", "TRIAL_COLUMNS"]  # REACH_COLUMNS: fields of core.schema.ReachRecord
+TRIAL_COLUMNS = (
+    "trial", "arbiter", "human_model", "participant", "order", "ring", "radius_m", "width_m",
+    "id_bits", "gamma", "status", "reason", "n_movements", "steps", "max_ik_error_m", "wall_s",
+)
+
+
+# --- atomic writes (one implementation: fittsbench.core.io) --------------------------------
+
+write_text = write_text_atomic
+write_json = write_json_atomic
+write_csv = write_csv_atomic
+write_parquet = write_parquet_atomic
+
+
+# --- per-trial parts -----------------------------------------------------------------------
+
+def part_stem(folder: Path, trial: int) -> Path:
+    return folder / PARTS / f"trial-{trial:06d}"
+
+
+def trial_row(scenario: Scenario, spec: TrialSpec, ring: RingGeometry, result: TrialResult) -> dict[str, Any]:
+    a = scenario.arbiters[spec.arbiter_index]
+    return {
+        "trial": spec.trial, "arbiter": a.display, "human_model": scenario.human.display,
+        "participant": spec.participant, "order": spec.order, "ring": ring.label,
+        "radius_m": ring.radius_m, "width_m": ring.width_m, "id_bits": ring.id_bits,
+        "gamma": scenario.autonomy.levels[spec.gamma_index], "status": result.status.value,
+        "reason": result.reason, "n_movements": len(result.reaches), "steps": result.steps,
+        "max_ik_error_m": result.max_ik_error_m, "wall_s": result.wall_s,
+    }
+
+
+def write_part(folder: Path, scenario: Scenario, rings: list[RingGeometry], result: TrialResult) -> None:
+    """Store one finished trial (its reaches, trajectory and status), atomically; the status
+    file is written last, so its presence means the trial is complete."""
+    spec = result.spec
+    ring = rings[spec.ring_index]
+    row = trial_row(scenario, spec, ring, result)
+    stem = part_stem(folder, spec.trial)
+    write_parquet(stem.with_suffix(".reaches.parquet"), reaches_table(result.reaches))
+    traj = {"trial": np.full(len(result.trajectory["t_s"]), spec.trial, dtype=np.int64), **result.trajectory}
+    write_parquet(stem.with_suffix(".traj.parquet"), pa.table(traj))
+    write_json(stem.with_suffix(".json"), row)
+
+
+_DTYPES = {int: "int64", float: "float64", bool: bool, str: str}
+
+
+def reaches_table(rows: list[ReachRecord]) -> pa.Table:
+    """Reach records as a table in the reaches schema (column order and types from
+    :class:`~fittsbench.core.schema.ReachRecord`)."""
+    df = pd.DataFrame(rows, columns=list(REACH_COLUMNS))
+    for c in REACH_COLUMNS:
+        df[c] = df[c].astype(_DTYPES[REACH_TYPES[c]])
+    return pa.Table.from_pandas(df, preserve_index=False)
+
+
+def finished_trials(folder: Path) -> set[int]:
+    """Trials whose part is complete (status file present and its tables readable)."""
+    done: set[int] = set()
+    parts = folder / PARTS
+    if not parts.is_dir():
+        return done
+    for status in parts.glob("trial-*.json"):
+        try:
+            trial = int(status.name[len("trial-"):-len(".json")])
+            json.loads(status.read_text(encoding="utf-8"))
+        except (ValueError, OSError):
+            continue
+        stem = part_stem(folder, trial)
+        if stem.with_suffix(".reaches.parquet").is_file() and stem.with_suffix(".traj.parquet").is_file():
+            done.add(trial)
+    return done
+
+
+def assemble(folder: Path, trials: Iterable[int]) -> tuple[pd.DataFrame, pd.DataFrame]:
+    """Concatenate the parts, in trial order, into the run's tables (streamed for the
+    trajectories, so memory does not grow with the number of trials)."""
+    trials = sorted(trials)
+    rows = []
+    reach_tables = []
+    for t in trials:
+        stem = part_stem(folder, t)
+        rows.append(json.loads(stem.with_suffix(".json").read_text(encoding="utf-8")))
+        reach_tables.append(pq.read_table(stem.with_suffix(".reaches.parquet")))
+    reaches = (pa.concat_tables(reach_tables) if reach_tables else reaches_table([])).to_pandas()
+    trials_df = pd.DataFrame(rows, columns=list(TRIAL_COLUMNS))
+    write_parquet(folder / "reaches.parquet", pa.Table.from_pandas(reaches, preserve_index=False))
+    write_csv(folder / "reaches.csv", reaches)
+    write_parquet(folder / "trials.parquet", pa.Table.from_pandas(trials_df, preserve_index=False))
+    write_csv(folder / "trials.csv", trials_df)
+    _stream_trajectories(folder, trials)
+    return reaches, trials_df
+
+
+def _stream_trajectories(folder: Path, trials: list[int]) -> None:
+    with atomic_path(folder / "trajectories.parquet", ".tmp") as tmp:
+        writer = None
+        try:
+            for t in trials:
+                table = pq.read_table(part_stem(folder, t).with_suffix(".traj.parquet"))
+                if writer is None:
+                    writer = pq.ParquetWriter(tmp, table.schema)
+                writer.write_table(table)
+        finally:
+            if writer is not None:
+                writer.close()
+        if writer is None:
+            pq.write_table(pa.table({"trial": pa.array([], pa.int64())}), tmp)
+
+
+def read_table(folder: Path, name: str) -> pd.DataFrame:
+    """A result table, with a clear error when missing or corrupt."""
+    path = folder / name
+    if not path.is_file():
+        raise ResultsError(f"{folder}: {name} is missing")
+    try:
+        return pq.read_table(path).to_pandas() if path.suffix == ".parquet" else pd.read_csv(path)
+    except Exception as err:  # pyarrow raises several kinds for corrupt files
+        raise ResultsError(f"{path}: unreadable ({type(err).__name__}: {err})") from None

@@ -1,0 +1,158 @@
+"""A run session: scenario -> checked -> trials streamed to a result folder -> assembled tables.
+
+Scoring is not part of this layer: :func:`run_scenario` calls an optional ``finish`` hook with
+the assembled tables before it marks the folder complete (``fittsbench.pipelines`` passes the
+scoring there).
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from datetime import datetime, timezone
+from pathlib import Path
+from typing import Any
+
+import pandas as pd
+from rich.progress import (
+    BarColumn,
+    MofNCompleteColumn,
+    Progress,
+    TextColumn,
+    TimeElapsedColumn,
+    TimeRemainingColumn,
+)
+
+from fittsbench.core.errors import ResultsError, RunError
+from fittsbench.core.schema import TrialResult, TrialStatus
+from fittsbench.runner import results
+from fittsbench.runner.executor import ExecutorOptions, expand_trials, preflight, run_trials
+from fittsbench.config.scenario import Scenario, parse_scenario
+
+EXIT_TRIAL_FAILED = 3
+EXIT_INTERRUPTED = 130
+
+
+@dataclass(frozen=True)
+class RunTables:
+    """A run's assembled tables, handed to the ``finish`` hook of :func:`run_scenario`.
+
+    Attributes:
+        out_dir: the result folder.
+        scenario: the scenario run.
+        reaches: one row per movement.
+        trials: one row per trial.
+        manifest: the manifest as written so far.
+        failures: one sentence per failed trial.
+    """
+
+    out_dir: Path
+    scenario: Scenario
+    reaches: pd.DataFrame
+    trials: pd.DataFrame
+    manifest: dict[str, Any]
+    failures: tuple[str, ...]
+
+
+@dataclass(frozen=True)
+class RunSummary:
+    """How a run ended."""
+
+    out_dir: Path
+    n_trials: int
+    n_failed: int
+    n_run: int
+    wall_s: float
+    failures: tuple[str, ...]
+
+
+def default_out_dir(scenario: Scenario) -> Path:
+    stamp = datetime.now().strftime("%Y%m%d-%H%M%S")
+    return Path("runs") / f"{scenario.name}-{stamp}"
+
+
+def scenario_from_manifest(folder: Path) -> Scenario:
+    """The scenario a result folder was run with (for ``--resume``)."""
+    manifest = results.read_manifest(folder)
+    data = dict(manifest["scenario"])
+    return parse_scenario(data, source=f"{folder / results.MANIFEST}", base_dir=manifest.get("base_dir", "."))
+
+
+def run_scenario(scenario: Scenario, out_dir: Path, options: ExecutorOptions, *, resume: bool = False,
+                 progress: bool = True,
+                 finish: Callable[[RunTables], None] | None = None) -> RunSummary:
+    """Run every (missing) trial of ``scenario`` into ``out_dir`` and assemble its tables.
+
+    Args:
+        scenario: the scenario.
+        out_dir: the result folder (new, or the one to resume).
+        options: executor and workers.
+        resume: continue the interrupted run in ``out_dir``.
+        progress: show a progress bar.
+        finish: called with the assembled tables before the folder is marked complete (the
+            scoring, for ``fittsbench run``).
+
+    Raises:
+        ScenarioError: before anything is written, for a scenario that cannot run.
+        ResultsError: for an output folder that cannot be used.
+        KeyboardInterrupt: after saving the finished trials and marking the folder interrupted.
+    """
+    t0 = time.perf_counter()
+    env = preflight(scenario)
+    specs = expand_trials(scenario)
+    manifest_path = out_dir / results.MANIFEST
+    if resume:
+        manifest = results.read_manifest(out_dir)
+        if manifest["scenario_sha256"] != scenario.sha256():
+            raise ResultsError(f"{out_dir}: was run with another scenario; cannot resume it with this one")
+    else:
+        if out_dir.exists() and any(out_dir.iterdir()):
+            raise ResultsError(
+                f"output folder {out_dir} exists and is not empty; choose another --out, or "
+                f"continue it with: fittsbench run --resume {out_dir}"
+            )
+        manifest = results.new_manifest(scenario, len(specs))
+        manifest["base_dir"] = scenario.base_dir
+    done = results.finished_trials(out_dir)
+    todo = [s for s in specs if s.trial not in done]
+
+    def on_result(res: TrialResult) -> None:
+        results.write_part(out_dir, scenario, env.rings, res)
+
+    manifest["status"] = "running"
+    results.write_json(manifest_path, manifest)
+    try:
+        if progress and todo:
+            with Progress(
+                TextColumn("[bold]{task.description}"), BarColumn(), MofNCompleteColumn(),
+                TimeElapsedColumn(), TimeRemainingColumn(), transient=False,
+            ) as bar:
+                task = bar.add_task(f"{scenario.name}: trials", total=len(todo))
+
+                def tick(res: TrialResult) -> None:
+                    on_result(res)
+                    bar.advance(task)
+
+                run_trials(scenario, todo, options, tick)
+        else:
+            run_trials(scenario, todo, options, on_result)
+    except (KeyboardInterrupt, RunError) as err:
+        manifest["status"] = "interrupted"
+        results.write_json(manifest_path, manifest)
+        if isinstance(err, RunError):
+            raise RunError(str(err).replace("DIR", str(out_dir))) from None
+        raise
+    reaches, trials = results.assemble(out_dir, [s.trial for s in specs])
+    n_failed = int((trials["status"] != TrialStatus.OK.value).sum())
+    all_failures = tuple(
+        f"trial {r.trial} ({r.arbiter}, participant {r.participant}, {r.ring}, gamma {r.gamma:g}): {r.reason}"
+        for r in trials.itertuples() if r.status != TrialStatus.OK.value
+    )
+    if finish is not None:
+        finish(RunTables(out_dir, scenario, reaches, trials, manifest, all_failures))
+    manifest["status"] = "complete"
+    manifest["finished"] = datetime.now(timezone.utc).isoformat(timespec="seconds")
+    manifest["n_failed"] = n_failed
+    results.write_json(manifest_path, manifest)
+    return RunSummary(out_dir, len(specs), n_failed, len(todo), time.perf_counter() - t0, all_failures)

@@ -1,0 +1,69 @@
+"""The installed distribution exposes one import name, ``fittsbench``, and imports cheaply."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+#: Run outside the repository, so the installed distribution is found, not the source tree.
+_TOP_LEVEL = r"""
+import json
+from importlib.metadata import distribution
+
+dist = distribution("fittsbench")
+names = set()
+for f in dist.files or []:
+    first = f.parts[0]
+    if first == ".." or first.endswith((".dist-info", ".egg-info")) or first == "__pycache__":
+        continue  # scripts outside site-packages, metadata
+    if first.startswith("__editable__"):
+        continue  # the editable install's finder and .pth file (mapping checked below)
+    names.add(first.removesuffix(".py"))
+mapping = {}
+for f in dist.files or []:
+    if f.name.startswith("__editable__") and f.name.endswith("finder.py"):
+        text = f.read_text()
+        start = text.index("MAPPING")
+        line = text[start:text.index("\n", start)]
+        mapping = eval(line.split("=", 1)[1])
+names.update(k.split(".")[0] for k in mapping)
+top = (dist.read_text("top_level.txt") or "").split()
+print(json.dumps({"names": sorted(names), "top_level": top}))
+"""
+
+
+def _installed(code: str, tmp_path: Path) -> str:
+    done = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, capture_output=True,
+                          text=True, check=False)
+    assert done.returncode == 0, done.stderr
+    return done.stdout
+
+
+def test_only_fittsbench_is_installed_at_the_top_level(tmp_path: Path) -> None:
+    found = json.loads(_installed(_TOP_LEVEL, tmp_path))
+    assert found["names"] == ["fittsbench"], found
+    assert set(found["top_level"]) <= {"fittsbench"}, found
+
+
+def test_import_fittsbench_is_cheap(tmp_path: Path) -> None:
+    code = ("import sys, fittsbench; heavy = ('mujoco', 'pinocchio', 'pandas', 'statsmodels', "
+            "'matplotlib', 'pingouin', 'numba'); print([m for m in heavy if m in sys.modules])")
+    assert _installed(code, tmp_path).strip() == "[]"
+    assert callable(__import__("fittsbench").run)
+
+
+def test_result_folders_do_not_load_the_statistics_or_the_simulator(tmp_path: Path) -> None:
+    """Writing a result part must not import scoring or MuJoCo (workers stay light)."""
+    code = ("import sys, fittsbench.runner.results; heavy = ('statsmodels', 'pingouin', "
+            "'matplotlib', 'mujoco'); print([m for m in heavy if m in sys.modules])")
+    assert _installed(code, tmp_path).strip() == "[]"
+
+
+def test_shipped_data_is_installed() -> None:
+    from fittsbench.config.scenario import SHIPPED_DIR
+    from fittsbench.runner.executor import SHIPPED_POPULATIONS
+
+    assert (SHIPPED_DIR / "pan2025.yaml").is_file()
+    assert (SHIPPED_POPULATIONS / "min_jerk.yaml").is_file()
