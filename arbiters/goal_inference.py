@@ -39,7 +39,6 @@ from __future__ import annotations
 import math
 
 import numpy as np
-
 from fittsbench.plugin import ArbiterContext, AutonomousReference, StepState
 
 
@@ -73,7 +72,11 @@ class GoalInference:
         self._linear = ctx.autonomy_profile == "linear"
         self._start = (0.0, 0.0, 0.0)  # S: blended command at activation [m]
         self._uh0 = (0.0, 0.0, 0.0)  # human's command at activation [m]
-        self._ref_start: tuple[float, ...] = (0.0, 0.0, 0.0)  # where the robot's reference starts [m]
+        self._ref_start: tuple[float, ...] = (
+            0.0,
+            0.0,
+            0.0,
+        )  # where the robot's reference starts [m]
         self._cost_start = [0.0] * n  # |g - S| [m]
         self._mask = [True] * n  # candidates
         self._p = [1.0 / n] * n

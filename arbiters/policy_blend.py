@@ -5,9 +5,8 @@ from __future__ import annotations
 from typing import Any, ClassVar
 
 import numpy as np
-
-from fittsbench.plugin import Arbiter, ArbiterContext, StepState
 from fittsbench.arbiters.goal_inference import GoalInference, confidence_ramp, toward
+from fittsbench.plugin import Arbiter, ArbiterContext, StepState
 
 
 class PolicyBlend(Arbiter):

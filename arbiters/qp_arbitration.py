@@ -8,11 +8,9 @@ from typing import Any, ClassVar
 import numpy as np
 import qpsolvers
 import scipy.sparse as spa
-
-from fittsbench.plugin import Arbiter, ArbiterContext, StepState
 from fittsbench.arbiters.goal_inference import GoalInference, confidence_ramp, toward
 from fittsbench.arbiters.qp_kernels import apply_velocity, dls_qp_terms, equality_qp
-from fittsbench.plugin import TrialFault
+from fittsbench.plugin import Arbiter, ArbiterContext, StepState, TrialFault
 
 
 def _osqp_polish_key() -> str:
@@ -30,8 +28,13 @@ _OSQP_POLISH = _osqp_polish_key()
 #: Accuracy settings per solver, so that every supported solver meets the 1e-6 m identity with
 #: the linear blend + IK (the solvers' defaults are far looser for some, e.g. OSQP's 1e-3).
 SOLVER_SETTINGS: dict[str, dict[str, Any]] = {
-    "osqp": {"eps_abs": 1e-8, "eps_rel": 1e-8, _OSQP_POLISH: True, "max_iter": 20000,
-             **({"raise_error": False} if _OSQP_POLISH == "polishing" else {})},
+    "osqp": {
+        "eps_abs": 1e-8,
+        "eps_rel": 1e-8,
+        _OSQP_POLISH: True,
+        "max_iter": 20000,
+        **({"raise_error": False} if _OSQP_POLISH == "polishing" else {}),
+    },
     "proxqp": {"eps_abs": 1e-9, "eps_rel": 0.0},
     "clarabel": {"tol_gap_abs": 1e-12, "tol_gap_rel": 1e-12, "tol_feas": 1e-12},
     "piqp": {"eps_abs": 1e-7, "eps_rel": 1e-9, "max_iter": 5000},
@@ -209,8 +212,27 @@ class QPArbitration(Arbiter):
         # P = Jw^T Jw + lambda^2 I, qv = -(Jw^T ew + lambda^2 k_p (q_rest - q)) / dt, the same
         # damped least-squares step as the IK's (one compiled call builds the terms).
         P, qv, lb, ub = self._P, self._qv, self._lb, self._ub
-        dls_qp_terms(J, e[0], e[1], e[2], self.R_des, M.rotation, q, self.rest, self.lower,
-                     self.upper, self.v_max, self._w_o, self.lam2, self.k_post, dt, P, qv, lb, ub)
+        dls_qp_terms(
+            J,
+            e[0],
+            e[1],
+            e[2],
+            self.R_des,
+            M.rotation,
+            q,
+            self.rest,
+            self.lower,
+            self.upper,
+            self.v_max,
+            self._w_o,
+            self.lam2,
+            self.k_post,
+            dt,
+            P,
+            qv,
+            lb,
+            ub,
+        )
         A = b = None
         if self.plane:
             A = self._A
@@ -218,8 +240,9 @@ class QPArbitration(Arbiter):
             b = self._b
             b[0] = (self._plane_value - p[self._normal]) / dt
         v: np.ndarray | None = None
-        if self.shortcut and equality_qp(P, qv, self._A[0], 0.0 if b is None else b[0],
-                                         A is not None, self._v):
+        if self.shortcut and equality_qp(
+            P, qv, self._A[0], 0.0 if b is None else b[0], A is not None, self._v
+        ):
             self._q_saved[:] = q
             margin = apply_velocity(q, self._v, lb, ub, dt)
             if margin > 1e-6:
@@ -231,14 +254,23 @@ class QPArbitration(Arbiter):
             q[:] = self._q_saved  # a bound binds: undo, and let the solver handle the bounds
         try:
             if self.sparse:  # sparse-only backends get CSC matrices
-                problem = qpsolvers.Problem(spa.csc_matrix(P), qv, None, None,
-                                            None if A is None else spa.csc_matrix(A), b, lb, ub)
+                problem = qpsolvers.Problem(
+                    spa.csc_matrix(P),
+                    qv,
+                    None,
+                    None,
+                    None if A is None else spa.csc_matrix(A),
+                    b,
+                    lb,
+                    ub,
+                )
                 solution = qpsolvers.solve_problem(problem, solver=self.solver, **self.settings)
                 v = solution.x if solution.found else None
             else:
                 # solve_qp skips solve_problem's checks: about half the call's cost here.
-                v = qpsolvers.solve_qp(P, qv, None, None, A, b, lb, ub, solver=self.solver,
-                                       **self.settings)
+                v = qpsolvers.solve_qp(
+                    P, qv, None, None, A, b, lb, ub, solver=self.solver, **self.settings
+                )
         except Exception as err:  # a backend's own error: report it as this trial's fault
             raise TrialFault("qp", f"{self.solver} failed: {err}") from None
         self.qp_count += 1

@@ -6,16 +6,32 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
-
 from fittsbench.plugin.linalg import cholesky, orientation_error
+from numba import njit
 
 
 @njit(cache=True, fastmath=False)
-def dls_qp_terms(J: np.ndarray, dx: float, dy: float, dz: float, R_des: np.ndarray, R: np.ndarray,
-                 q: np.ndarray, rest: np.ndarray, lower: np.ndarray, upper: np.ndarray,
-                 v_max: np.ndarray, w_o: float, lam2: float, gain: float, dt: float,
-                 P: np.ndarray, g: np.ndarray, lb: np.ndarray, ub: np.ndarray) -> None:  # pragma: no cover - compiled
+def dls_qp_terms(
+    J: np.ndarray,
+    dx: float,
+    dy: float,
+    dz: float,
+    R_des: np.ndarray,
+    R: np.ndarray,
+    q: np.ndarray,
+    rest: np.ndarray,
+    lower: np.ndarray,
+    upper: np.ndarray,
+    v_max: np.ndarray,
+    w_o: float,
+    lam2: float,
+    gain: float,
+    dt: float,
+    P: np.ndarray,
+    g: np.ndarray,
+    lb: np.ndarray,
+    ub: np.ndarray,
+) -> None:  # pragma: no cover - compiled
     """The damped least-squares step of ``dls_update`` as a QP in joint velocities v [rad/s].
 
     Fills ``P = Jw^T Jw + lam2 I`` and ``g = -(Jw^T ew + lam2 p) / dt`` (the cost
@@ -50,7 +66,9 @@ def dls_qp_terms(J: np.ndarray, dx: float, dy: float, dz: float, R_des: np.ndarr
 
 
 @njit(cache=True, fastmath=False)
-def apply_velocity(q: np.ndarray, v: np.ndarray, lb: np.ndarray, ub: np.ndarray, dt: float) -> float:  # pragma: no cover - compiled
+def apply_velocity(
+    q: np.ndarray, v: np.ndarray, lb: np.ndarray, ub: np.ndarray, dt: float
+) -> float:  # pragma: no cover - compiled
     """``q += v dt`` for a QP solution ``v``; returns the smallest distance of ``v`` to its
     bounds [rad/s] (nan, and ``q`` untouched, when ``v`` is not finite)."""
     n = q.shape[0]
@@ -70,8 +88,9 @@ def apply_velocity(q: np.ndarray, v: np.ndarray, lb: np.ndarray, ub: np.ndarray,
 
 
 @njit(cache=True, fastmath=False)
-def equality_qp(P: np.ndarray, g: np.ndarray, a: np.ndarray, b: float, use_a: bool,
-                v: np.ndarray) -> bool:  # pragma: no cover - compiled
+def equality_qp(
+    P: np.ndarray, g: np.ndarray, a: np.ndarray, b: float, use_a: bool, v: np.ndarray
+) -> bool:  # pragma: no cover - compiled
     """Minimiser of ``1/2 v^T P v + g^T v`` subject to ``a^T v = b`` (when ``use_a``), by
     Cholesky of the positive-definite ``P``: ``v0 = -P^-1 g``, then
     ``v = v0 - P^-1 a (a^T v0 - b) / (a^T P^-1 a)``. False when ``P`` is not positive definite.

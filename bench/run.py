@@ -26,9 +26,8 @@ from pathlib import Path
 
 import mujoco
 import numpy as np
-
-from fittsbench.runner.executor import expand_trials, preflight, trial_rng
 from fittsbench.config.scenario import parse_scenario
+from fittsbench.runner.executor import expand_trials, preflight, trial_rng
 from fittsbench.sim.trial import run_trial
 
 REPO = Path(__file__).resolve().parents[1]
@@ -47,7 +46,9 @@ def bare_step_rate(model: mujoco.MjModel, q0: np.ndarray, steps: int) -> float:
     return steps / (time.perf_counter() - t)
 
 
-def closed_loop_rate(scenario_data: dict, arbiter: dict, n_trials: int) -> tuple[float, float, float, int]:
+def closed_loop_rate(
+    scenario_data: dict, arbiter: dict, n_trials: int
+) -> tuple[float, float, float, int]:
     """Closed-loop control steps per second for one arbiter, bare ``mj_step``'s rate on the same
     model, and the median over trials of their ratio: each trial is timed, then as many bare
     steps right after it, so both see the same machine load."""
@@ -83,13 +84,31 @@ def run_wall(scenario: Path, jobs: int) -> dict:
     """Wall time and peak memory (the largest process of the run) of a whole `fittsbench run`,
     measured in a fresh wrapper process so earlier runs do not count."""
     out = Path(tempfile.mkdtemp(prefix="fittsbench-bench-")) / "run"
-    cmd = [sys.executable, "-c", _MEASURE, sys.executable, "-m", "fittsbench.cli", "run",
-           str(scenario), "--out", str(out), "--jobs", str(jobs), "--quiet"]
+    cmd = [
+        sys.executable,
+        "-c",
+        _MEASURE,
+        sys.executable,
+        "-m",
+        "fittsbench.cli",
+        "run",
+        str(scenario),
+        "--out",
+        str(out),
+        "--jobs",
+        str(jobs),
+        "--quiet",
+    ]
     proc = subprocess.run(cmd, capture_output=True, text=True, check=False)
     shutil.rmtree(out.parent, ignore_errors=True)
     rc, wall, rss_kib = proc.stdout.strip().splitlines()[-1].split()
-    return {"scenario": scenario.name, "jobs": jobs, "wall_s": float(wall), "exit_code": int(rc),
-            "peak_rss_mib": int(rss_kib) / 1024}
+    return {
+        "scenario": scenario.name,
+        "jobs": jobs,
+        "wall_s": float(wall),
+        "exit_code": int(rc),
+        "peak_rss_mib": int(rss_kib) / 1024,
+    }
 
 
 def sweep_memory(participants: list[int]) -> list[dict]:
@@ -100,7 +119,11 @@ def sweep_memory(participants: list[int]) -> list[dict]:
     rows = []
     data = yaml.safe_load((REPO / "scenarios" / "sweep.yaml").read_text())
     for n in participants:
-        cut = {**data, "arbiters": [{"name": "linear_blend"}], "human": {**data["human"], "participants": n}}
+        cut = {
+            **data,
+            "arbiters": [{"name": "linear_blend"}],
+            "human": {**data["human"], "participants": n},
+        }
         path = Path(tempfile.mkdtemp(prefix="fittsbench-sweep-")) / "sweep.yaml"
         path.write_text(yaml.safe_dump(cut))
         r = run_wall(path, 2)
@@ -111,10 +134,20 @@ def sweep_memory(participants: list[int]) -> list[dict]:
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--trials", type=int, default=8, help="trials per arbiter for the step rate")
-    parser.add_argument("--full", action="store_true", help="also time the study replica with three arbiters")
-    parser.add_argument("--memory", action="store_true", help="also measure the sweep's peak memory at 1 and 3 participants")
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    parser.add_argument(
+        "--trials", type=int, default=8, help="trials per arbiter for the step rate"
+    )
+    parser.add_argument(
+        "--full", action="store_true", help="also time the study replica with three arbiters"
+    )
+    parser.add_argument(
+        "--memory",
+        action="store_true",
+        help="also measure the sweep's peak memory at 1 and 3 participants",
+    )
     parser.add_argument("--json", type=Path, help="write the figures to this JSON file")
     args = parser.parse_args()
 
@@ -128,28 +161,47 @@ def main() -> None:
         if arb["name"] == "qp_arbitration":
             params = {**arb.get("params", {}), "shortcut": True}
             arbiters.append({**arb, "label": "qp_arbitration+shortcut", "params": params})
-    figures: dict = {"machine": platform.platform(), "python": platform.python_version(),
-                     "mujoco": mujoco.__version__, "arbiters": {}}
-    print(f"{'arbiter':<24} {'loop steps/s':>13} {'mj_step/s':>11} {'ratio':>6}  (steps; ratio: median over trials)")
+    figures: dict = {
+        "machine": platform.platform(),
+        "python": platform.python_version(),
+        "mujoco": mujoco.__version__,
+        "arbiters": {},
+    }
+    print(
+        f"{'arbiter':<24} {'loop steps/s':>13} {'mj_step/s':>11} {'ratio':>6}  (steps; ratio: median over trials)"
+    )
     for arb in arbiters:
         label = arb.get("label") or arb["name"]
         loop, bare, ratio, steps = closed_loop_rate(base, arb, args.trials)
-        figures["arbiters"][label] = {"loop_steps_per_s": loop, "us_per_step": 1e6 / loop,
-                                      "bare_mj_step_per_s": bare, "ratio": ratio, "steps": steps}
+        figures["arbiters"][label] = {
+            "loop_steps_per_s": loop,
+            "us_per_step": 1e6 / loop,
+            "bare_mj_step_per_s": bare,
+            "ratio": ratio,
+            "steps": steps,
+        }
         print(f"{label:<24} {loop:>13.0f} {bare:>11.0f} {ratio:>6.2f}  ({steps})", flush=True)
     if args.full:
-        scenario = ARBITERS_SCENARIO if ARBITERS_SCENARIO.exists() else REPO / "scenarios" / "pan2025.yaml"
+        scenario = (
+            ARBITERS_SCENARIO if ARBITERS_SCENARIO.exists() else REPO / "scenarios" / "pan2025.yaml"
+        )
         figures["replica"] = {"scenario": scenario.name, "runs": []}
         for jobs in (1, 2):
             r = run_wall(scenario, jobs)
             figures["replica"]["runs"].append(r)
-            print(f"{scenario.name} --jobs {jobs}: {r['wall_s']:.1f} s wall, exit {r['exit_code']}, "
-                  f"peak RSS {r['peak_rss_mib']:.0f} MiB", flush=True)
+            print(
+                f"{scenario.name} --jobs {jobs}: {r['wall_s']:.1f} s wall, exit {r['exit_code']}, "
+                f"peak RSS {r['peak_rss_mib']:.0f} MiB",
+                flush=True,
+            )
     if args.memory:
         figures["sweep_memory"] = sweep_memory([1, 3])
         for r in figures["sweep_memory"]:
-            print(f"sweep cut to {r['trials']} trials: {r['wall_s']:.1f} s wall, exit {r['exit_code']}, "
-                  f"peak RSS {r['peak_rss_mib']:.0f} MiB", flush=True)
+            print(
+                f"sweep cut to {r['trials']} trials: {r['wall_s']:.1f} s wall, exit {r['exit_code']}, "
+                f"peak RSS {r['peak_rss_mib']:.0f} MiB",
+                flush=True,
+            )
     figures["peak_rss_self_mib"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
     print(f"peak RSS of this process: {figures['peak_rss_self_mib']:.0f} MiB")
     if args.json:

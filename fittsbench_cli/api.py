@@ -14,7 +14,6 @@ from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:
     import pandas as pd
-
     from fittsbench.config.scenario import Scenario
     from fittsbench.pipelines import ScoreSummary
     from fittsbench.runner.session import RunSummary
@@ -30,7 +29,8 @@ def load_scenario(scenario: str | Path | Scenario = "pan2025") -> Scenario:
     Raises:
         ScenarioError: for an unknown name, a missing file or invalid values.
     """
-    from fittsbench.config.scenario import Scenario, load_scenario as load_file, parse_scenario
+    from fittsbench.config.scenario import Scenario, parse_scenario
+    from fittsbench.config.scenario import load_scenario as load_file
 
     if isinstance(scenario, Scenario):
         return scenario
@@ -121,7 +121,8 @@ def load(result_dir: str | Path) -> Result:
     coefficients_path = folder / "coefficients.json"
     coefficients = (
         json.loads(coefficients_path.read_text(encoding="utf-8"))
-        if coefficients_path.is_file() else {}
+        if coefficients_path.is_file()
+        else {}
     )
     return Result(
         path=folder,
@@ -153,7 +154,6 @@ def score(
         DataError: for a table that cannot be scored.
     """
     import pandas as pd
-
     from fittsbench.core.errors import DataError
     from fittsbench.pipelines import score_file, score_tables
     from fittsbench.report.html_report import write_html_report
@@ -161,10 +161,15 @@ def score(
     if first_movement not in ("exclude", "include"):
         raise DataError(f"first_movement {first_movement!r} is not valid; valid: exclude, include")
     if isinstance(data, pd.DataFrame):
-        summary = score_tables(data, out, measures=measures, first_movement=first_movement)
+        summary = score_tables(data, Path(out), measures=measures, first_movement=first_movement)
     else:
-        summary = score_file(data, out, measures=tuple(measures), first_movement=first_movement,
-                             column_map=column_map or {})
+        summary = score_file(
+            data,
+            out,
+            measures=tuple(measures),
+            first_movement=first_movement,
+            column_map=column_map or {},
+        )
     write_html_report(Path(out))
     return summary
 
@@ -181,7 +186,6 @@ def compare(dirs: Sequence[str | Path], *, allow_mismatch: bool = False) -> pd.D
             ``allow_mismatch`` is false.
     """
     import pandas as pd
-
     from fittsbench.analysis.compare import compare_dirs
 
     payload = json.loads(compare_dirs(dirs, allow_mismatch=allow_mismatch, fmt="json"))

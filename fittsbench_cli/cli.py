@@ -13,9 +13,8 @@ from pathlib import Path
 from typing import Annotated
 
 import typer
-from rich.console import Console
-
 from fittsbench.core.errors import FittsbenchError
+from rich.console import Console
 
 app = typer.Typer(
     help="Benchmark shared-control arbiters with the adapted Fitts' law on a simulated FR3.",
@@ -34,25 +33,40 @@ def _fail(err: FittsbenchError) -> None:
 
 @app.command()
 def run(
-    scenario: Annotated[Path | None, typer.Argument(help="Scenario YAML (default: the shipped study replica, pan2025).")] = None,
-    out: Annotated[Path | None, typer.Option("--out", "-o", help="Result folder (default: runs/NAME-TIMESTAMP).")] = None,
-    jobs: Annotated[int | None, typer.Option("--jobs", "-j", min=1, help="Worker processes (default: all cores).")] = None,
-    seed: Annotated[int | None, typer.Option("--seed", min=0, help="Override the scenario's seed.")] = None,
-    resume: Annotated[Path | None, typer.Option("--resume", help="Continue an interrupted run in this folder.")] = None,
+    scenario: Annotated[
+        Path | None,
+        typer.Argument(help="Scenario YAML (default: the shipped study replica, pan2025)."),
+    ] = None,
+    out: Annotated[
+        Path | None,
+        typer.Option("--out", "-o", help="Result folder (default: runs/NAME-TIMESTAMP)."),
+    ] = None,
+    jobs: Annotated[
+        int | None,
+        typer.Option("--jobs", "-j", min=1, help="Worker processes (default: all cores)."),
+    ] = None,
+    seed: Annotated[
+        int | None, typer.Option("--seed", min=0, help="Override the scenario's seed.")
+    ] = None,
+    resume: Annotated[
+        Path | None, typer.Option("--resume", help="Continue an interrupted run in this folder.")
+    ] = None,
     executor: Annotated[str, typer.Option(help="local | dask")] = "local",
-    scheduler: Annotated[str | None, typer.Option(help="Dask scheduler address (with --executor dask).")] = None,
+    scheduler: Annotated[
+        str | None, typer.Option(help="Dask scheduler address (with --executor dask).")
+    ] = None,
     quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No progress bar.")] = False,
 ) -> None:
     """Run a scenario and write a scored result folder."""
+    from fittsbench.config.scenario import SHIPPED_DIR, load_scenario
     from fittsbench.pipelines import run_scenario
+    from fittsbench.runner.executor import ExecutorOptions, default_jobs
     from fittsbench.runner.session import (
         EXIT_INTERRUPTED,
         EXIT_TRIAL_FAILED,
         default_out_dir,
         scenario_from_manifest,
     )
-    from fittsbench.runner.executor import ExecutorOptions, default_jobs
-    from fittsbench.config.scenario import SHIPPED_DIR, load_scenario
 
     try:
         if executor not in ("local", "dask"):
@@ -63,7 +77,9 @@ def run(
             if scenario is not None or seed is not None:
                 from fittsbench.core.errors import ScenarioError
 
-                raise ScenarioError("--resume takes the scenario and seed from the folder; give neither")
+                raise ScenarioError(
+                    "--resume takes the scenario and seed from the folder; give neither"
+                )
             sc = scenario_from_manifest(resume)
             out_dir = resume
         else:
@@ -71,17 +87,22 @@ def run(
             if seed is not None:
                 sc = sc.model_copy(update={"seed": seed})
             out_dir = out if out is not None else default_out_dir(sc)
-        options = ExecutorOptions(jobs=jobs or default_jobs(), executor=executor, scheduler=scheduler)
+        options = ExecutorOptions(
+            jobs=jobs or default_jobs(), executor=executor, scheduler=scheduler
+        )
         summary = run_scenario(sc, out_dir, options, resume=resume is not None, progress=not quiet)
     except FittsbenchError as err:
         _fail(err)
     except KeyboardInterrupt:
         target = out_dir if "out_dir" in locals() else "DIR"
-        err_console.print(f"interrupted: finished trials are saved; continue with: fittsbench run --resume {target}")
+        err_console.print(
+            f"interrupted: finished trials are saved; continue with: fittsbench run --resume {target}"
+        )
         raise typer.Exit(EXIT_INTERRUPTED) from None
     out_console.print(
         f"{summary.n_trials} trials ({summary.n_run} run now, {summary.n_failed} failed) in "
-        f"{summary.wall_s:.1f} s -> {summary.out_dir}", highlight=False,
+        f"{summary.wall_s:.1f} s -> {summary.out_dir}",
+        highlight=False,
     )
     if summary.n_failed:
         for line in summary.failures[:10]:
@@ -101,11 +122,24 @@ def scenarios() -> None:
 
 @app.command()
 def score(
-    data: Annotated[Path, typer.Argument(help="A reaches table (parquet/csv), a result folder, the study's all_data.csv or all_times/.")],
+    data: Annotated[
+        Path,
+        typer.Argument(
+            help="A reaches table (parquet/csv), a result folder, the study's all_data.csv or all_times/."
+        ),
+    ],
     out: Annotated[Path, typer.Option("--out", "-o", help="Folder for the scoring outputs.")],
-    measure: Annotated[list[str] | None, typer.Option("--measure", "-m", help="Column to analyse (repeatable).")] = None,
-    first_movement: Annotated[str, typer.Option(help="exclude | include: drop the first movement of each trial or keep it.")] = "exclude",
-    column: Annotated[list[str] | None, typer.Option("--column", "-c", help="Map a column: OURS=THEIRS (repeatable).")] = None,
+    measure: Annotated[
+        list[str] | None, typer.Option("--measure", "-m", help="Column to analyse (repeatable).")
+    ] = None,
+    first_movement: Annotated[
+        str,
+        typer.Option(help="exclude | include: drop the first movement of each trial or keep it."),
+    ] = "exclude",
+    column: Annotated[
+        list[str] | None,
+        typer.Option("--column", "-c", help="Map a column: OURS=THEIRS (repeatable)."),
+    ] = None,
 ) -> None:
     """Score a reaches table: adapted Fitts' law, Fitts lines, RM-ANOVA, post-hoc tests, report."""
     from fittsbench.core.errors import DataError
@@ -113,14 +147,22 @@ def score(
 
     try:
         if first_movement not in ("exclude", "include"):
-            raise DataError(f"--first-movement: {first_movement!r} is not valid; valid: exclude, include")
+            raise DataError(
+                f"--first-movement: {first_movement!r} is not valid; valid: exclude, include"
+            )
         mapping: dict[str, str] = {}
         for item in column or []:
             ours, sep, theirs = item.partition("=")
             if not sep or not ours or not theirs:
                 raise DataError(f"--column: {item!r} is not OURS=THEIRS")
             mapping[ours.strip()] = theirs.strip()
-        summary = score_file(data, out, measures=tuple(measure or ()), first_movement=first_movement, column_map=mapping)
+        summary = score_file(
+            data,
+            out,
+            measures=tuple(measure or ()),
+            first_movement=first_movement,
+            column_map=mapping,
+        )
         from fittsbench.report.html_report import write_html_report
 
         write_html_report(out)
@@ -134,12 +176,22 @@ def score(
 
 @app.command()
 def compare(
-    dirs: Annotated[list[Path], typer.Argument(help="Result folders (with --baseline: the candidate).")],
-    baseline: Annotated[Path | None, typer.Option(help="Baseline folder: exit 1 when a coefficient drifts.")] = None,
+    dirs: Annotated[
+        list[Path], typer.Argument(help="Result folders (with --baseline: the candidate).")
+    ],
+    baseline: Annotated[
+        Path | None, typer.Option(help="Baseline folder: exit 1 when a coefficient drifts.")
+    ] = None,
     fmt: Annotated[str, typer.Option("--format", "-f", help="table | md | json | csv")] = "table",
-    allow_mismatch: Annotated[bool, typer.Option(help="Compare results of different scenarios.")] = False,
-    abs_tol: Annotated[float | None, typer.Option(help="Absolute tolerance for every coefficient [s, s/bit].")] = None,
-    rel_tol: Annotated[float | None, typer.Option(help="Relative tolerance for every coefficient.")] = None,
+    allow_mismatch: Annotated[
+        bool, typer.Option(help="Compare results of different scenarios.")
+    ] = False,
+    abs_tol: Annotated[
+        float | None, typer.Option(help="Absolute tolerance for every coefficient [s, s/bit].")
+    ] = None,
+    rel_tol: Annotated[
+        float | None, typer.Option(help="Relative tolerance for every coefficient.")
+    ] = None,
 ) -> None:
     """Coefficients and key measures side by side; with --baseline, a regression check."""
     from fittsbench.analysis.compare import check_baseline, compare_dirs
@@ -163,7 +215,10 @@ def compare(
 @app.command()
 def baseline(
     run_dir: Annotated[Path, typer.Argument(help="A finished result folder.")],
-    out: Annotated[Path, typer.Option("--out", "-o", help="Baseline folder to write (e.g. results/baseline-quick).")],
+    out: Annotated[
+        Path,
+        typer.Option("--out", "-o", help="Baseline folder to write (e.g. results/baseline-quick)."),
+    ],
 ) -> None:
     """Store a run's manifest and coefficients as the baseline of `compare --baseline`."""
     from fittsbench.runner.manifest import write_baseline
@@ -177,47 +232,102 @@ def baseline(
 
 @app.command()
 def calibrate(
-    data: Annotated[Path, typer.Argument(help="Real movements: the study's all_times/, all_data.csv, linreg_params.csv, or a reaches table.")],
-    model: Annotated[str, typer.Option("--model", "-m", help="Registered human model to calibrate.")],
+    data: Annotated[
+        Path,
+        typer.Argument(
+            help="Real movements: the study's all_times/, all_data.csv, linreg_params.csv, or a reaches table."
+        ),
+    ],
+    model: Annotated[
+        str, typer.Option("--model", "-m", help="Registered human model to calibrate.")
+    ],
     out: Annotated[Path, typer.Option("--out", "-o", help="Population YAML to write.")],
     grid: Annotated[int, typer.Option(min=3, help="Grid points per calibration parameter.")] = 5,
-    trials: Annotated[int, typer.Option(min=1, help="Simulated trials per ring and grid point.")] = 4,
+    trials: Annotated[
+        int, typer.Option(min=1, help="Simulated trials per ring and grid point.")
+    ] = 4,
     seed: Annotated[int, typer.Option(min=0, help="Seed of the calibration's simulations.")] = 0,
-    first_movement: Annotated[str, typer.Option(help="exclude | include (reaches tables that flag first movements).")] = "exclude",
+    first_movement: Annotated[
+        str, typer.Option(help="exclude | include (reaches tables that flag first movements).")
+    ] = "exclude",
 ) -> None:
     """Fit a human model's population to the real gamma = 0 movements only."""
     from fittsbench.analysis.calibration import calibrate as run_calibration
     from fittsbench.analysis.calibration import write_population
 
     try:
-        result = run_calibration(data, model, grid=grid, trials_per_point=trials, seed=seed, first_movement=first_movement)
+        result = run_calibration(
+            data,
+            model,
+            grid=grid,
+            trials_per_point=trials,
+            seed=seed,
+            first_movement=first_movement,
+        )
         path = write_population(result, out)
     except FittsbenchError as err:
         _fail(err)
     names = ", ".join(
-        f"{k} = {v['mean']:.3g} +/- {v['sd']:.2g}" for k, v in result.parameters.items() if v["sd"] > 0
+        f"{k} = {v['mean']:.3g} +/- {v['sd']:.2g}"
+        for k, v in result.parameters.items()
+        if v["sd"] > 0
     )
     out_console.print(
         f"calibrated {model} on {len(result.per_participant)} participants ({names}; fit RMSE "
-        f"{result.fit_rmse_s:.3f} s) -> {path}", highlight=False,
+        f"{result.fit_rmse_s:.3f} s) -> {path}",
+        highlight=False,
     )
 
 
 @app.command()
 def validate(
-    scenario: Annotated[Path | None, typer.Argument(help="Scenario YAML (default: the shipped study replica, pan2025).")] = None,
-    data: Annotated[Path, typer.Option("--data", "-d", help="Real movements: the study's all_times/ (or all_data.csv, a reaches table).")] = ...,  # type: ignore[assignment]
-    params: Annotated[Path | None, typer.Option("--params", "-p", help="Population YAML from `fittsbench calibrate` (default: the scenario's).")] = None,
-    participants: Annotated[int | None, typer.Option(min=1, help="Synthetic participants (default: the scenario's).")] = None,
-    out: Annotated[Path | None, typer.Option("--out", "-o", help="Folder for the plot, markdown table, CSV and JSON.")] = None,
-    engine: Annotated[str, typer.Option(help="mujoco | kinematic (the arm-free replay used by calibration).")] = "mujoco",
-    jobs: Annotated[int, typer.Option("--jobs", "-j", min=1, help="Worker processes (mujoco engine).")] = 1,
+    scenario: Annotated[
+        Path | None,
+        typer.Argument(help="Scenario YAML (default: the shipped study replica, pan2025)."),
+    ] = None,
+    data: Annotated[
+        Path,
+        typer.Option(
+            "--data",
+            "-d",
+            help="Real movements: the study's all_times/ (or all_data.csv, a reaches table).",
+        ),
+    ] = ...,  # type: ignore[assignment]
+    params: Annotated[
+        Path | None,
+        typer.Option(
+            "--params",
+            "-p",
+            help="Population YAML from `fittsbench calibrate` (default: the scenario's).",
+        ),
+    ] = None,
+    participants: Annotated[
+        int | None, typer.Option(min=1, help="Synthetic participants (default: the scenario's).")
+    ] = None,
+    out: Annotated[
+        Path | None,
+        typer.Option("--out", "-o", help="Folder for the plot, markdown table, CSV and JSON."),
+    ] = None,
+    engine: Annotated[
+        str, typer.Option(help="mujoco | kinematic (the arm-free replay used by calibration).")
+    ] = "mujoco",
+    jobs: Annotated[
+        int, typer.Option("--jobs", "-j", min=1, help="Worker processes (mujoco engine).")
+    ] = 1,
 ) -> None:
     """Compare a simulated population with real data per (ring, gamma) cell; gamma > 0 is held out."""
     from fittsbench.pipelines import validate as run_validation
 
     try:
-        result = run_validation(data, scenario, params=params, participants=participants, out=out, engine=engine, jobs=jobs)
+        result = run_validation(
+            data,
+            scenario,
+            params=params,
+            participants=participants,
+            out=out,
+            engine=engine,
+            jobs=jobs,
+        )
     except FittsbenchError as err:
         _fail(err)
     out_console.print(result.table_text(), highlight=False, markup=False)
@@ -228,10 +338,19 @@ def validate(
 @app.command()
 def render(
     result_dir: Annotated[Path, typer.Argument(help="A result folder of `fittsbench run`.")],
-    trial: Annotated[int, typer.Option("--trial", "-t", help="Trial number (the `trial` column of trials.csv).")],
-    out: Annotated[Path, typer.Option("--out", "-o", help="Output file: .gif, .mp4, or .png for a still.")],
-    frame: Annotated[int | None, typer.Option(help="For a .png still: frame number at --fps (0 = the start).")] = None,
-    time_s: Annotated[float | None, typer.Option("--time", help="For a .png still: trial time [s] (default: mid-trial).")] = None,
+    trial: Annotated[
+        int, typer.Option("--trial", "-t", help="Trial number (the `trial` column of trials.csv).")
+    ],
+    out: Annotated[
+        Path, typer.Option("--out", "-o", help="Output file: .gif, .mp4, or .png for a still.")
+    ],
+    frame: Annotated[
+        int | None, typer.Option(help="For a .png still: frame number at --fps (0 = the start).")
+    ] = None,
+    time_s: Annotated[
+        float | None,
+        typer.Option("--time", help="For a .png still: trial time [s] (default: mid-trial)."),
+    ] = None,
     fps: Annotated[float, typer.Option(help="Frames per second [Hz].")] = 20.0,
     width: Annotated[int, typer.Option(help="Image width [px].")] = 640,
     height: Annotated[int, typer.Option(help="Image height [px].")] = 480,
@@ -241,8 +360,9 @@ def render(
     try:
         from fittsbench.report.render import render_trial
 
-        summary = render_trial(result_dir, trial, out, frame=frame, time_s=time_s, fps=fps,
-                               width=width, height=height)
+        summary = render_trial(
+            result_dir, trial, out, frame=frame, time_s=time_s, fps=fps, width=width, height=height
+        )
     except FittsbenchError as err:
         _fail(err)
     if summary.warning:
@@ -256,7 +376,9 @@ def render(
 @app.command("plot-trial")
 def plot_trial(
     result_dir: Annotated[Path, typer.Argument(help="A result folder of `fittsbench run`.")],
-    trial: Annotated[int, typer.Option("--trial", "-t", help="Trial number (the `trial` column of trials.csv).")],
+    trial: Annotated[
+        int, typer.Option("--trial", "-t", help="Trial number (the `trial` column of trials.csv).")
+    ],
     out: Annotated[Path, typer.Option("--out", "-o", help="Output PNG file.")],
 ) -> None:
     """Plot a trial's u_h, u_r, u and TCP in the ring plane and their speeds over time (PNG)."""

@@ -19,10 +19,6 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import pandas as pd
-
-from fittsbench.core.errors import DataError
-from fittsbench.report.html_report import write_html_report
-from fittsbench.core.schema import COEFFICIENTS_SCHEMA_VERSION
 from fittsbench.analysis.scoring.adapted_fitts import AdaptedFitts, fit_adapted_fitts
 from fittsbench.analysis.scoring.anova import (
     ANOVA_COLUMNS,
@@ -32,11 +28,19 @@ from fittsbench.analysis.scoring.anova import (
     posthoc_tests,
     rm_anova_ring_gamma,
 )
-from fittsbench.analysis.scoring.effort import EFFORT_MEASURES, effort_from_trajectories, effort_summary
+from fittsbench.analysis.scoring.effort import (
+    EFFORT_MEASURES,
+    effort_from_trajectories,
+    effort_summary,
+)
 from fittsbench.analysis.scoring.fitts_line import effective_id, fitts_lines
 from fittsbench.analysis.scoring.iso import iso_throughput
 from fittsbench.analysis.scoring.means import condition_means, gamma_key, group_labels
+from fittsbench.analysis.scoring.study_data import TableInfo, load_table
+from fittsbench.core.errors import DataError
 from fittsbench.core.io import write_csv_atomic, write_json_atomic, write_text_atomic
+from fittsbench.core.schema import COEFFICIENTS_SCHEMA_VERSION
+from fittsbench.report.html_report import write_html_report
 from fittsbench.report.markdown import (
     PLOTS_DIR,
     REPORT_NAME,
@@ -46,7 +50,6 @@ from fittsbench.report.markdown import (
     plot_mt_vs_id,
     slug,
 )
-from fittsbench.analysis.scoring.study_data import TableInfo, load_table
 
 if TYPE_CHECKING:  # the run and the validation are imported when called (they load MuJoCo)
     from fittsbench.analysis.validation import ValidationResult
@@ -449,8 +452,14 @@ def score_file(
     )
 
 
-def run_scenario(scenario: Scenario, out_dir: Path, options: ExecutorOptions, *,
-                 resume: bool = False, progress: bool = True) -> RunSummary:
+def run_scenario(
+    scenario: Scenario,
+    out_dir: Path,
+    options: ExecutorOptions,
+    *,
+    resume: bool = False,
+    progress: bool = True,
+) -> RunSummary:
     """Run every (missing) trial of ``scenario`` into ``out_dir`` and score the result.
 
     Args:
@@ -467,8 +476,9 @@ def run_scenario(scenario: Scenario, out_dir: Path, options: ExecutorOptions, *,
     """
     from fittsbench.runner import session
 
-    return session.run_scenario(scenario, out_dir, options, resume=resume, progress=progress,
-                                finish=score_run)
+    return session.run_scenario(
+        scenario, out_dir, options, resume=resume, progress=progress, finish=score_run
+    )
 
 
 def score_run(run: RunTables) -> None:
@@ -493,8 +503,13 @@ def score_run(run: RunTables) -> None:
         lines += ["## Failed trials", ""] + [f"- {f}" for f in failures] + [""]
     try:
         score_tables(
-            reaches, out_dir, trials=trials, first_movement=scenario.task.first_movement,
-            reach_rule=scenario.task.reach_rule, title=scenario.name, preamble="\n".join(lines),
+            reaches,
+            out_dir,
+            trials=trials,
+            first_movement=scenario.task.first_movement,
+            reach_rule=scenario.task.reach_rule,
+            title=scenario.name,
+            preamble="\n".join(lines),
         )
     except DataError as err:
         # Nothing scoreable (e.g. every trial failed): the run's tables stay, the report says why.
@@ -504,8 +519,13 @@ def score_run(run: RunTables) -> None:
     write_html_report(out_dir)  # report.html beside report.md, from the folder's files
 
 
-def validate(data: Path | str, scenario_path: Path | str | None = None, *,
-             out: Path | str | None = None, **options: Any) -> ValidationResult:
+def validate(
+    data: Path | str,
+    scenario_path: Path | str | None = None,
+    *,
+    out: Path | str | None = None,
+    **options: Any,
+) -> ValidationResult:
     """Validate a population against real data and write its files into ``out``.
 
     Args:

@@ -56,7 +56,6 @@ from __future__ import annotations
 import math
 
 import numpy as np
-
 from fittsbench.plugin import HumanContext, HumanModel, Observation
 
 
@@ -181,7 +180,9 @@ class MinJerk(HumanModel):
         d2 = dhx * dhx + dhy * dhy
         if d2 < (0.25 * self.half_w) ** 2:
             return  # too small a hand motion to judge the gain from
-        ratio = ((obs.seen_2d[0] - self.seen0[0]) * dhx + (obs.seen_2d[1] - self.seen0[1]) * dhy) / d2
+        ratio = (
+            (obs.seen_2d[0] - self.seen0[0]) * dhx + (obs.seen_2d[1] - self.seen0[1]) * dhy
+        ) / d2
         lo, hi = self.GAIN_RANGE
         ratio = lo if ratio < lo else hi if ratio > hi else ratio
         self.gain += self.eta * (ratio - self.gain)

@@ -8,7 +8,6 @@ from typing import Any
 
 import pytest
 import yaml
-
 from fittsbench.config.scenario import Scenario, parse_scenario
 
 REPO = Path(__file__).resolve().parents[1]
@@ -20,8 +19,10 @@ def small_scenario_dict(**overrides: Any) -> dict[str, Any]:
     data: dict[str, Any] = {
         "name": "small",
         "seed": 3,
-        "task": {"rings": [{"radius_m": 0.06, "width_m": 0.02, "reference_duration_s": 0.8}],
-                 "trial_timeout_s": 20},
+        "task": {
+            "rings": [{"radius_m": 0.06, "width_m": 0.02, "reference_duration_s": 0.8}],
+            "trial_timeout_s": 20,
+        },
         "autonomy": {"levels": [0.0, 0.8]},
         "human": {"participants": 1},
     }
@@ -65,7 +66,9 @@ def pytest_runtest_makereport(item, call):
     outcome = yield
     report = outcome.get_result()
     if report.skipped and os.environ.get("FITTSBENCH_REQUIRE_STUDY_DATA") == "1":
-        reason = str(report.longrepr[-1]) if isinstance(report.longrepr, tuple) else str(report.longrepr)
+        reason = (
+            str(report.longrepr[-1]) if isinstance(report.longrepr, tuple) else str(report.longrepr)
+        )
         if "autonomyfitts" in reason or "study" in reason.lower():
             report.outcome = "failed"
             report.longrepr = f"the study's data is required here but was not found: {reason}"

@@ -5,10 +5,10 @@ from __future__ import annotations
 import re
 from pathlib import Path
 
-import pytest
-
 import fittsbench
+import pytest
 from fittsbench.core.errors import ResultsError
+
 from tests.conftest import small_scenario_dict
 
 DOC = Path(__file__).resolve().parents[1] / "docs" / "api.md"
@@ -17,8 +17,12 @@ DOC = Path(__file__).resolve().parents[1] / "docs" / "api.md"
 def tiny_scenario() -> dict:
     """Two rings, three participants, two autonomy levels: 12 short trials, enough to fit."""
     return small_scenario_dict(
-        task={"rings": [{"radius_m": 0.06, "width_m": 0.02, "reference_duration_s": 0.8},
-                        {"radius_m": 0.12, "width_m": 0.02, "reference_duration_s": 1.3}]},
+        task={
+            "rings": [
+                {"radius_m": 0.06, "width_m": 0.02, "reference_duration_s": 0.8},
+                {"radius_m": 0.12, "width_m": 0.02, "reference_duration_s": 1.3},
+            ]
+        },
         human={"participants": 3},
     )
 

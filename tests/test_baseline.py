@@ -7,14 +7,13 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from typer.testing import CliRunner
-
+from fittsbench.analysis.compare import check_baseline
 from fittsbench.arbiters.linear_blend import LinearBlend
 from fittsbench.cli import app
-from fittsbench.analysis.compare import check_baseline
+from fittsbench.config.scenario import load_scenario
 from fittsbench.pipelines import run_scenario
 from fittsbench.runner.executor import ExecutorOptions
-from fittsbench.config.scenario import load_scenario
+from typer.testing import CliRunner
 
 from .conftest import REPO
 
@@ -24,7 +23,12 @@ BASELINE = REPO / "results" / "baseline-quick"
 @pytest.fixture(scope="module")
 def quick_run(tmp_path_factory) -> Path:
     out = tmp_path_factory.mktemp("quick") / "run"
-    run_scenario(load_scenario(REPO / "scenarios" / "quick.yaml"), out, ExecutorOptions(jobs=2), progress=False)
+    run_scenario(
+        load_scenario(REPO / "scenarios" / "quick.yaml"),
+        out,
+        ExecutorOptions(jobs=2),
+        progress=False,
+    )
     return out
 
 
@@ -48,7 +52,12 @@ def test_a_perturbed_arbiter_fails_the_regression_check(tmp_path: Path, monkeypa
 
     monkeypatch.setattr(LinearBlend, "command", perturbed)
     out = tmp_path / "perturbed"
-    run_scenario(load_scenario(REPO / "scenarios" / "quick.yaml"), out, ExecutorOptions(jobs=1), progress=False)
+    run_scenario(
+        load_scenario(REPO / "scenarios" / "quick.yaml"),
+        out,
+        ExecutorOptions(jobs=1),
+        progress=False,
+    )
     ok, text = check_baseline(BASELINE, out)
     assert not ok, text
     result = CliRunner().invoke(app, ["compare", "--baseline", str(BASELINE), str(out)])

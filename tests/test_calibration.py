@@ -8,8 +8,6 @@ import numpy as np
 import pandas as pd
 import pytest
 import yaml
-from typer.testing import CliRunner
-
 from fittsbench.analysis.calibration import (
     KinematicSetup,
     calibrate,
@@ -20,15 +18,17 @@ from fittsbench.analysis.calibration import (
 )
 from fittsbench.cli import app
 from fittsbench.core.errors import DataError
-from fittsbench.sim.task import build_rings
-from fittsbench.pipelines import validate
 from fittsbench.human_models import HUMAN_MODELS
+from fittsbench.pipelines import validate
+from fittsbench.sim.task import build_rings
+from typer.testing import CliRunner
 
 runner = CliRunner()
 
 
-def _simulated_reaches(model: str, truth: dict[str, tuple[float, float]], n: int, seed: int,
-                       gammas=(0.0,)) -> pd.DataFrame:
+def _simulated_reaches(
+    model: str, truth: dict[str, tuple[float, float]], n: int, seed: int, gammas=(0.0,)
+) -> pd.DataFrame:
     """A reaches table made by the kinematic replay with known population parameters."""
     cls = HUMAN_MODELS.get(model)
     sc = calibration_scenario()
@@ -42,14 +42,30 @@ def _simulated_reaches(model: str, truth: dict[str, tuple[float, float]], n: int
             params[k] = float(rng.normal(mean, sd))
         for ring in rings:
             for g in gammas:
-                times, ok = kinematic_trial(cls, params, ring, g, np.random.default_rng([seed, p, int(10 * g)]),
-                                            KinematicSetup())
+                times, ok = kinematic_trial(
+                    cls,
+                    params,
+                    ring,
+                    g,
+                    np.random.default_rng([seed, p, int(10 * g)]),
+                    KinematicSetup(),
+                )
                 assert ok
                 for m, t in enumerate(times, start=1):
-                    rows.append({"arbiter": "linear_blend", "participant": p, "ring": ring.label,
-                                 "radius_m": ring.radius_m, "width_m": ring.width_m,
-                                 "gamma": g, "id_bits": ring.id_bits, "mt_s": t, "movement": m,
-                                 "excluded": m == 1})
+                    rows.append(
+                        {
+                            "arbiter": "linear_blend",
+                            "participant": p,
+                            "ring": ring.label,
+                            "radius_m": ring.radius_m,
+                            "width_m": ring.width_m,
+                            "gamma": g,
+                            "id_bits": ring.id_bits,
+                            "mt_s": t,
+                            "movement": m,
+                            "excluded": m == 1,
+                        }
+                    )
     return pd.DataFrame(rows)
 
 
@@ -83,8 +99,16 @@ def test_calibration_recovers_known_parameters(tmp_path: Path) -> None:
     data = _simulated_reaches("min_jerk", truth, 8, 3)
     path = tmp_path / "reaches.csv"
     data.to_csv(path, index=False)
-    result = calibrate(path, "min_jerk", grid=4, trials_per_point=3, clones=3, refine=1,
-                       refine_participants=6, seed=1)
+    result = calibrate(
+        path,
+        "min_jerk",
+        grid=4,
+        trials_per_point=3,
+        clones=3,
+        refine=1,
+        refine_participants=6,
+        seed=1,
+    )
     got = result.parameters
     assert got["fitts_a_s"]["mean"] == pytest.approx(0.5, abs=0.15)
     assert got["fitts_b_s"]["mean"] == pytest.approx(0.25, abs=0.05)
@@ -94,10 +118,13 @@ def test_calibration_recovers_known_parameters(tmp_path: Path) -> None:
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("model, truth", [
-    ("min_jerk", {"fitts_a_s": (0.6, 0.25), "fitts_b_s": (0.2, 0.07)}),
-    ("visual_feedback", {"tau_s": (0.8, 0.15), "margin_w": (2.0, 0.6)}),
-])
+@pytest.mark.parametrize(
+    "model, truth",
+    [
+        ("min_jerk", {"fitts_a_s": (0.6, 0.25), "fitts_b_s": (0.2, 0.07)}),
+        ("visual_feedback", {"tau_s": (0.8, 0.15), "margin_w": (2.0, 0.6)}),
+    ],
+)
 def test_calibration_recovers_a_population(tmp_path: Path, model: str, truth) -> None:
     data = _simulated_reaches(model, truth, 24, 4)
     path = tmp_path / "reaches.csv"
@@ -120,24 +147,49 @@ def test_validate_runs_on_a_small_subset(study_data: Path, tmp_path: Path) -> No
     result = validate(study_data / "all_times", participants=2, engine="kinematic", out=tmp_path)
     assert len(result.cells) == 12
     assert result.cells["held_out"].sum() == 8
-    for name in ("validation.md", "validation_mt_vs_id.png", "validation_cells.csv", "validation.json"):
+    for name in (
+        "validation.md",
+        "validation_mt_vs_id.png",
+        "validation_cells.csv",
+        "validation.json",
+    ):
         assert (tmp_path / name).is_file()
     assert "held out" in (tmp_path / "validation.md").read_text()
 
 
 @pytest.mark.slow
 def test_validate_command_on_the_simulator(study_data: Path, tmp_path: Path) -> None:
-    result = runner.invoke(app, ["validate", "--data", str(study_data / "all_times"),
-                                 "--participants", "1", "--out", str(tmp_path / "v")])
+    result = runner.invoke(
+        app,
+        [
+            "validate",
+            "--data",
+            str(study_data / "all_times"),
+            "--participants",
+            "1",
+            "--out",
+            str(tmp_path / "v"),
+        ],
+    )
     assert result.exit_code == 0, result.output
     assert "held out" in result.output and "gamma0_cells" in result.output
 
 
 def test_calibrate_command_errors_are_readable(tmp_path: Path) -> None:
-    result = runner.invoke(app, ["calibrate", str(tmp_path / "none.csv"), "--model", "min_jerk",
-                                 "--out", str(tmp_path / "p.yaml")])
+    result = runner.invoke(
+        app,
+        [
+            "calibrate",
+            str(tmp_path / "none.csv"),
+            "--model",
+            "min_jerk",
+            "--out",
+            str(tmp_path / "p.yaml"),
+        ],
+    )
     assert result.exit_code == 2
     assert "no such file" in result.output and "Traceback" not in result.output
-    result = runner.invoke(app, ["calibrate", str(tmp_path), "--model", "nope",
-                                 "--out", str(tmp_path / "p.yaml")])
+    result = runner.invoke(
+        app, ["calibrate", str(tmp_path), "--model", "nope", "--out", str(tmp_path / "p.yaml")]
+    )
     assert result.exit_code == 2 and "Valid:" in result.output

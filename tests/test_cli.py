@@ -5,9 +5,8 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from typer.testing import CliRunner
-
 from fittsbench.cli import app
+from typer.testing import CliRunner
 
 from .conftest import small_scenario_dict
 
@@ -37,7 +36,9 @@ def test_malformed_scenario_exits_2_naming_the_field(write_scenario, tmp_path: P
 def test_seed_override_changes_the_manifest(write_scenario, tmp_path: Path) -> None:
     path = write_scenario(small_scenario_dict(autonomy={"levels": [0.8]}))
     out = tmp_path / "s"
-    result = runner.invoke(app, ["run", str(path), "--out", str(out), "-j", "1", "-q", "--seed", "11"])
+    result = runner.invoke(
+        app, ["run", str(path), "--out", str(out), "-j", "1", "-q", "--seed", "11"]
+    )
     assert result.exit_code == 0, result.output
     assert json.loads((out / "manifest.json").read_text())["seed"] == 11
 

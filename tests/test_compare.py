@@ -8,7 +8,6 @@ import json
 from pathlib import Path
 
 import pytest
-
 from fittsbench.analysis.compare import (
     DEFAULT_TOLERANCES,
     CompareResult,

@@ -6,9 +6,8 @@ import re
 from pathlib import Path
 
 import pytest
-
-from fittsbench.report import docgen
 from fittsbench.config.scenario import Scenario
+from fittsbench.report import docgen
 
 DOCS = Path(__file__).resolve().parents[1] / "docs"
 #: Written by other parts of the project; a link to them is fine while they are being written.

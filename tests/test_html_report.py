@@ -11,15 +11,20 @@ from pathlib import Path
 
 import pandas as pd
 import pytest
-
 from fittsbench.core.errors import ResultsError
 from fittsbench.report.html_report import write_html_report
 
 from .result_folder import make_result_folder
 
 CHROMIUM_FLAGS = [
-    "--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
-    "--disable-background-networking", "--disable-component-update", "--disable-sync",
+    "--headless",
+    "--no-sandbox",
+    "--disable-gpu",
+    "--disable-quic",
+    "--no-first-run",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
 ]
 
 # Injected into a copy of the page (never into the report): after load, record every image
@@ -91,10 +96,20 @@ def test_headless_chromium_shows_every_plot_without_errors(folder: Path, tmp_pat
     probe = tmp_path / "probe.html"
     probe.write_text(page.replace("<head>", "<head>\n" + _PROBE, 1), encoding="utf-8")
     done = subprocess.run(
-        [chromium, *CHROMIUM_FLAGS, f"--user-data-dir={tmp_path / 'profile'}",
-         "--enable-logging=stderr", "--v=0", "--virtual-time-budget=5000", "--dump-dom",
-         probe.as_uri()],
-        capture_output=True, text=True, timeout=180, check=False,
+        [
+            chromium,
+            *CHROMIUM_FLAGS,
+            f"--user-data-dir={tmp_path / 'profile'}",
+            "--enable-logging=stderr",
+            "--v=0",
+            "--virtual-time-budget=5000",
+            "--dump-dom",
+            probe.as_uri(),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=180,
+        check=False,
     )
     m = re.search(r'<pre id="fb-probe">(.*?)</pre>', done.stdout, re.S)
     assert m, f"the page did not finish loading: {done.stderr[-2000:]}"

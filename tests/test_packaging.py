@@ -35,8 +35,9 @@ print(json.dumps({"names": sorted(names), "top_level": top}))
 
 
 def _installed(code: str, tmp_path: Path) -> str:
-    done = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, capture_output=True,
-                          text=True, check=False)
+    done = subprocess.run(
+        [sys.executable, "-c", code], cwd=tmp_path, capture_output=True, text=True, check=False
+    )
     assert done.returncode == 0, done.stderr
     return done.stdout
 
@@ -48,16 +49,20 @@ def test_only_fittsbench_is_installed_at_the_top_level(tmp_path: Path) -> None:
 
 
 def test_import_fittsbench_is_cheap(tmp_path: Path) -> None:
-    code = ("import sys, fittsbench; heavy = ('mujoco', 'pinocchio', 'pandas', 'statsmodels', "
-            "'matplotlib', 'pingouin', 'numba'); print([m for m in heavy if m in sys.modules])")
+    code = (
+        "import sys, fittsbench; heavy = ('mujoco', 'pinocchio', 'pandas', 'statsmodels', "
+        "'matplotlib', 'pingouin', 'numba'); print([m for m in heavy if m in sys.modules])"
+    )
     assert _installed(code, tmp_path).strip() == "[]"
     assert callable(__import__("fittsbench").run)
 
 
 def test_result_folders_do_not_load_the_statistics_or_the_simulator(tmp_path: Path) -> None:
     """Writing a result part must not import scoring or MuJoCo (workers stay light)."""
-    code = ("import sys, fittsbench.runner.results; heavy = ('statsmodels', 'pingouin', "
-            "'matplotlib', 'mujoco'); print([m for m in heavy if m in sys.modules])")
+    code = (
+        "import sys, fittsbench.runner.results; heavy = ('statsmodels', 'pingouin', "
+        "'matplotlib', 'mujoco'); print([m for m in heavy if m in sys.modules])"
+    )
     assert _installed(code, tmp_path).strip() == "[]"
 
 

@@ -14,18 +14,16 @@ from pathlib import Path
 import mujoco
 import pandas as pd
 import pytest
+from fittsbench.cli import app
+from fittsbench.config.scenario import RobotSpec, parse_scenario
+from fittsbench.core.errors import DataError, ResultsError
+from fittsbench.pipelines import run_scenario, score_file
+from fittsbench.runner.executor import ExecutorOptions
+from fittsbench.runner.results import read_manifest
+from fittsbench.sim.robot import _fr3_spec
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from typer.testing import CliRunner
-
-from fittsbench.cli import app
-from fittsbench.core.errors import DataError, ResultsError
-from fittsbench.runner.results import read_manifest
-from fittsbench.sim.robot import _fr3_spec
-from fittsbench.pipelines import run_scenario
-from fittsbench.runner.executor import ExecutorOptions
-from fittsbench.config.scenario import RobotSpec, parse_scenario
-from fittsbench.pipelines import score_file
 
 from .conftest import REPO, small_scenario_dict
 
@@ -38,17 +36,26 @@ def _run_cli(path: Path, out: Path, *extra: str):
 
 @pytest.mark.parametrize(
     ("arbiter", "kind"),
-    [("tests.plugins.faulty:FarAway", "ik: IK error"), ("tests.plugins.faulty:NotANumber", "ik: IK diverged")],
+    [
+        ("tests.plugins.faulty:FarAway", "ik: IK error"),
+        ("tests.plugins.faulty:NotANumber", "ik: IK diverged"),
+    ],
 )
-def test_ik_faults_are_recorded_and_the_run_goes_on(write_scenario, tmp_path, arbiter, kind) -> None:
-    data = small_scenario_dict(arbiters=[{"name": arbiter, "label": "bad"}, {"name": "linear_blend"}])
+def test_ik_faults_are_recorded_and_the_run_goes_on(
+    write_scenario, tmp_path, arbiter, kind
+) -> None:
+    data = small_scenario_dict(
+        arbiters=[{"name": arbiter, "label": "bad"}, {"name": "linear_blend"}]
+    )
     out = tmp_path / "run"
     result = _run_cli(write_scenario(data), out)
     assert result.exit_code == 3, result.output  # some trials failed
     trials = pd.read_csv(out / "trials.csv")
     bad = trials[trials.arbiter == "bad"]
     good = trials[trials.arbiter == "linear_blend"]
-    assert (bad.status == "failed").all() and bad.reason.str.startswith(kind).all(), bad.reason.tolist()
+    assert (bad.status == "failed").all() and bad.reason.str.startswith(kind).all(), (
+        bad.reason.tolist()
+    )
     assert (good.status == "ok").all()
     assert "failed" in result.output and (out / "report.md").is_file()
     assert "Failed trials" in (out / "report.md").read_text()
@@ -87,8 +94,23 @@ def test_simulation_instability_is_recorded(write_scenario, tmp_path) -> None:
 def _subprocess_run(scenario: Path, out: Path, *extra: str, jobs: int = 1) -> subprocess.Popen:
     env = {**os.environ, "PYTHONPATH": str(REPO)}
     return subprocess.Popen(
-        [sys.executable, "-m", "fittsbench.cli", "run", str(scenario), "--out", str(out), "-j", str(jobs), "-q", *extra],
-        env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+        [
+            sys.executable,
+            "-m",
+            "fittsbench.cli",
+            "run",
+            str(scenario),
+            "--out",
+            str(out),
+            "-j",
+            str(jobs),
+            "-q",
+            *extra,
+        ],
+        env=env,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
     )
 
 
@@ -101,7 +123,9 @@ def _wait_for_parts(out: Path, n: int, proc: subprocess.Popen, timeout_s: float 
 
 
 def _children(pid: int) -> list[int]:
-    out = subprocess.run(["ps", "-o", "pid=", "--ppid", str(pid)], capture_output=True, text=True, check=False)
+    out = subprocess.run(
+        ["ps", "-o", "pid=", "--ppid", str(pid)], capture_output=True, text=True, check=False
+    )
     return [int(p) for p in out.stdout.split()]
 
 
@@ -137,14 +161,18 @@ def test_interrupted_run_resumes_to_identical_tables(write_scenario, tmp_path, s
         assert read_manifest(out)["status"] == "interrupted"
     if sig == "worker":
         assert proc.returncode == 3, stderr
-        assert "worker process died" in stderr and "--resume" in stderr and "Traceback" not in stderr
+        assert (
+            "worker process died" in stderr and "--resume" in stderr and "Traceback" not in stderr
+        )
     done_before = len(list((out / "parts").glob("trial-*.json")))
     assert 2 <= done_before < 6 or sig == "worker"  # a dead worker may end the run late
     result = runner.invoke(app, ["run", "--resume", str(out), "-j", "2", "-q"])
     assert result.exit_code == 0, result.output
     assert f"{6 - done_before} run now" in result.output
     assert (out / "reaches.csv").read_bytes() == (ref / "reaches.csv").read_bytes()
-    pd.testing.assert_frame_equal(pd.read_parquet(out / "reaches.parquet"), pd.read_parquet(ref / "reaches.parquet"))
+    pd.testing.assert_frame_equal(
+        pd.read_parquet(out / "reaches.parquet"), pd.read_parquet(ref / "reaches.parquet")
+    )
     assert read_manifest(out)["status"] == "complete"
     leftovers = [p for p in out.rglob("*.tmp")]
     assert not leftovers
@@ -159,7 +187,9 @@ def test_resume_of_a_foreign_folder_is_refused(tmp_path) -> None:
 @pytest.fixture(scope="module")
 def finished_run(tmp_path_factory) -> Path:
     out = tmp_path_factory.mktemp("done") / "run"
-    run_scenario(parse_scenario(small_scenario_dict()), out, ExecutorOptions(jobs=1), progress=False)
+    run_scenario(
+        parse_scenario(small_scenario_dict()), out, ExecutorOptions(jobs=1), progress=False
+    )
     return out
 
 
@@ -175,12 +205,19 @@ def _copy(src: Path, dst: Path) -> Path:
     [
         (lambda d: (d / "manifest.json").unlink(), ["manifest.json", "missing"]),
         (lambda d: (d / "manifest.json").write_text("{not json"), ["manifest.json", "JSON"]),
-        (lambda d: (d / "manifest.json").write_text(json.dumps({**json.loads((d / "manifest.json").read_text()), "schema_version": 99})), ["schema_version", "99"]),
+        (
+            lambda d: (d / "manifest.json").write_text(
+                json.dumps({**json.loads((d / "manifest.json").read_text()), "schema_version": 99})
+            ),
+            ["schema_version", "99"],
+        ),
         (lambda d: (d / "coefficients.json").unlink(), ["coefficients.json", "missing"]),
     ],
     ids=["no-manifest", "edited-manifest", "other-schema", "no-coefficients"],
 )
-def test_corrupt_folders_are_named_precisely_by_compare(finished_run, tmp_path, damage, expected) -> None:
+def test_corrupt_folders_are_named_precisely_by_compare(
+    finished_run, tmp_path, damage, expected
+) -> None:
     bad = _copy(finished_run, tmp_path / "bad")
     damage(bad)
     result = runner.invoke(app, ["compare", str(finished_run), str(bad)])
@@ -193,7 +230,9 @@ def test_truncated_parquet_is_named_by_score(finished_run, tmp_path) -> None:
     bad = _copy(finished_run, tmp_path / "bad")
     blob = (bad / "reaches.parquet").read_bytes()
     (bad / "reaches.parquet").write_bytes(blob[: len(blob) // 2])
-    result = runner.invoke(app, ["score", str(bad / "reaches.parquet"), "--out", str(tmp_path / "s")])
+    result = runner.invoke(
+        app, ["score", str(bad / "reaches.parquet"), "--out", str(tmp_path / "s")]
+    )
     assert result.exit_code == 2, result.output
     assert "reaches.parquet" in result.output and "Traceback" not in result.output
 
@@ -211,17 +250,47 @@ def test_mujoco_is_real() -> None:
     assert mujoco.mj_versionString()
 
 
-_COLUMNS = ["participant", "gamma", "id_bits", "mt_s", "ring", "radius_m", "width_m", "arbiter",
-            "movement", "excluded", "trial", "part_id", "auto_num", "ring_id", "fitts_id_num",
-            "average_mt", "pid", "move_time", "other"]
-_cells = st.one_of(st.integers(-3, 30), st.floats(allow_nan=True, allow_infinity=True),
-                   st.text(max_size=4), st.booleans(), st.none())
+_COLUMNS = [
+    "participant",
+    "gamma",
+    "id_bits",
+    "mt_s",
+    "ring",
+    "radius_m",
+    "width_m",
+    "arbiter",
+    "movement",
+    "excluded",
+    "trial",
+    "part_id",
+    "auto_num",
+    "ring_id",
+    "fitts_id_num",
+    "average_mt",
+    "pid",
+    "move_time",
+    "other",
+]
+_cells = st.one_of(
+    st.integers(-3, 30),
+    st.floats(allow_nan=True, allow_infinity=True),
+    st.text(max_size=4),
+    st.booleans(),
+    st.none(),
+)
 
 
-@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
-@given(columns=st.lists(st.sampled_from(_COLUMNS), min_size=1, max_size=8, unique=True),
-       rows=st.integers(0, 12), data=st.data())
-def test_fuzzed_tables_either_score_or_raise_a_data_error(tmp_path_factory, columns, rows, data) -> None:
+@settings(
+    max_examples=60, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture]
+)
+@given(
+    columns=st.lists(st.sampled_from(_COLUMNS), min_size=1, max_size=8, unique=True),
+    rows=st.integers(0, 12),
+    data=st.data(),
+)
+def test_fuzzed_tables_either_score_or_raise_a_data_error(
+    tmp_path_factory, columns, rows, data
+) -> None:
     """`fittsbench score` on random tables: scored, or one DataError/ResultsError, never another
     exception."""
     table = pd.DataFrame({c: [data.draw(_cells) for _ in range(rows)] for c in columns})
@@ -246,7 +315,9 @@ def test_fuzzed_bytes_either_score_or_raise_a_data_error(tmp_path_factory, blob)
             assert str(err).strip()
 
 
-@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@settings(
+    max_examples=25, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture]
+)
 @given(data=st.data())
 def test_fuzzed_damage_to_a_real_reaches_table(finished_run, tmp_path_factory, data) -> None:
     """A real reaches table with random damage (rows dropped, cells replaced by NaN, negative
@@ -261,7 +332,8 @@ def test_fuzzed_damage_to_a_real_reaches_table(finished_run, tmp_path_factory, d
         row = data.draw(st.integers(0, len(table) - 1))
         table[col] = table[col].astype(object)
         table.iloc[row, table.columns.get_loc(col)] = data.draw(
-            st.sampled_from([float("nan"), -1.0, 0.0, "x", None, 1e300]))
+            st.sampled_from([float("nan"), -1.0, 0.0, "x", None, 1e300])
+        )
     for col in data.draw(st.lists(st.sampled_from(list(table.columns)), max_size=2, unique=True)):
         table = table.drop(columns=col)
     folder = tmp_path_factory.mktemp("damaged")
@@ -274,16 +346,22 @@ def test_fuzzed_damage_to_a_real_reaches_table(finished_run, tmp_path_factory, d
 
 @pytest.mark.parametrize(
     ("column", "value", "expected"),
-    [("mt_s", "x", "column 'mt_s' must hold finite numbers, got 'x' (row 3)"),
-     ("gamma", 1.5, "column 'gamma' must lie in [0, 1], got 1.5 (row 3)"),
-     ("mt_s", -0.2, "'mt_s' and 'id_bits' must be positive"),
-     ("excluded", "maybe", "column 'excluded' must hold true/false, got 'maybe' (row 3)")],
+    [
+        ("mt_s", "x", "column 'mt_s' must hold finite numbers, got 'x' (row 3)"),
+        ("gamma", 1.5, "column 'gamma' must lie in [0, 1], got 1.5 (row 3)"),
+        ("mt_s", -0.2, "'mt_s' and 'id_bits' must be positive"),
+        ("excluded", "maybe", "column 'excluded' must hold true/false, got 'maybe' (row 3)"),
+    ],
 )
-def test_bad_cells_of_a_reaches_table_are_named(finished_run, tmp_path, column, value, expected) -> None:
+def test_bad_cells_of_a_reaches_table_are_named(
+    finished_run, tmp_path, column, value, expected
+) -> None:
     table = pd.read_csv(finished_run / "reaches.csv")
     table[column] = table[column].astype(object)
     table.loc[2, column] = value
     table.to_csv(tmp_path / "reaches.csv", index=False)
-    result = runner.invoke(app, ["score", str(tmp_path / "reaches.csv"), "--out", str(tmp_path / "s")])
+    result = runner.invoke(
+        app, ["score", str(tmp_path / "reaches.csv"), "--out", str(tmp_path / "s")]
+    )
     assert result.exit_code == 2, result.output
     assert expected in result.output and "Traceback" not in result.output

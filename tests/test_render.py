@@ -10,11 +10,10 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import pytest
-from typer.testing import CliRunner
-
 from fittsbench.cli import app
 from fittsbench.report.render import COLORS, frame_state, frame_times, replay_trial
 from fittsbench.report.trajectory_plots import planar_speed
+from typer.testing import CliRunner
 
 from .result_folder import make_result_folder
 
@@ -29,8 +28,14 @@ def folder(tmp_path_factory: pytest.TempPathFactory) -> Path:
 def _cli(*args: str, env: dict[str, str] | None = None) -> subprocess.CompletedProcess[str]:
     """The real command line in a fresh process (MuJoCo picks its GL backend at import)."""
     full_env = {**os.environ, **(env or {})}
-    return subprocess.run([sys.executable, "-m", "fittsbench.cli", *args], capture_output=True,
-                          text=True, env=full_env, timeout=300, check=False)
+    return subprocess.run(
+        [sys.executable, "-m", "fittsbench.cli", *args],
+        capture_output=True,
+        text=True,
+        env=full_env,
+        timeout=300,
+        check=False,
+    )
 
 
 def _gl_unavailable() -> str | None:
@@ -41,8 +46,9 @@ def _gl_unavailable() -> str | None:
         "import mujoco\n"
         "mujoco.Renderer(mujoco.MjModel.from_xml_string('<mujoco/>'), 16, 16).close()\n"
     )
-    done = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True,
-                          timeout=120, check=False)
+    done = subprocess.run(
+        [sys.executable, "-c", probe], capture_output=True, text=True, timeout=120, check=False
+    )
     if done.returncode == 0:
         return None
     last = (done.stderr.strip().splitlines() or ["unknown error"])[-1]
@@ -78,24 +84,55 @@ def test_still_and_gif(folder: Path, tmp_path: Path, needs_gl: None) -> None:
     from PIL import Image
 
     still = tmp_path / "still.png"
-    done = _cli("render", str(folder), "--trial", "1", "--out", str(still), "--time", "1.0",
-                "--width", "160", "--height", "120")
+    done = _cli(
+        "render",
+        str(folder),
+        "--trial",
+        "1",
+        "--out",
+        str(still),
+        "--time",
+        "1.0",
+        "--width",
+        "160",
+        "--height",
+        "120",
+    )
     assert done.returncode == 0, done.stderr
     image = np.asarray(Image.open(still).convert("RGB"))
     assert image.shape == (120, 160, 3)
     orange = np.array(COLORS["active"][:3]) * 255
     assert (np.abs(image - orange).sum(axis=2) < 40).any(), "the active target is not drawn"
     gif = tmp_path / "trial.gif"
-    done = _cli("render", str(folder), "--trial", "1", "--out", str(gif), "--fps", "1",
-                "--width", "96", "--height", "72")
+    done = _cli(
+        "render",
+        str(folder),
+        "--trial",
+        "1",
+        "--out",
+        str(gif),
+        "--fps",
+        "1",
+        "--width",
+        "96",
+        "--height",
+        "72",
+    )
     assert done.returncode == 0, done.stderr
     with Image.open(gif) as anim:
         assert anim.n_frames >= 3
 
 
 def test_without_opengl_one_message_and_exit_2(folder: Path, tmp_path: Path) -> None:
-    done = _cli("render", str(folder), "--trial", "0", "--out", str(tmp_path / "x.png"),
-                env={"MUJOCO_GL": "disable"})
+    done = _cli(
+        "render",
+        str(folder),
+        "--trial",
+        "0",
+        "--out",
+        str(tmp_path / "x.png"),
+        env={"MUJOCO_GL": "disable"},
+    )
     assert done.returncode == 2
     assert "cannot render" in done.stderr and "MUJOCO_GL" in done.stderr
     assert "Traceback" not in done.stderr
@@ -123,7 +160,9 @@ def test_plot_trial_writes_a_png(folder: Path, tmp_path: Path) -> None:
     result = runner.invoke(app, ["plot-trial", str(folder), "--trial", "0", "--out", str(out)])
     assert result.exit_code == 0, result.output
     assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
-    result = runner.invoke(app, ["plot-trial", str(folder), "--trial", "0", "--out", str(tmp_path / "t.jpg")])
+    result = runner.invoke(
+        app, ["plot-trial", str(folder), "--trial", "0", "--out", str(tmp_path / "t.jpg")]
+    )
     assert result.exit_code == 2 and ".png" in result.output
 
 
@@ -135,6 +174,18 @@ def test_planar_speed_of_a_uniform_motion() -> None:
 
 def test_trajectory_table_has_the_columns_the_plots_use(folder: Path) -> None:
     log = pd.read_parquet(folder / "trajectories.parquet")
-    for col in ("trial", "t_s", "target", "uh_y", "uh_z", "ur_y", "ur_z", "u_y", "u_z",
-                "tcp_x", "tcp_y", "tcp_z"):
+    for col in (
+        "trial",
+        "t_s",
+        "target",
+        "uh_y",
+        "uh_z",
+        "ur_y",
+        "ur_z",
+        "u_y",
+        "u_z",
+        "tcp_x",
+        "tcp_y",
+        "tcp_z",
+    ):
         assert col in log.columns

@@ -6,11 +6,10 @@ import mujoco
 import numpy as np
 import pinocchio as pin
 import pytest
-
+from fittsbench.config.scenario import IKSpec, RobotSpec
 from fittsbench.plugin import hand_down_rotation
 from fittsbench.sim.ik import DampedLeastSquaresIK, Kinematics, solve_start
 from fittsbench.sim.robot import build_robot
-from fittsbench.config.scenario import IKSpec, RobotSpec
 
 
 def test_mujoco_and_pinocchio_tcp_agree_on_random_configurations() -> None:
@@ -34,7 +33,9 @@ def test_jacobian_matches_finite_differences() -> None:
     q = robot.home_q.copy()
     J = kin.jacobian(q)[:3]
     eps = 1e-7
-    fd = np.column_stack([(kin.tcp(q + eps * e) - kin.tcp(q - eps * e)) / (2 * eps) for e in np.eye(7)])
+    fd = np.column_stack(
+        [(kin.tcp(q + eps * e) - kin.tcp(q - eps * e)) / (2 * eps) for e in np.eye(7)]
+    )
     assert np.abs(J - fd).max() < 1e-6
 
 

@@ -7,11 +7,10 @@ from pathlib import Path
 
 import pandas as pd
 import pytest
-
-from fittsbench.runner.results import REACH_COLUMNS, SCHEMA_VERSION
+from fittsbench.config.scenario import parse_scenario
 from fittsbench.pipelines import run_scenario
 from fittsbench.runner.executor import ExecutorOptions, expand_trials, williams_square
-from fittsbench.config.scenario import parse_scenario
+from fittsbench.runner.results import REACH_COLUMNS, SCHEMA_VERSION
 
 from .conftest import small_scenario_dict
 
@@ -42,15 +41,24 @@ def test_same_seed_same_table_with_one_or_two_workers(tmp_path: Path) -> None:
     assert a == b
     pa_, pb = (pd.read_parquet(o / "reaches.parquet") for o in outs)
     pd.testing.assert_frame_equal(pa_, pb)
-    assert (outs[0] / "trajectories.parquet").read_bytes() == (outs[1] / "trajectories.parquet").read_bytes()
+    assert (outs[0] / "trajectories.parquet").read_bytes() == (
+        outs[1] / "trajectories.parquet"
+    ).read_bytes()
 
 
 def test_result_folder_layout(tmp_path: Path) -> None:
     sc = parse_scenario(small_scenario_dict())
     out = tmp_path / "run"
     run_scenario(sc, out, ExecutorOptions(jobs=1), progress=False)
-    for name in ("manifest.json", "reaches.parquet", "reaches.csv", "trials.csv", "trajectories.parquet",
-                 "coefficients.json", "report.md"):
+    for name in (
+        "manifest.json",
+        "reaches.parquet",
+        "reaches.csv",
+        "trials.csv",
+        "trajectories.parquet",
+        "coefficients.json",
+        "report.md",
+    ):
         assert (out / name).is_file(), name
     manifest = json.loads((out / "manifest.json").read_text())
     assert manifest["schema_version"] == SCHEMA_VERSION
@@ -67,10 +75,14 @@ def test_result_folder_layout(tmp_path: Path) -> None:
 
 
 def test_conditions_are_counterbalanced() -> None:
-    sc = parse_scenario(small_scenario_dict(
-        human={"participants": 4},
-        task={"rings": [{"radius_m": 0.06, "width_m": 0.02}, {"radius_m": 0.12, "width_m": 0.01}]},
-    ))
+    sc = parse_scenario(
+        small_scenario_dict(
+            human={"participants": 4},
+            task={
+                "rings": [{"radius_m": 0.06, "width_m": 0.02}, {"radius_m": 0.12, "width_m": 0.01}]
+            },
+        )
+    )
     specs = expand_trials(sc)
     first = {(s.ring_index, s.gamma_index) for s in specs if s.order == 1}
     assert len(first) == 4  # every condition comes first for someone

@@ -4,12 +4,11 @@ from __future__ import annotations
 
 import pytest
 import yaml
-from hypothesis import HealthCheck, given, settings
-from hypothesis import strategies as st
-
+from fittsbench.config.scenario import load_scenario, parse_scenario, shipped_scenarios
 from fittsbench.core.errors import ScenarioError
 from fittsbench.runner.executor import preflight
-from fittsbench.config.scenario import load_scenario, parse_scenario, shipped_scenarios
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 
 from .conftest import small_scenario_dict
 
@@ -23,13 +22,28 @@ def test_every_shipped_scenario_loads(path) -> None:
 @pytest.mark.parametrize(
     ("change", "expected"),
     [
-        ({"task": {"rings": [{"radius_m": -0.06, "width_m": 0.02}]}}, ["task.rings[0].radius_m", "-0.06", "greater than 0"]),
-        ({"task": {"rings": [{"radius_m": 0.06, "width_m": 0}]}}, ["task.rings[0].width_m", "greater than 0"]),
+        (
+            {"task": {"rings": [{"radius_m": -0.06, "width_m": 0.02}]}},
+            ["task.rings[0].radius_m", "-0.06", "greater than 0"],
+        ),
+        (
+            {"task": {"rings": [{"radius_m": 0.06, "width_m": 0}]}},
+            ["task.rings[0].width_m", "greater than 0"],
+        ),
         ({"autonomy": {"levels": [0.0, 1.4]}}, ["autonomy.levels", "1.4", "[0, 1]"]),
-        ({"rates": {"control_hz": 500, "log_hz": 1000}}, ["rates", "log_hz 1000", "log_hz <= control_hz"]),
-        ({"task": {"rings": [{"radius_m": 0.06, "width_m": 0.02}], "colour": "red"}}, ["task.colour", "unknown key"]),
+        (
+            {"rates": {"control_hz": 500, "log_hz": 1000}},
+            ["rates", "log_hz 1000", "log_hz <= control_hz"],
+        ),
+        (
+            {"task": {"rings": [{"radius_m": 0.06, "width_m": 0.02}], "colour": "red"}},
+            ["task.colour", "unknown key"],
+        ),
         ({"seed": "abc"}, ["seed", "'abc'", "integer"]),
-        ({"task": {"rings": [{"radius_m": 0.06, "width_m": 0.02}], "step": 3}}, ["task", "not coprime"]),
+        (
+            {"task": {"rings": [{"radius_m": 0.06, "width_m": 0.02}], "step": 3}},
+            ["task", "not coprime"],
+        ),
     ],
 )
 def test_bad_values_name_field_value_and_valid_range(change, expected) -> None:
@@ -74,15 +88,27 @@ def test_unreachable_ring_is_caught_before_any_trial() -> None:
 
 
 _yaml_values = st.recursive(
-    st.none() | st.booleans() | st.integers(-5, 5) | st.floats(allow_nan=True, allow_infinity=True) | st.text(max_size=5),
-    lambda kids: st.lists(kids, max_size=3) | st.dictionaries(st.text(max_size=6), kids, max_size=3),
+    st.none()
+    | st.booleans()
+    | st.integers(-5, 5)
+    | st.floats(allow_nan=True, allow_infinity=True)
+    | st.text(max_size=5),
+    lambda kids: (
+        st.lists(kids, max_size=3) | st.dictionaries(st.text(max_size=6), kids, max_size=3)
+    ),
     max_leaves=8,
 )
 
 
-@settings(max_examples=150, suppress_health_check=[HealthCheck.function_scoped_fixture], deadline=None)
-@given(key=st.sampled_from(["seed", "task", "autonomy", "arbiters", "human", "rates", "ring", "robot", "ik", "extra"]),
-       value=_yaml_values)
+@settings(
+    max_examples=150, suppress_health_check=[HealthCheck.function_scoped_fixture], deadline=None
+)
+@given(
+    key=st.sampled_from(
+        ["seed", "task", "autonomy", "arbiters", "human", "rates", "ring", "robot", "ik", "extra"]
+    ),
+    value=_yaml_values,
+)
 def test_fuzzed_scenarios_either_load_or_raise_scenario_error(key, value) -> None:
     data = small_scenario_dict()
     data[key] = value

@@ -6,9 +6,6 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given
-from hypothesis import strategies as st
-
 from fittsbench.config.scenario import RingPlacement, TaskSpec, load_scenario
 from fittsbench.core.fitts import shannon_id
 from fittsbench.sim.task import (
@@ -16,14 +13,20 @@ from fittsbench.sim.task import (
     build_rings,
     chord_amplitude,
 )
+from hypothesis import given
+from hypothesis import strategies as st
 
 
 def test_study_rings_give_the_papers_amplitudes_and_ids() -> None:
     sc = load_scenario("pan2025")
     rings = build_rings(sc.task, sc.ring, sc.autonomy.duration_s)
     by_rw = {(r.radius_m, r.width_m): r for r in rings}
-    expected = {(0.06, 0.02): (0.118, 2.788), (0.06, 0.01): (0.118, 3.680),
-                (0.12, 0.02): (0.236, 3.680), (0.12, 0.01): (0.236, 4.623)}
+    expected = {
+        (0.06, 0.02): (0.118, 2.788),
+        (0.06, 0.01): (0.118, 3.680),
+        (0.12, 0.02): (0.236, 3.680),
+        (0.12, 0.01): (0.236, 4.623),
+    }
     for rw, (a, id_bits) in expected.items():
         assert by_rw[rw].amplitude_m == pytest.approx(a, abs=5e-4)
         assert by_rw[rw].id_bits == pytest.approx(id_bits, abs=5e-4)
@@ -48,7 +51,9 @@ def test_ring_by_id_sets_the_radius() -> None:
     assert ring.id_bits == pytest.approx(4.0, abs=1e-12)
 
 
-@given(radius=st.floats(0.01, 0.3), width=st.floats(0.002, 0.1), step=st.sampled_from([1, 2, 4, 5, 7]))
+@given(
+    radius=st.floats(0.01, 0.3), width=st.floats(0.002, 0.1), step=st.sampled_from([1, 2, 4, 5, 7])
+)
 def test_id_identity(radius: float, width: float, step: int) -> None:
     a = chord_amplitude(radius, 9, step)
     assert shannon_id(a, width) == pytest.approx(math.log2(a / width + 1))

@@ -6,9 +6,8 @@ import math
 
 import numpy as np
 import pytest
-
-from fittsbench.runner.executor import expand_trials, preflight, trial_rng
 from fittsbench.config.scenario import parse_scenario
+from fittsbench.runner.executor import expand_trials, preflight, trial_rng
 from fittsbench.sim.trial import run_trial
 
 from .conftest import small_scenario_dict
@@ -62,14 +61,20 @@ def test_timeout_is_recorded_not_raised() -> None:
     assert res.reason.startswith("timeout")
 
 
-@pytest.mark.parametrize(("rule", "observes"), [("end_effector", None), ("end_effector", "command"),
-                                                 ("command", "end_effector")])
+@pytest.mark.parametrize(
+    ("rule", "observes"),
+    [("end_effector", None), ("end_effector", "command"), ("command", "end_effector")],
+)
 def test_reach_rule_and_view_on_the_tcp(rule: str, observes: str | None) -> None:
     """The TCP as the reached point and/or the operator's view: all targets still reached, and
     with the TCP rule each reach point lies inside the target."""
-    sc = parse_scenario(small_scenario_dict(task={"reach_rule": rule},
-                                            human={"participants": 1, "observes": observes},
-                                            autonomy={"levels": [0.4]}))
+    sc = parse_scenario(
+        small_scenario_dict(
+            task={"reach_rule": rule},
+            human={"participants": 1, "observes": observes},
+            autonomy={"levels": [0.4]},
+        )
+    )
     env = preflight(sc)
     spec = expand_trials(sc)[0]
     res = run_trial(env, spec, trial_rng(sc, spec))

@@ -1,0 +1,1 @@
+"""Analysis of result tables: scoring statistics, comparison, calibration and validation."""

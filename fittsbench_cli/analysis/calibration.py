@@ -37,7 +37,6 @@ from typing import Any
 import numpy as np
 import pandas as pd
 import yaml
-
 from fittsbench.config.scenario import SHIPPED_DIR, Scenario, load_scenario
 from fittsbench.core.errors import DataError, PluginError, ScenarioError
 from fittsbench.human_models import HUMAN_MODELS
@@ -106,13 +105,17 @@ def load_gamma0_cells(
 
     path = Path(path)
     if first_movement not in ("exclude", "include"):
-        raise DataError(f"first movement rule {first_movement!r} is not valid; valid: exclude, include")
+        raise DataError(
+            f"first movement rule {first_movement!r} is not valid; valid: exclude, include"
+        )
     if path.is_file() and path.suffix.lower() == ".csv":
         head = pd.read_csv(path, nrows=1)
         if set(LINREG_COLUMNS) <= set(head.columns) and "move_time" not in head.columns:
             return _cells_from_lines(path, scenario or calibration_scenario())
     table, info = load_table(path)
-    missing = [c for c in ("participant", "gamma", "mt_s", "id_bits", "ring") if c not in table.columns]
+    missing = [
+        c for c in ("participant", "gamma", "mt_s", "id_bits", "ring") if c not in table.columns
+    ]
     if missing:
         raise DataError(f"{path}: missing column(s) {missing} needed for calibration")
     gamma = pd.to_numeric(table["gamma"], errors="coerce")
@@ -129,8 +132,12 @@ def load_gamma0_cells(
             table = table.assign(**{col: np.nan})
     cells = (
         table.groupby(["participant", "ring"], sort=True)
-        .agg(radius_m=("radius_m", "first"), width_m=("width_m", "first"),
-             id_bits=("id_bits", "first"), mt_s=("mt_s", "mean"))
+        .agg(
+            radius_m=("radius_m", "first"),
+            width_m=("width_m", "first"),
+            id_bits=("id_bits", "first"),
+            mt_s=("mt_s", "mean"),
+        )
         .reset_index()
     )
     note = f"{info.note}; gamma = 0 rows only ({len(table)} rows, {cells['participant'].nunique()} participants)"
@@ -141,12 +148,21 @@ def _cells_from_lines(path: Path, scenario: Scenario) -> tuple[pd.DataFrame, str
     lines = pd.read_csv(path)
     rings = build_rings(scenario.task, scenario.ring, scenario.autonomy.duration_s)
     rows = [
-        {"participant": int(r.pid), "ring": g.label, "radius_m": g.radius_m, "width_m": g.width_m,
-         "id_bits": g.id_bits, "mt_s": float(r.intercept) + float(r.slope) * g.id_bits}
-        for r in lines.itertuples() for g in rings
+        {
+            "participant": int(r.pid),
+            "ring": g.label,
+            "radius_m": g.radius_m,
+            "width_m": g.width_m,
+            "id_bits": g.id_bits,
+            "mt_s": float(r.intercept) + float(r.slope) * g.id_bits,
+        }
+        for r in lines.itertuples()
+        for g in rings
     ]
-    note = (f"{path.name}: each participant's gamma = 0 Fitts line evaluated at the rings of "
-            f"scenario {scenario.name}")
+    note = (
+        f"{path.name}: each participant's gamma = 0 Fitts line evaluated at the rings of "
+        f"scenario {scenario.name}"
+    )
     return pd.DataFrame(rows, columns=list(CELL_COLUMNS)), note
 
 
@@ -156,8 +172,16 @@ def data_rings(cells: pd.DataFrame, scenario: Scenario) -> list[RingGeometry]:
     out = []
     for label, grp in cells.groupby("ring", sort=True):
         r, w, idb = (grp[c].iloc[0] for c in ("radius_m", "width_m", "id_bits"))
-        match = [g for g in rings if math.isclose(g.radius_m, r, rel_tol=1e-3)
-                 and math.isclose(g.width_m, w, rel_tol=1e-3)] if pd.notna(r) else []
+        match = (
+            [
+                g
+                for g in rings
+                if math.isclose(g.radius_m, r, rel_tol=1e-3)
+                and math.isclose(g.width_m, w, rel_tol=1e-3)
+            ]
+            if pd.notna(r)
+            else []
+        )
         if not match:
             match = [g for g in rings if math.isclose(g.id_bits, float(idb), abs_tol=5e-3)]
         if not match:
@@ -209,8 +233,10 @@ class CalibrationResult:
                 "fit_rmse_s": round(self.fit_rmse_s, 4),
                 "trial_noise_sd": {k: round(v, 4) for k, v in self.noise_sd.items()},
             },
-            "parameters": {k: {kk: round(float(vv), 5) for kk, vv in v.items()}
-                           for k, v in self.parameters.items()},
+            "parameters": {
+                k: {kk: round(float(vv), 5) for kk, vv in v.items()}
+                for k, v in self.parameters.items()
+            },
             "correlations": {k: round(float(v), 4) for k, v in self.correlations.items()},
         }
         header = (
@@ -223,8 +249,9 @@ class CalibrationResult:
 def _features(p: np.ndarray) -> np.ndarray:
     """Cubic design in two (normalised) parameters."""
     x, y = p[..., 0], p[..., 1]
-    return np.stack([np.ones_like(x), x, y, x * x, x * y, y * y,
-                     x**3, x * x * y, x * y * y, y**3], axis=-1)
+    return np.stack(
+        [np.ones_like(x), x, y, x * x, x * y, y * y, x**3, x * x * y, x * y * y, y**3], axis=-1
+    )
 
 
 @dataclass(frozen=True)
@@ -286,8 +313,13 @@ def _grid_bounds(cls: type[HumanModel], names: Sequence[str]) -> tuple[np.ndarra
 
 
 def simulate_cell_means(
-    cls: type[HumanModel], params: dict[str, float], rings: Sequence[RingGeometry], gamma: float,
-    seeds: Sequence[int], setup: KinematicSetup, first_movement: str = "exclude",
+    cls: type[HumanModel],
+    params: dict[str, float],
+    rings: Sequence[RingGeometry],
+    gamma: float,
+    seeds: Sequence[int],
+    setup: KinematicSetup,
+    first_movement: str = "exclude",
 ) -> np.ndarray:
     """Mean scored MT per ring over one trial per seed (kinematic replay) [s]."""
     human = cls()
@@ -295,7 +327,9 @@ def simulate_cell_means(
     for j, ring in enumerate(rings):
         vals = []
         for s in seeds:
-            times = kinematic_trial(human, params, ring, gamma, np.random.default_rng(s), setup).times_s
+            times = kinematic_trial(
+                human, params, ring, gamma, np.random.default_rng(s), setup
+            ).times_s
             kept = times[1:] if first_movement == "exclude" else times
             vals.extend(kept)
         out[j] = float(np.mean(vals)) if vals else math.nan
@@ -346,10 +380,14 @@ def calibrate(
     cells, note = load_gamma0_cells(data, sc, first_movement)
     rings = data_rings(cells, sc)
     labels = [g.label for g in rings]
-    wide = cells.assign(ring=cells["ring"].map(dict(zip(sorted(cells["ring"].unique()), labels, strict=True))))
+    wide = cells.assign(
+        ring=cells["ring"].map(dict(zip(sorted(cells["ring"].unique()), labels, strict=True)))
+    )
     y = wide.pivot(index="participant", columns="ring", values="mt_s").reindex(columns=labels)
     if len(labels) < 2:
-        raise DataError(f"{data}: gamma = 0 data of a single ring cannot set a Fitts line; need >= 2 rings")
+        raise DataError(
+            f"{data}: gamma = 0 data of a single ring cannot set a Fitts line; need >= 2 rings"
+        )
     setup = KinematicSetup.from_scenario(sc)
     names = tuple(cls.calibration_parameters)  # type: ignore[attr-defined]
     base = base_parameters(cls)
@@ -366,7 +404,9 @@ def calibrate(
         if progress:
             progress(n + 1, total)
     if not np.all(np.isfinite(means)):
-        raise DataError(f"{model}: some grid points never reached a target; narrow its calibration ranges")
+        raise DataError(
+            f"{model}: some grid points never reached a target; narrow its calibration ranges"
+        )
     surface0 = _Surface(lo, hi, np.zeros((10, len(rings))))
     design = _features(surface0.norm(points))
     coef, *_ = np.linalg.lstsq(design, means, rcond=None)
@@ -376,7 +416,9 @@ def calibrate(
     start = np.array([base[names[0]], base[names[1]]])
     start = np.clip(start, lo, hi)
     fitted = np.array([surface.invert(row, start) for row in y.to_numpy(float)])
-    resid = np.array([surface.predict(p) - row for p, row in zip(fitted, y.to_numpy(float), strict=True)])
+    resid = np.array(
+        [surface.predict(p) - row for p, row in zip(fitted, y.to_numpy(float), strict=True)]
+    )
     fit_rmse = float(np.sqrt(np.nanmean(resid**2)))
     mean_p = fitted.mean(axis=0)
 
@@ -398,8 +440,20 @@ def calibrate(
     # population means until a simulated population matches the real ring means.
     target = np.nanmean(y.to_numpy(float), axis=0)
     for it in range(refine):
-        sim = _population_ring_means(cls, base, names, mean_p, sd, rho, lo, hi, rings, setup,
-                                     refine_participants, seed + 7 + it)
+        sim = _population_ring_means(
+            cls,
+            base,
+            names,
+            mean_p,
+            sd,
+            rho,
+            lo,
+            hi,
+            rings,
+            setup,
+            refine_participants,
+            seed + 7 + it,
+        )
         jac = _jacobian(surface, mean_p)
         step, *_ = np.linalg.lstsq(jac, target - sim, rcond=None)
         mean_p = np.clip(mean_p + step, lo, hi)
@@ -408,19 +462,32 @@ def calibrate(
 
     parameters: dict[str, dict[str, float]] = {}
     for k, v in cls.population_defaults.items():
-        parameters[k] = {"mean": base[k], "sd": float(v[1]) if k not in names else 0.0,
-                         "lower": float(v[2]), "upper": float(v[3])}
+        parameters[k] = {
+            "mean": base[k],
+            "sd": float(v[1]) if k not in names else 0.0,
+            "lower": float(v[2]),
+            "upper": float(v[3]),
+        }
     for i, n in enumerate(names):
         lower, upper = cls.population_defaults[n][2], cls.population_defaults[n][3]
-        parameters[n] = {"mean": float(mean_p[i]), "sd": float(sd[i]),
-                         "lower": float(max(lower, lo[i])), "upper": float(min(upper, hi[i]))}
+        parameters[n] = {
+            "mean": float(mean_p[i]),
+            "sd": float(sd[i]),
+            "lower": float(max(lower, lo[i])),
+            "upper": float(min(upper, hi[i])),
+        }
     per = pd.DataFrame(fitted, columns=list(names))
     per.insert(0, "participant", y.index.to_numpy())
     return CalibrationResult(
-        model=model, parameters=parameters, correlations={f"{names[0]},{names[1]}": rho},
-        per_participant=per, surface_rmse_s=surface_rmse, fit_rmse_s=fit_rmse,
+        model=model,
+        parameters=parameters,
+        correlations={f"{names[0]},{names[1]}": rho},
+        per_participant=per,
+        surface_rmse_s=surface_rmse,
+        fit_rmse_s=fit_rmse,
         noise_sd={n: float(math.sqrt(max(cov_noise[i, i], 0.0))) for i, n in enumerate(names)},
-        note=note, rings=labels,
+        note=note,
+        rings=labels,
     )
 
 
@@ -436,9 +503,18 @@ def _jacobian(surface: _Surface, p: np.ndarray, rel: float = 1e-3) -> np.ndarray
 
 
 def _population_ring_means(
-    cls: type[HumanModel], base: dict[str, float], names: Sequence[str], mean_p: np.ndarray,
-    sd: np.ndarray, rho: float, lo: np.ndarray, hi: np.ndarray, rings: Sequence[RingGeometry],
-    setup: KinematicSetup, n: int, seed: int,
+    cls: type[HumanModel],
+    base: dict[str, float],
+    names: Sequence[str],
+    mean_p: np.ndarray,
+    sd: np.ndarray,
+    rho: float,
+    lo: np.ndarray,
+    hi: np.ndarray,
+    rings: Sequence[RingGeometry],
+    setup: KinematicSetup,
+    n: int,
+    seed: int,
 ) -> np.ndarray:
     """Ring means over ``n`` participants drawn from the population (one trial per ring)."""
     rng = np.random.default_rng(seed)

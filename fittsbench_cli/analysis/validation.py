@@ -25,9 +25,8 @@ from typing import Any
 import numpy as np
 import pandas as pd
 import yaml
-
-from fittsbench.core.errors import DataError, ScenarioError
 from fittsbench.config.scenario import SHIPPED_DIR, Scenario, load_scenario
+from fittsbench.core.errors import DataError, ScenarioError
 
 #: Bars of the synthetic-operator issue.
 BAR_GAMMA0_PCT = 5.0
@@ -106,7 +105,10 @@ def _coefficients(means: pd.DataFrame) -> dict[str, float | None]:
 
 
 def simulate(
-    scenario: Scenario, engine: str = "mujoco", jobs: int = 1, first_movement: str = "exclude",
+    scenario: Scenario,
+    engine: str = "mujoco",
+    jobs: int = 1,
+    first_movement: str = "exclude",
     progress: Callable[[int, int], None] | None = None,
 ) -> tuple[pd.DataFrame, int]:
     """Run every trial of ``scenario``; return its scored movements and the failures.
@@ -115,7 +117,6 @@ def simulate(
         ``(reaches, n_failed)``: one row per kept movement with ``participant, ring, gamma,
         id_bits, mt_s`` (the first movement dropped when ``first_movement`` is ``exclude``).
     """
-    from fittsbench.sim.replay import KinematicSetup, kinematic_supported, kinematic_trial
     from fittsbench.runner.executor import (
         ExecutorOptions,
         expand_trials,
@@ -123,6 +124,7 @@ def simulate(
         run_trials,
         trial_rng,
     )
+    from fittsbench.sim.replay import KinematicSetup, kinematic_supported, kinematic_trial
     from fittsbench.sim.task import build_rings
     from fittsbench.sim.trial import make_human
 
@@ -145,9 +147,18 @@ def simulate(
         for m, t in enumerate(times, start=1):
             if m == 1 and first_movement == "exclude":
                 continue
-            rows.append({"participant": spec.participant, "ring": ring.label, "gamma": gamma,
-                         "id_bits": ring.id_bits, "radius_m": ring.radius_m,
-                         "width_m": ring.width_m, "movement": m, "mt_s": t})
+            rows.append(
+                {
+                    "participant": spec.participant,
+                    "ring": ring.label,
+                    "gamma": gamma,
+                    "id_bits": ring.id_bits,
+                    "radius_m": ring.radius_m,
+                    "width_m": ring.width_m,
+                    "movement": m,
+                    "mt_s": t,
+                }
+            )
 
     if engine == "kinematic":
         why = kinematic_supported(scenario)
@@ -156,9 +167,14 @@ def simulate(
         setup = KinematicSetup.from_scenario(scenario)
         for spec in specs:
             human = make_human(scenario)
-            times, ok = kinematic_trial(human, dict(spec.params), rings[spec.ring_index],
-                                        scenario.autonomy.levels[spec.gamma_index],
-                                        trial_rng(scenario, spec), setup)
+            times, ok = kinematic_trial(
+                human,
+                dict(spec.params),
+                rings[spec.ring_index],
+                scenario.autonomy.levels[spec.gamma_index],
+                trial_rng(scenario, spec),
+                setup,
+            )
             keep(spec, times, ok)
     elif engine == "mujoco":
         preflight(scenario)
@@ -229,8 +245,9 @@ def validate(
     first = info.first_movement or sc.task.first_movement
     if info.first_movement is None and first == "exclude" and "excluded" in real_rows.columns:
         real_rows = real_rows[~real_rows["excluded"].fillna(False).astype(bool)]
-    real_rows = real_rows.assign(gamma=real_rows["gamma"].astype(float).round(6),
-                                 ring=real_rows["ring"].astype(str))
+    real_rows = real_rows.assign(
+        gamma=real_rows["gamma"].astype(float).round(6), ring=real_rows["ring"].astype(str)
+    )
     sim_rows, n_failed = simulate(sc, engine, jobs, first, progress)
     if sim_rows.empty:
         raise DataError("the simulation produced no movements (every trial failed)")
@@ -239,9 +256,12 @@ def validate(
     sim_m = _cell_means(sim_rows)
 
     def cell_stats(m: pd.DataFrame, tag: str) -> pd.DataFrame:
-        g = m.groupby(["ring", "gamma"]).agg(id_bits=("id_bits", "first"),
-                                             mean=("mt_s", "mean"), sd=("mt_s", "std"))
-        return g.rename(columns={"mean": f"{tag}_mean_s", "sd": f"{tag}_sd_s", "id_bits": f"{tag}_id"})
+        g = m.groupby(["ring", "gamma"]).agg(
+            id_bits=("id_bits", "first"), mean=("mt_s", "mean"), sd=("mt_s", "std")
+        )
+        return g.rename(
+            columns={"mean": f"{tag}_mean_s", "sd": f"{tag}_sd_s", "id_bits": f"{tag}_id"}
+        )
 
     cells = cell_stats(real_m, "real").join(cell_stats(sim_m, "sim"), how="inner").reset_index()
     if cells.empty:
@@ -253,48 +273,91 @@ def validate(
     cells["error_pct"] = 100.0 * (cells["sim_mean_s"] / cells["real_mean_s"] - 1.0)
     cells["held_out"] = ~np.isclose(cells["gamma"], 0.0)
     cells = cells.sort_values(["gamma", "id_bits", "ring"]).reset_index(drop=True)
-    cells = cells[["ring", "id_bits", "gamma", "real_mean_s", "real_sd_s", "sim_mean_s",
-                   "sim_sd_s", "error_pct", "held_out"]]
+    cells = cells[
+        [
+            "ring",
+            "id_bits",
+            "gamma",
+            "real_mean_s",
+            "real_sd_s",
+            "sim_mean_s",
+            "sim_sd_s",
+            "error_pct",
+            "held_out",
+        ]
+    ]
 
     coefficients = {"real": _coefficients(real_m), "simulated": _coefficients(sim_m)}
-    slope_sd = {"real": float(np.std(_slopes(real_m), ddof=1)) if len(_slopes(real_m)) > 1 else math.nan,
-                "simulated": float(np.std(_slopes(sim_m), ddof=1)) if len(_slopes(sim_m)) > 1 else math.nan}
+    slope_sd = {
+        "real": float(np.std(_slopes(real_m), ddof=1)) if len(_slopes(real_m)) > 1 else math.nan,
+        "simulated": float(np.std(_slopes(sim_m), ddof=1)) if len(_slopes(sim_m)) > 1 else math.nan,
+    }
     bars = _bars(cells, sim_m, coefficients, slope_sd)
     model_name = sc.human.name
-    note = (f"engine {engine}; operator {model_name}, {sc.human.participants} participants, "
-            f"population {sc.human.population or 'model defaults'}; real data {info.path} "
-            f"({info.note}); first movement: {first}")
+    note = (
+        f"engine {engine}; operator {model_name}, {sc.human.participants} participants, "
+        f"population {sc.human.population or 'model defaults'}; real data {info.path} "
+        f"({info.note}); first movement: {first}"
+    )
     return ValidationResult(cells, coefficients, slope_sd, bars, n_failed, note, real_m, sim_m)
 
 
-def _bars(cells: pd.DataFrame, sim_m: pd.DataFrame, coef: dict[str, dict[str, float | None]],
-          slope_sd: dict[str, float]) -> dict[str, dict[str, Any]]:
+def _bars(
+    cells: pd.DataFrame,
+    sim_m: pd.DataFrame,
+    coef: dict[str, dict[str, float | None]],
+    slope_sd: dict[str, float],
+) -> dict[str, dict[str, Any]]:
     bars: dict[str, dict[str, Any]] = {}
     g0 = cells[~cells["held_out"]]
     if len(g0):
         worst = float(g0["error_pct"].abs().max())
-        bars["gamma0_cells"] = {"value": worst, "limit": BAR_GAMMA0_PCT, "pass": worst <= BAR_GAMMA0_PCT,
-                                "text": f"largest |error| of the gamma = 0 cells {worst:.1f} % (bar {BAR_GAMMA0_PCT:g} %)"}
+        bars["gamma0_cells"] = {
+            "value": worst,
+            "limit": BAR_GAMMA0_PCT,
+            "pass": worst <= BAR_GAMMA0_PCT,
+            "text": f"largest |error| of the gamma = 0 cells {worst:.1f} % (bar {BAR_GAMMA0_PCT:g} %)",
+        }
         ids = g0.groupby(g0["id_bits"].round(3))
-        diffs = [abs(d["sim_mean_s"].iloc[0] / d["sim_mean_s"].iloc[1] - 1) * 100 for _, d in ids if len(d) == 2]
+        diffs = [
+            abs(d["sim_mean_s"].iloc[0] / d["sim_mean_s"].iloc[1] - 1) * 100
+            for _, d in ids
+            if len(d) == 2
+        ]
         if diffs:
             v = float(max(diffs))
-            bars["equal_id_rings"] = {"value": v, "limit": BAR_EQUAL_ID_PCT, "pass": v <= BAR_EQUAL_ID_PCT,
-                                      "text": f"simulated gamma = 0 rings of equal ID differ by {v:.1f} % (bar {BAR_EQUAL_ID_PCT:g} %)"}
+            bars["equal_id_rings"] = {
+                "value": v,
+                "limit": BAR_EQUAL_ID_PCT,
+                "pass": v <= BAR_EQUAL_ID_PCT,
+                "text": f"simulated gamma = 0 rings of equal ID differ by {v:.1f} % (bar {BAR_EQUAL_ID_PCT:g} %)",
+            }
     held = cells[cells["held_out"]]
     if len(held):
         mape = float(held["error_pct"].abs().mean())
-        bars["held_out_mape"] = {"value": mape, "limit": BAR_HELD_OUT_MAPE_PCT, "pass": mape <= BAR_HELD_OUT_MAPE_PCT,
-                                 "text": f"MAPE of the held-out gamma > 0 cells {mape:.1f} % (bar {BAR_HELD_OUT_MAPE_PCT:g} %, aim 10 %)"}
+        bars["held_out_mape"] = {
+            "value": mape,
+            "limit": BAR_HELD_OUT_MAPE_PCT,
+            "pass": mape <= BAR_HELD_OUT_MAPE_PCT,
+            "text": f"MAPE of the held-out gamma > 0 cells {mape:.1f} % (bar {BAR_HELD_OUT_MAPE_PCT:g} %, aim 10 %)",
+        }
     b3r, b3s = coef["real"].get("b3"), coef["simulated"].get("b3")
     if b3r is not None and b3s is not None:
         rel = b3s / b3r - 1.0 if b3r else math.inf
         ok = b3s < 0 and abs(rel) <= BAR_B3_REL
-        bars["b3_interaction"] = {"value": b3s, "limit": BAR_B3_REL, "pass": bool(ok),
-                                  "text": f"b3 simulated {b3s:+.3f} vs real {b3r:+.3f} s/bit ({100 * rel:+.0f} %; bar: negative, within +/-{100 * BAR_B3_REL:g} %)"}
+        bars["b3_interaction"] = {
+            "value": b3s,
+            "limit": BAR_B3_REL,
+            "pass": bool(ok),
+            "text": f"b3 simulated {b3s:+.3f} vs real {b3r:+.3f} s/bit ({100 * rel:+.0f} %; bar: negative, within +/-{100 * BAR_B3_REL:g} %)",
+        }
     sr, ss = slope_sd["real"], slope_sd["simulated"]
     if math.isfinite(sr) and math.isfinite(ss) and sr > 0:
         rel = ss / sr - 1.0
-        bars["slope_spread"] = {"value": ss, "limit": BAR_SLOPE_SPREAD_REL, "pass": abs(rel) <= BAR_SLOPE_SPREAD_REL,
-                                "text": f"SD of per-participant gamma = 0 slopes simulated {ss:.3f} vs real {sr:.3f} s/bit ({100 * rel:+.0f} %; bar +/-{100 * BAR_SLOPE_SPREAD_REL:g} %)"}
+        bars["slope_spread"] = {
+            "value": ss,
+            "limit": BAR_SLOPE_SPREAD_REL,
+            "pass": abs(rel) <= BAR_SLOPE_SPREAD_REL,
+            "text": f"SD of per-participant gamma = 0 slopes simulated {ss:.3f} vs real {sr:.3f} s/bit ({100 * rel:+.0f} %; bar +/-{100 * BAR_SLOPE_SPREAD_REL:g} %)",
+        }
     return bars

@@ -7,17 +7,16 @@ these models). Lengths are in metres, times in seconds, rates in hertz, angles i
 from __future__ import annotations
 
 import hashlib
-from importlib import resources
 import json
 import math
+from importlib import resources
 from pathlib import Path
 from typing import Any, Literal
 
 import yaml
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
-
 from fittsbench.core.errors import ScenarioError
 from fittsbench.plugin.kinematics import IKSettings
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
 #: The shipped scenarios (the package ``fittsbench.scenarios``, a folder of YAML files).
 SHIPPED_DIR = Path(str(resources.files("fittsbench.scenarios")))

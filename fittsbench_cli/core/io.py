@@ -18,7 +18,6 @@ from typing import IO, Any
 
 import numpy as np
 import pandas as pd
-
 from fittsbench.core.errors import ResultsError
 
 

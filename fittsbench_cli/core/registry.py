@@ -72,8 +72,12 @@ class Registry(Generic[T]):
         try:
             module = importlib.import_module(module_name)
         except ImportError as err:
-            raise PluginError(f"{self.kind} {path!r}: cannot import module {module_name!r}: {err}") from None
+            raise PluginError(
+                f"{self.kind} {path!r}: cannot import module {module_name!r}: {err}"
+            ) from None
         try:
             return getattr(module, attr)
         except AttributeError:
-            raise PluginError(f"{self.kind} {path!r}: module {module_name!r} has no {attr!r}") from None
+            raise PluginError(
+                f"{self.kind} {path!r}: module {module_name!r} has no {attr!r}"
+            ) from None

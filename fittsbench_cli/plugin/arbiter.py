@@ -7,7 +7,6 @@ from dataclasses import dataclass, field
 from typing import Any, ClassVar, Literal
 
 import numpy as np
-
 from fittsbench.plugin.geometry import RingGeometry
 from fittsbench.plugin.kinematics import IKSettings, Kinematics, hand_down_rotation
 

@@ -62,7 +62,13 @@ class AutonomousReference:
         self._t0 = 0.0
         self._out = np.zeros(2)
 
-    def activate(self, t_s: float, blended_2d: np.ndarray, previous_target_2d: np.ndarray, target_2d: np.ndarray) -> None:
+    def activate(
+        self,
+        t_s: float,
+        blended_2d: np.ndarray,
+        previous_target_2d: np.ndarray,
+        target_2d: np.ndarray,
+    ) -> None:
         """A new target becomes active at ``t_s``."""
         start = blended_2d if self.profile == "cosine" else previous_target_2d
         self._start[:] = start

@@ -93,7 +93,9 @@ class HumanModel(ABC):
         self.ctx: HumanContext | None = None
 
     @classmethod
-    def sample_population(cls, n: int, rng: np.random.Generator, overrides: dict[str, Any] | None = None) -> list[dict[str, float]]:
+    def sample_population(
+        cls, n: int, rng: np.random.Generator, overrides: dict[str, Any] | None = None
+    ) -> list[dict[str, float]]:
         """Draw ``n`` participants' parameters: a multivariate normal (means, SDs, correlations)
         truncated to each parameter's bounds by clipping.
 

@@ -61,7 +61,9 @@ def cholesky(A: np.ndarray, L: np.ndarray) -> bool:  # pragma: no cover - compil
 
 
 @njit(cache=True, fastmath=False)
-def orientation_error(R_des: np.ndarray, R: np.ndarray) -> np.ndarray:  # pragma: no cover - compiled
+def orientation_error(
+    R_des: np.ndarray, R: np.ndarray
+) -> np.ndarray:  # pragma: no cover - compiled
     """Rotation vector ``log(R_des R^T)`` [rad] taking ``R`` to ``R_des``."""
     Rd = np.empty((3, 3))
     for a in range(3):

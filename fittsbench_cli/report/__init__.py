@@ -1,0 +1,1 @@
+"""Presentation: the markdown and HTML reports, figures, rendering, trajectory plots, docgen."""

@@ -21,10 +21,9 @@ from pathlib import Path
 from typing import Any, Literal, get_args, get_origin
 
 import annotated_types
+from fittsbench.config.scenario import Scenario
 from pydantic import BaseModel
 from pydantic_core import PydanticUndefined
-
-from fittsbench.config.scenario import Scenario
 
 DOC_PATH = Path(__file__).resolve().parents[2] / "docs" / "scenario.md"
 
@@ -39,8 +38,15 @@ VALIDATOR_RULES: dict[str, str] = {
     "arbiters": "labels (or names) distinct",
 }
 
-_UNITS = (("_mps", "m/s"), ("_m", "m"), ("_s", "s"), ("_hz", "Hz"), ("_bits", "bits"),
-          ("_rad", "rad"), ("_deg", "deg"))
+_UNITS = (
+    ("_mps", "m/s"),
+    ("_m", "m"),
+    ("_s", "s"),
+    ("_hz", "Hz"),
+    ("_bits", "bits"),
+    ("_rad", "rad"),
+    ("_deg", "deg"),
+)
 
 
 @dataclass(frozen=True)
@@ -159,7 +165,9 @@ def _nested_model(annotation: Any) -> tuple[type[BaseModel] | None, bool]:
     return None, False
 
 
-def collect(model: type[BaseModel] = Scenario, prefix: str = "") -> list[tuple[str, type[BaseModel], list[KeyDoc]]]:
+def collect(
+    model: type[BaseModel] = Scenario, prefix: str = ""
+) -> list[tuple[str, type[BaseModel], list[KeyDoc]]]:
     """Sections (key prefix, model, keys) of ``model`` and every model nested in it."""
     keys: list[KeyDoc] = []
     nested: list[tuple[str, type[BaseModel]]] = []
@@ -176,8 +184,9 @@ def collect(model: type[BaseModel] = Scenario, prefix: str = "") -> list[tuple[s
         if sub is not None:
             type_name = "list of mappings" if is_list else "mapping"
             description = f"{description} See [`{path}{'[]' if is_list else ''}`](#{_anchor(path + ('[]' if is_list else ''))})."
-        keys.append(KeyDoc(path, type_name, _unit(name, description), _default(field), valid,
-                           description))
+        keys.append(
+            KeyDoc(path, type_name, _unit(name, description), _default(field), valid, description)
+        )
         if sub is not None:
             nested.append((f"{path}[]" if is_list else path, sub))
     sections = [(prefix.rstrip("."), model, keys)]
@@ -217,14 +226,16 @@ def render_markdown() -> str:
     for path, model, keys in collect():
         title = f"`{path}`" if path else "Top level"
         anchor_name = path if path else "top-level"
-        lines += [f"<a id=\"{_anchor(anchor_name)}\"></a>", "", f"## {title}", ""]
+        lines += [f'<a id="{_anchor(anchor_name)}"></a>', "", f"## {title}", ""]
         doc = " ".join((model.__doc__ or "").split())
         if doc:
             lines += [doc, ""]
-        lines += ["| key | type | unit | default | valid | description |",
-                  "|---|---|---|---|---|---|"]
+        lines += [
+            "| key | type | unit | default | valid | description |",
+            "|---|---|---|---|---|---|",
+        ]
         for k in keys:
-            short = k.path[len(path) + 1:] if path else k.path
+            short = k.path[len(path) + 1 :] if path else k.path
             lines.append(
                 f"| `{short}` | {_cell(k.type)} | {_cell(k.unit)} | {_cell(k.default)} | "
                 f"{_cell(k.valid)} | {_cell(k.description)} |"

@@ -15,11 +15,10 @@ from typing import Any
 
 import numpy as np
 import pandas as pd
-from matplotlib.figure import Figure
-
 from fittsbench.core.errors import ResultsError
 from fittsbench.core.io import write_text_atomic
 from fittsbench.report.figures import save_figure_atomic
+from matplotlib.figure import Figure
 
 PLOTS_DIR = "plots"
 REPORT_NAME = "report.md"

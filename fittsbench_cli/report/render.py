@@ -23,8 +23,10 @@ import sys
 
 # MuJoCo picks its OpenGL backend when it is first imported. Without a display the default
 # (GLFW) cannot make a context, so a headless machine gets EGL unless the user chose a backend.
-if "mujoco" not in sys.modules and not os.environ.get("MUJOCO_GL") and not (
-    os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")
+if (
+    "mujoco" not in sys.modules
+    and not os.environ.get("MUJOCO_GL")
+    and not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"))
 ):
     os.environ["MUJOCO_GL"] = "egl"
 
@@ -36,7 +38,6 @@ from typing import Any
 
 import numpy as np
 import pandas as pd
-
 from fittsbench.core.errors import FittsbenchError, ResultsError
 
 
@@ -62,8 +63,8 @@ try:
 except (ImportError, AttributeError, RuntimeError, OSError) as _err:  # a broken GL backend
     raise _gl_error(_err) from None
 
-from fittsbench.runner.executor import expand_trials, trial_rng  # noqa: E402 (after the GL backend is chosen)
 from fittsbench.config.scenario import Scenario  # noqa: E402 (after the GL backend is chosen)
+from fittsbench.runner.executor import expand_trials, trial_rng  # noqa: E402 (after the GL backend is chosen)
 from fittsbench.sim.task import RingGeometry  # noqa: E402 (after the GL backend is chosen)
 from fittsbench.sim.trial import TrialEnvironment, run_trial  # noqa: E402 (after the GL backend is chosen)
 
@@ -151,8 +152,8 @@ def replay_trial(folder: Path, trial: int) -> TrialReplay:
     Raises:
         ResultsError: for a folder or trial that cannot be read.
     """
-    from fittsbench.runner.session import scenario_from_manifest
     from fittsbench.report.trajectory_plots import load_trajectory
+    from fittsbench.runner.session import scenario_from_manifest
 
     scenario = scenario_from_manifest(folder)
     loaded = load_trajectory(folder, trial)
@@ -161,7 +162,9 @@ def replay_trial(folder: Path, trial: int) -> TrialReplay:
         specs = expand_trials(scenario)
         env = TrialEnvironment(scenario)
     except FittsbenchError as err:
-        raise ResultsError(f"{folder}: cannot re-simulate its trials with this fittsbench: {err}") from None
+        raise ResultsError(
+            f"{folder}: cannot re-simulate its trials with this fittsbench: {err}"
+        ) from None
     if not 0 <= trial < len(specs):
         raise ResultsError(f"--trial: the scenario of {folder} has trials 0..{len(specs) - 1}")
     spec = specs[trial]
@@ -196,8 +199,9 @@ def _last_at(times: np.ndarray, t_s: float) -> int:
     return max(int(np.searchsorted(times, t_s + 1e-9, side="right")) - 1, 0)
 
 
-def tcp_deviation(env: TrialEnvironment, log: pd.DataFrame, state_t_s: np.ndarray,
-                  qpos: np.ndarray) -> float:
+def tcp_deviation(
+    env: TrialEnvironment, log: pd.DataFrame, state_t_s: np.ndarray, qpos: np.ndarray
+) -> float:
     """Largest distance [m] between the TCP of the recorded joint positions and the logged TCP."""
     model = env.robot.model
     d = mujoco.MjData(model)
@@ -226,17 +230,23 @@ def frame_state(replay: TrialReplay, t_s: float) -> FrameState:
     ts = log["t_s"].to_numpy()
 
     def point(prefix: str) -> np.ndarray:
-        return np.array([np.interp(t_s, ts, log[f"{prefix}_y"].to_numpy()),
-                         np.interp(t_s, ts, log[f"{prefix}_z"].to_numpy())])
+        return np.array(
+            [
+                np.interp(t_s, ts, log[f"{prefix}_y"].to_numpy()),
+                np.interp(t_s, ts, log[f"{prefix}_z"].to_numpy()),
+            ]
+        )
 
     active = int(log["target"].iloc[_last_at(ts, t_s)])
     order = list(replay.ring.order)
     movement = order.index(active) if active in order else 0
-    return FrameState(t_s, replay.qpos_at(t_s), point("uh"), point("ur"), point("u"), active,
-                      max(movement, 1))
+    return FrameState(
+        t_s, replay.qpos_at(t_s), point("uh"), point("ur"), point("u"), active, max(movement, 1)
+    )
 
 
 # --- drawing -------------------------------------------------------------------------------
+
 
 def _plane_rotation(ring: RingGeometry) -> np.ndarray:
     """Row-major 3x3 rotation whose z axis is the ring's normal (for discs in the plane)."""
@@ -314,16 +324,28 @@ class TrialRenderer:
         head.diffuse[:] = 0.65
         head.specular[:] = 0.15
 
-    def _add_geom(self, kind: int, size: tuple[float, float, float], pos: np.ndarray,
-                  mat: np.ndarray, rgba: tuple[float, float, float, float],
-                  emission: float = 0.4) -> None:
+    def _add_geom(
+        self,
+        kind: int,
+        size: tuple[float, float, float],
+        pos: np.ndarray,
+        mat: np.ndarray,
+        rgba: tuple[float, float, float, float],
+        emission: float = 0.4,
+    ) -> None:
         """Append a decorative geom to the scene (drawn, never simulated)."""
         scene = self._renderer.scene
         if scene.ngeom >= scene.maxgeom:
             return
         geom = scene.geoms[scene.ngeom]
-        mujoco.mjv_initGeom(geom, kind, np.asarray(size, dtype=float),
-                            np.asarray(pos, dtype=float), mat, np.asarray(rgba, dtype=np.float32))
+        mujoco.mjv_initGeom(
+            geom,
+            kind,
+            np.asarray(size, dtype=float),
+            np.asarray(pos, dtype=float),
+            mat,
+            np.asarray(rgba, dtype=np.float32),
+        )
         geom.emission = emission  # self-lit: readable whatever the headlight's angle
         scene.ngeom += 1
 
@@ -334,22 +356,47 @@ class TrialRenderer:
         toward_viewer = normal if float(np.dot(normal, ring.origin)) >= 0 else -normal
         eye = np.eye(3).ravel()
         # A floor and a backdrop, so the arm does not float in black.
-        self._add_geom(mujoco.mjtGeom.mjGEOM_PLANE, (1.5, 1.5, 0.05), np.zeros(3), eye,
-                       (0.72, 0.73, 0.76, 1.0), emission=0.6)
-        self._add_geom(mujoco.mjtGeom.mjGEOM_PLANE, (3.0, 3.0, 0.05), self._backdrop_pos,
-                       self._backdrop_mat, (0.93, 0.94, 0.96, 1.0), emission=0.9)
+        self._add_geom(
+            mujoco.mjtGeom.mjGEOM_PLANE,
+            (1.5, 1.5, 0.05),
+            np.zeros(3),
+            eye,
+            (0.72, 0.73, 0.76, 1.0),
+            emission=0.6,
+        )
+        self._add_geom(
+            mujoco.mjtGeom.mjGEOM_PLANE,
+            (3.0, 3.0, 0.05),
+            self._backdrop_pos,
+            self._backdrop_mat,
+            (0.93, 0.94, 0.96, 1.0),
+            emission=0.9,
+        )
         half_thick = 0.0008
         for k, p in enumerate(ring.targets_2d):
             rgba = COLORS["active"] if k == state.active else COLORS["target"]
-            self._add_geom(mujoco.mjtGeom.mjGEOM_CYLINDER, (0.5 * ring.width_m, half_thick, 0.0),
-                           ring.to_world(p), rot, rgba)
+            self._add_geom(
+                mujoco.mjtGeom.mjGEOM_CYLINDER,
+                (0.5 * ring.width_m, half_thick, 0.0),
+                ring.to_world(p),
+                rot,
+                rgba,
+            )
         # Markers just in front of the ring plane, so the discs never hide them.
         lift = toward_viewer * (2.0 * half_thick + 0.25 * MARKER_RADIUS_M)
         r = MARKER_RADIUS_M
-        for key, p, scale in (("robot", state.u_r, 0.8), ("human", state.u_h, 0.8),
-                              ("blended", state.u, 1.0)):
-            self._add_geom(mujoco.mjtGeom.mjGEOM_SPHERE, (r * scale, 0.0, 0.0),
-                           ring.to_world(p) + lift, eye, COLORS[key])
+        for key, p, scale in (
+            ("robot", state.u_r, 0.8),
+            ("human", state.u_h, 0.8),
+            ("blended", state.u, 1.0),
+        ):
+            self._add_geom(
+                mujoco.mjtGeom.mjGEOM_SPHERE,
+                (r * scale, 0.0, 0.0),
+                ring.to_world(p) + lift,
+                eye,
+                COLORS[key],
+            )
 
     def render(self, state: FrameState) -> np.ndarray:
         """One RGB frame, (height, width, 3) uint8, caption included."""
@@ -399,10 +446,14 @@ class TrialRenderer:
 
         info = self.replay.info
         n_moves = len(self.replay.ring.order) - 1
-        top = (f"{info['arbiter']}   gamma = {float(info['gamma']):g}   ring {info['ring']} "
-               f"(ID {float(info['id_bits']):.2f} bits)")
-        sub = (f"participant {int(info['participant'])}   trial {self.replay.trial}   "
-               f"t = {state.t_s:5.2f} s   movement {state.movement}/{n_moves}")
+        top = (
+            f"{info['arbiter']}   gamma = {float(info['gamma']):g}   ring {info['ring']} "
+            f"(ID {float(info['id_bits']):.2f} bits)"
+        )
+        sub = (
+            f"participant {int(info['participant'])}   trial {self.replay.trial}   "
+            f"t = {state.t_s:5.2f} s   movement {state.movement}/{n_moves}"
+        )
         img = Image.fromarray(image)
         draw = ImageDraw.Draw(img, "RGBA")
         font = self._font
@@ -417,8 +468,12 @@ class TrialRenderer:
         draw.rectangle((0, y0, self.width, self.height), fill=(255, 255, 255, 200))
         x = 6
         dot = max(4, line_h // 3)
-        for key, label in (("human", "human u_h"), ("robot", "robot u_r"), ("blended", "blended u"),
-                           ("active", "active target")):
+        for key, label in (
+            ("human", "human u_h"),
+            ("robot", "robot u_r"),
+            ("blended", "blended u"),
+            ("active", "active target"),
+        ):
             c = tuple(int(255 * v) for v in COLORS[key][:3])
             cy = y0 + 3 + line_h // 2
             draw.ellipse((x, cy - dot, x + 2 * dot, cy + dot), fill=c)
@@ -444,6 +499,7 @@ def _text_height(draw: Any, font: Any) -> int:
 
 # --- writing -------------------------------------------------------------------------------
 
+
 def _need_pillow() -> None:
     try:
         import PIL  # noqa: F401
@@ -451,8 +507,9 @@ def _need_pillow() -> None:
         raise RenderError("rendering needs Pillow: pip install 'fittsbench[render]'") from None
 
 
-def _check_request(out: Path, frame: int | None, time_s: float | None, fps: float,
-                   width: int, height: int) -> str:
+def _check_request(
+    out: Path, frame: int | None, time_s: float | None, fps: float, width: int, height: int
+) -> str:
     suffix = out.suffix.lower()
     if suffix not in FORMATS:
         raise RenderError(f"--out: {out.name!r} has no known format; valid: {', '.join(FORMATS)}")
@@ -478,9 +535,18 @@ def _check_request(out: Path, frame: int | None, time_s: float | None, fps: floa
     return suffix
 
 
-def render_trial(folder: Path, trial: int, out: Path, *, frame: int | None = None,
-                 time_s: float | None = None, fps: float = 20.0, width: int = 640,
-                 height: int = 480, progress: Callable[[int, int], None] | None = None) -> RenderSummary:
+def render_trial(
+    folder: Path,
+    trial: int,
+    out: Path,
+    *,
+    frame: int | None = None,
+    time_s: float | None = None,
+    fps: float = 20.0,
+    width: int = 640,
+    height: int = 480,
+    progress: Callable[[int, int], None] | None = None,
+) -> RenderSummary:
     """Render ``trial`` of a result folder to a GIF, an MP4 or a PNG still.
 
     Args:
@@ -507,7 +573,7 @@ def render_trial(folder: Path, trial: int, out: Path, *, frame: int | None = Non
                 raise RenderError(
                     f"--frame: {frame} is outside the trial's frames 0..{len(times) - 1} at {fps:g} fps"
                 )
-            times = times[frame:frame + 1]
+            times = times[frame : frame + 1]
         else:
             t = 0.5 * replay.duration_s if time_s is None else time_s
             if not 0.0 <= t <= replay.duration_s + 1e-9:
@@ -517,9 +583,11 @@ def render_trial(folder: Path, trial: int, out: Path, *, frame: int | None = Non
             times = np.array([t])
     warning = None
     if replay.tcp_deviation_m > TCP_TOLERANCE_M:
-        warning = (f"the re-simulated TCP deviates from the logged one by up to "
-                   f"{replay.tcp_deviation_m * 1000:.3f} mm: this fittsbench simulates differently "
-                   f"from the one that wrote {folder}; the markers are the logged ones")
+        warning = (
+            f"the re-simulated TCP deviates from the logged one by up to "
+            f"{replay.tcp_deviation_m * 1000:.3f} mm: this fittsbench simulates differently "
+            f"from the one that wrote {folder}; the markers are the logged ones"
+        )
     frames = []
     with TrialRenderer(replay, width, height) as renderer:
         for i, t in enumerate(times):
@@ -538,20 +606,36 @@ def _write(out: Path, suffix: str, frames: list[np.ndarray], fps: float) -> None
         if suffix == ".png":
             Image.fromarray(frames[0]).save(tmp, format="PNG", optimize=True)
         elif suffix == ".gif":
-            images = [Image.fromarray(f).quantize(colors=128, method=Image.Quantize.MEDIANCUT)
-                      for f in frames]
+            images = [
+                Image.fromarray(f).quantize(colors=128, method=Image.Quantize.MEDIANCUT)
+                for f in frames
+            ]
             step_ms = round(1000.0 / fps)
             durations = [step_ms] * len(images)
             durations[-1] = max(step_ms, 1500)  # hold the end before the loop restarts
-            images[0].save(tmp, format="GIF", save_all=True, append_images=images[1:],
-                           duration=durations, loop=0, disposal=1)
+            images[0].save(
+                tmp,
+                format="GIF",
+                save_all=True,
+                append_images=images[1:],
+                duration=durations,
+                loop=0,
+                disposal=1,
+            )
         else:
             import imageio.v2 as imageio
 
             hold = [frames[-1]] * round(1.5 * fps)
-            with imageio.get_writer(tmp, format="FFMPEG", mode="I", fps=fps, codec="libx264",
-                                    quality=7, macro_block_size=2,
-                                    ffmpeg_log_level="error") as writer:
+            with imageio.get_writer(
+                tmp,
+                format="FFMPEG",
+                mode="I",
+                fps=fps,
+                codec="libx264",
+                quality=7,
+                macro_block_size=2,
+                ffmpeg_log_level="error",
+            ) as writer:
                 for f in frames + hold:
                     writer.append_data(f)  # type: ignore[attr-defined]
         os.replace(tmp, out)

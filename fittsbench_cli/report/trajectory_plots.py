@@ -20,15 +20,20 @@ import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
 import pyarrow.parquet as pq
+from fittsbench.core.errors import ResultsError
+from fittsbench.runner import results
+from fittsbench.sim.task import RingGeometry, build_rings
 from matplotlib.patches import Circle
 
-from fittsbench.runner import results
-from fittsbench.core.errors import ResultsError
-from fittsbench.sim.task import RingGeometry, build_rings
-
 #: Line colours, the same as the rendered markers.
-PLOT_COLORS = {"human": "#2a6bf2", "robot": "#1ab34d", "blended": "#e51f26", "tcp": "#333333",
-               "active": "#ff9e0d", "target": "#8c8c99"}
+PLOT_COLORS = {
+    "human": "#2a6bf2",
+    "robot": "#1ab34d",
+    "blended": "#e51f26",
+    "tcp": "#333333",
+    "active": "#ff9e0d",
+    "target": "#8c8c99",
+}
 
 
 @dataclass(frozen=True)
@@ -125,16 +130,22 @@ def trajectory_figure(tr: TrialTrajectory) -> plt.Figure:
         "blended": ("u (blended)", log[["u_y", "u_z"]].to_numpy()),
         "tcp": ("TCP", tr.tcp_2d),
     }
-    fig, (ax_xy, ax_v) = plt.subplots(1, 2, figsize=(11, 4.6), width_ratios=(1, 1.35),
-                                      layout="constrained")
+    fig, (ax_xy, ax_v) = plt.subplots(
+        1, 2, figsize=(11, 4.6), width_ratios=(1, 1.35), layout="constrained"
+    )
     for k, p in enumerate(ring.targets_2d):
-        ax_xy.add_patch(Circle((p[0], p[1]), 0.5 * ring.width_m, fill=False,
-                               ec=PLOT_COLORS["target"], lw=1.0))
-        ax_xy.annotate(str(k), (p[0], p[1]), ha="center", va="center", fontsize=7,
-                       color=PLOT_COLORS["target"])
+        ax_xy.add_patch(
+            Circle((p[0], p[1]), 0.5 * ring.width_m, fill=False, ec=PLOT_COLORS["target"], lw=1.0)
+        )
+        ax_xy.annotate(
+            str(k), (p[0], p[1]), ha="center", va="center", fontsize=7, color=PLOT_COLORS["target"]
+        )
     styles: dict[str, dict[str, Any]] = {
-        key: {"lw": 1.0, "ls": "--"} if key == "tcp"
-        else {"lw": 1.6} if key == "blended" else {"lw": 1.0, "alpha": 0.85}
+        key: {"lw": 1.0, "ls": "--"}
+        if key == "tcp"
+        else {"lw": 1.6}
+        if key == "blended"
+        else {"lw": 1.0, "alpha": 0.85}
         for key in paths
     }
     for key, (label, xy) in paths.items():
@@ -162,6 +173,7 @@ def trajectory_figure(tr: TrialTrajectory) -> plt.Figure:
     fig.suptitle(
         f"trial {tr.trial}: {info['arbiter']}, gamma = {float(info['gamma']):g}, ring {info['ring']} "
         f"(ID {float(info['id_bits']):.2f} bits), participant {int(info['participant'])}, "
-        f"{info['status']}", fontsize=10,
+        f"{info['status']}",
+        fontsize=10,
     )
     return fig

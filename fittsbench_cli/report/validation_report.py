@@ -7,7 +7,6 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
-
 from fittsbench.analysis.validation import ValidationResult
 
 
@@ -23,27 +22,52 @@ def write_outputs(result: ValidationResult, out: Path) -> list[Path]:
     md.write_text(markdown(result), encoding="utf-8")
     files.append(md)
     summary = out / "validation.json"
-    summary.write_text(json.dumps({
-        "note": result.note, "n_failed_trials": result.n_failed,
-        "coefficients": result.coefficients, "slope_sd": result.slope_sd,
-        "bars": result.bars, "cells": result.cells.to_dict(orient="records"),
-    }, indent=2, default=float), encoding="utf-8")
+    summary.write_text(
+        json.dumps(
+            {
+                "note": result.note,
+                "n_failed_trials": result.n_failed,
+                "coefficients": result.coefficients,
+                "slope_sd": result.slope_sd,
+                "bars": result.bars,
+                "cells": result.cells.to_dict(orient="records"),
+            },
+            indent=2,
+            default=float,
+        ),
+        encoding="utf-8",
+    )
     files.append(summary)
     return files
 
 
 def markdown(result: ValidationResult) -> str:
     """The validation report as markdown."""
-    lines = ["# Validation of the synthetic operators", "", result.note, "",
-             "| ring | ID [bit] | gamma | real MT [s] | real SD [s] | sim MT [s] | sim SD [s] | error [%] | |",
-             "|---|---|---|---|---|---|---|---|---|"]
+    lines = [
+        "# Validation of the synthetic operators",
+        "",
+        result.note,
+        "",
+        "| ring | ID [bit] | gamma | real MT [s] | real SD [s] | sim MT [s] | sim SD [s] | error [%] | |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
     for r in result.cells.itertuples():
-        lines.append(f"| {r.ring} | {r.id_bits:.3f} | {r.gamma:.1f} | {r.real_mean_s:.3f} | {r.real_sd_s:.3f} | "
-                     f"{r.sim_mean_s:.3f} | {r.sim_sd_s:.3f} | {r.error_pct:+.1f} | {'held out' if r.held_out else 'calibration'} |")
-    lines += ["", "## Adapted Fitts' law", "", "| coefficient | real | simulated |", "|---|---|---|"]
+        lines.append(
+            f"| {r.ring} | {r.id_bits:.3f} | {r.gamma:.1f} | {r.real_mean_s:.3f} | {r.real_sd_s:.3f} | "
+            f"{r.sim_mean_s:.3f} | {r.sim_sd_s:.3f} | {r.error_pct:+.1f} | {'held out' if r.held_out else 'calibration'} |"
+        )
+    lines += [
+        "",
+        "## Adapted Fitts' law",
+        "",
+        "| coefficient | real | simulated |",
+        "|---|---|---|",
+    ]
     for k in ("a", "b1", "b2", "b3"):
         rv, sv = result.coefficients["real"].get(k), result.coefficients["simulated"].get(k)
-        lines.append(f"| {k} | {'' if rv is None else f'{rv:+.3f}'} | {'' if sv is None else f'{sv:+.3f}'} |")
+        lines.append(
+            f"| {k} | {'' if rv is None else f'{rv:+.3f}'} | {'' if sv is None else f'{sv:+.3f}'} |"
+        )
     lines += ["", "## Bars", ""]
     for name, b in result.bars.items():
         lines.append(f"- **{'pass' if b['pass'] else 'FAIL'}** {name}: {b['text']}")
@@ -67,8 +91,14 @@ def plot_mt_vs_id(real_m: pd.DataFrame, sim_m: pd.DataFrame, path: Path) -> Path
         for m, style, tag in ((real_m, "-", "real"), (sim_m, "--", "simulated")):
             d = m[np.isclose(m["gamma"], g)].groupby("id_bits")["mt_s"].mean()
             if len(d):
-                ax.plot(d.index, d.to_numpy(), style, marker="o", color=colour,
-                        label=f"gamma {g:g} {tag}")
+                ax.plot(
+                    d.index,
+                    d.to_numpy(),
+                    style,
+                    marker="o",
+                    color=colour,
+                    label=f"gamma {g:g} {tag}",
+                )
     ax.set_xlabel("index of difficulty ID [bit]")
     ax.set_ylabel("movement time MT [s]")
     ax.set_title("Movement time against ID: real (solid) and simulated (dashed)")

@@ -10,21 +10,21 @@ under every arbiter (common random numbers), which sharpens comparisons between 
 from __future__ import annotations
 
 import json
-from importlib import resources
 import os
 import signal
 from collections.abc import Callable, Iterator
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass
+from importlib import resources
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import yaml
-
-from fittsbench.core.errors import PluginError, RunError, ScenarioError
 from fittsbench.config.scenario import Scenario
+from fittsbench.core.errors import PluginError, RunError, ScenarioError
+from fittsbench.human_models import HUMAN_MODELS
 from fittsbench.sim.trial import (
     TrialEnvironment,
     TrialResult,
@@ -33,7 +33,6 @@ from fittsbench.sim.trial import (
     make_human,
     run_trial,
 )
-from fittsbench.human_models import HUMAN_MODELS
 
 
 def williams_square(n: int) -> list[list[int]]:
@@ -109,7 +108,11 @@ def expand_trials(scenario: Scenario) -> list[TrialSpec]:
     trial = 0
     for a in range(len(scenario.arbiters)):
         for p, params in enumerate(people, start=1):
-            row = square[(p - 1) % len(square)] if scenario.counterbalance == "latin_square" else list(range(len(conditions)))
+            row = (
+                square[(p - 1) % len(square)]
+                if scenario.counterbalance == "latin_square"
+                else list(range(len(conditions)))
+            )
             for pos, c in enumerate(row, start=1):
                 r, g = conditions[c]
                 specs.append(TrialSpec(trial, a, p, pos, r, g, tuple(sorted(params.items()))))
@@ -120,7 +123,9 @@ def expand_trials(scenario: Scenario) -> list[TrialSpec]:
 def trial_rng(scenario: Scenario, spec: TrialSpec) -> np.random.Generator:
     """The trial's generator: keyed by seed, participant and condition (not by arbiter)."""
     return np.random.default_rng(
-        np.random.SeedSequence([scenario.seed, 2, spec.participant, spec.ring_index, spec.gamma_index])
+        np.random.SeedSequence(
+            [scenario.seed, 2, spec.participant, spec.ring_index, spec.gamma_index]
+        )
     )
 
 
@@ -208,15 +213,21 @@ def default_jobs() -> int:
         return max(1, os.cpu_count() or 1)
 
 
-def run_trials(scenario: Scenario, specs: list[TrialSpec], options: ExecutorOptions,
-               on_result: Callable[[TrialResult], None]) -> None:
+def run_trials(
+    scenario: Scenario,
+    specs: list[TrialSpec],
+    options: ExecutorOptions,
+    on_result: Callable[[TrialResult], None],
+) -> None:
     """Run ``specs`` and hand each result to ``on_result`` as it finishes (any order)."""
     payload = _with_base(scenario)
     for result in _results(payload, specs, options):
         on_result(result)
 
 
-def _results(payload: str, specs: list[TrialSpec], options: ExecutorOptions) -> Iterator[TrialResult]:
+def _results(
+    payload: str, specs: list[TrialSpec], options: ExecutorOptions
+) -> Iterator[TrialResult]:
     if not specs:
         return
     if options.executor == "dask":
@@ -261,7 +272,9 @@ def _result(future: Future[TrialResult]) -> TrialResult:
         ) from None
 
 
-def _dask_results(payload: str, specs: list[TrialSpec], scheduler: str | None) -> Iterator[TrialResult]:
+def _dask_results(
+    payload: str, specs: list[TrialSpec], scheduler: str | None
+) -> Iterator[TrialResult]:
     try:
         from distributed import Client, as_completed
     except ImportError:

@@ -13,10 +13,10 @@ from importlib import metadata
 from pathlib import Path
 from typing import Any
 
-from fittsbench.core.version import __version__
+from fittsbench.config.scenario import Scenario
 from fittsbench.core.errors import ResultsError
 from fittsbench.core.schema import MANIFEST_SCHEMA_VERSION
-from fittsbench.config.scenario import Scenario
+from fittsbench.core.version import __version__
 
 SCHEMA_VERSION = MANIFEST_SCHEMA_VERSION
 MANIFEST = "manifest.json"
@@ -25,8 +25,12 @@ MANIFEST = "manifest.json"
 def _git_commit() -> str | None:
     try:
         out = subprocess.run(
-            ["git", "rev-parse", "HEAD"], cwd=Path(__file__).resolve().parent,
-            capture_output=True, text=True, timeout=5, check=False,
+            ["git", "rev-parse", "HEAD"],
+            cwd=Path(__file__).resolve().parent,
+            capture_output=True,
+            text=True,
+            timeout=5,
+            check=False,
         )
     except (OSError, subprocess.SubprocessError):
         return None
@@ -36,8 +40,19 @@ def _git_commit() -> str | None:
 def package_versions() -> dict[str, str]:
     """Versions of fittsbench and the packages that shape its numbers."""
     out = {"fittsbench": __version__, "python": platform.python_version()}
-    for dist in ("mujoco", "pin", "franky-sim", "numpy", "scipy", "pandas", "pyarrow",
-                 "statsmodels", "pingouin", "qpsolvers", "osqp"):
+    for dist in (
+        "mujoco",
+        "pin",
+        "franky-sim",
+        "numpy",
+        "scipy",
+        "pandas",
+        "pyarrow",
+        "statsmodels",
+        "pingouin",
+        "qpsolvers",
+        "osqp",
+    ):
         try:
             out[dist] = metadata.version(dist)
         except metadata.PackageNotFoundError:
@@ -105,7 +120,9 @@ def write_baseline(run_dir: Path, out_dir: Path) -> Path:
 
     manifest = read_manifest(run_dir)
     if manifest.get("status") != "complete":
-        raise ResultsError(f"{run_dir}: the run is not complete (status {manifest.get('status')!r})")
+        raise ResultsError(
+            f"{run_dir}: the run is not complete (status {manifest.get('status')!r})"
+        )
     coefficients = run_dir / "coefficients.json"
     try:
         coeffs = json.loads(coefficients.read_text(encoding="utf-8"))

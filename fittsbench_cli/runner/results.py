@@ -24,10 +24,8 @@ import numpy as np
 import pandas as pd
 import pyarrow as pa
 import pyarrow.parquet as pq
-
-from fittsbench.core.errors import ResultsError
-from fittsbench.runner.manifest import MANIFEST, SCHEMA_VERSION, new_manifest, read_manifest  # noqa: F401 (re-exported)
 from fittsbench.config.scenario import Scenario
+from fittsbench.core.errors import ResultsError
 from fittsbench.core.io import (
     atomic_path,
     write_csv_atomic,
@@ -37,13 +35,28 @@ from fittsbench.core.io import (
 )
 from fittsbench.core.schema import REACH_COLUMNS, REACH_TYPES, ReachRecord, TrialResult, TrialSpec
 from fittsbench.plugin.geometry import RingGeometry
+from fittsbench.runner.manifest import MANIFEST, SCHEMA_VERSION, new_manifest, read_manifest  # noqa: F401 (re-exported)
 
 PARTS = "parts"
 
 __all__ = ["REACH_COLUMNS", "TRIAL_COLUMNS"]  # REACH_COLUMNS: fields of core.schema.ReachRecord
 TRIAL_COLUMNS = (
-    "trial", "arbiter", "human_model", "participant", "order", "ring", "radius_m", "width_m",
-    "id_bits", "gamma", "status", "reason", "n_movements", "steps", "max_ik_error_m", "wall_s",
+    "trial",
+    "arbiter",
+    "human_model",
+    "participant",
+    "order",
+    "ring",
+    "radius_m",
+    "width_m",
+    "id_bits",
+    "gamma",
+    "status",
+    "reason",
+    "n_movements",
+    "steps",
+    "max_ik_error_m",
+    "wall_s",
 )
 
 
@@ -57,23 +70,38 @@ write_parquet = write_parquet_atomic
 
 # --- per-trial parts -----------------------------------------------------------------------
 
+
 def part_stem(folder: Path, trial: int) -> Path:
     return folder / PARTS / f"trial-{trial:06d}"
 
 
-def trial_row(scenario: Scenario, spec: TrialSpec, ring: RingGeometry, result: TrialResult) -> dict[str, Any]:
+def trial_row(
+    scenario: Scenario, spec: TrialSpec, ring: RingGeometry, result: TrialResult
+) -> dict[str, Any]:
     a = scenario.arbiters[spec.arbiter_index]
     return {
-        "trial": spec.trial, "arbiter": a.display, "human_model": scenario.human.display,
-        "participant": spec.participant, "order": spec.order, "ring": ring.label,
-        "radius_m": ring.radius_m, "width_m": ring.width_m, "id_bits": ring.id_bits,
-        "gamma": scenario.autonomy.levels[spec.gamma_index], "status": result.status.value,
-        "reason": result.reason, "n_movements": len(result.reaches), "steps": result.steps,
-        "max_ik_error_m": result.max_ik_error_m, "wall_s": result.wall_s,
+        "trial": spec.trial,
+        "arbiter": a.display,
+        "human_model": scenario.human.display,
+        "participant": spec.participant,
+        "order": spec.order,
+        "ring": ring.label,
+        "radius_m": ring.radius_m,
+        "width_m": ring.width_m,
+        "id_bits": ring.id_bits,
+        "gamma": scenario.autonomy.levels[spec.gamma_index],
+        "status": result.status.value,
+        "reason": result.reason,
+        "n_movements": len(result.reaches),
+        "steps": result.steps,
+        "max_ik_error_m": result.max_ik_error_m,
+        "wall_s": result.wall_s,
     }
 
 
-def write_part(folder: Path, scenario: Scenario, rings: list[RingGeometry], result: TrialResult) -> None:
+def write_part(
+    folder: Path, scenario: Scenario, rings: list[RingGeometry], result: TrialResult
+) -> None:
     """Store one finished trial (its reaches, trajectory and status), atomically; the status
     file is written last, so its presence means the trial is complete."""
     spec = result.spec
@@ -81,7 +109,10 @@ def write_part(folder: Path, scenario: Scenario, rings: list[RingGeometry], resu
     row = trial_row(scenario, spec, ring, result)
     stem = part_stem(folder, spec.trial)
     write_parquet(stem.with_suffix(".reaches.parquet"), reaches_table(result.reaches))
-    traj = {"trial": np.full(len(result.trajectory["t_s"]), spec.trial, dtype=np.int64), **result.trajectory}
+    traj = {
+        "trial": np.full(len(result.trajectory["t_s"]), spec.trial, dtype=np.int64),
+        **result.trajectory,
+    }
     write_parquet(stem.with_suffix(".traj.parquet"), pa.table(traj))
     write_json(stem.with_suffix(".json"), row)
 
@@ -106,12 +137,15 @@ def finished_trials(folder: Path) -> set[int]:
         return done
     for status in parts.glob("trial-*.json"):
         try:
-            trial = int(status.name[len("trial-"):-len(".json")])
+            trial = int(status.name[len("trial-") : -len(".json")])
             json.loads(status.read_text(encoding="utf-8"))
         except (ValueError, OSError):
             continue
         stem = part_stem(folder, trial)
-        if stem.with_suffix(".reaches.parquet").is_file() and stem.with_suffix(".traj.parquet").is_file():
+        if (
+            stem.with_suffix(".reaches.parquet").is_file()
+            and stem.with_suffix(".traj.parquet").is_file()
+        ):
             done.add(trial)
     return done
 

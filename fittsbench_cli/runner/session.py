@@ -15,6 +15,11 @@ from pathlib import Path
 from typing import Any
 
 import pandas as pd
+from fittsbench.config.scenario import Scenario, parse_scenario
+from fittsbench.core.errors import ResultsError, RunError
+from fittsbench.core.schema import TrialResult, TrialStatus
+from fittsbench.runner import results
+from fittsbench.runner.executor import ExecutorOptions, expand_trials, preflight, run_trials
 from rich.progress import (
     BarColumn,
     MofNCompleteColumn,
@@ -23,12 +28,6 @@ from rich.progress import (
     TimeElapsedColumn,
     TimeRemainingColumn,
 )
-
-from fittsbench.core.errors import ResultsError, RunError
-from fittsbench.core.schema import TrialResult, TrialStatus
-from fittsbench.runner import results
-from fittsbench.runner.executor import ExecutorOptions, expand_trials, preflight, run_trials
-from fittsbench.config.scenario import Scenario, parse_scenario
 
 EXIT_TRIAL_FAILED = 3
 EXIT_INTERRUPTED = 130
@@ -76,12 +75,20 @@ def scenario_from_manifest(folder: Path) -> Scenario:
     """The scenario a result folder was run with (for ``--resume``)."""
     manifest = results.read_manifest(folder)
     data = dict(manifest["scenario"])
-    return parse_scenario(data, source=f"{folder / results.MANIFEST}", base_dir=manifest.get("base_dir", "."))
+    return parse_scenario(
+        data, source=f"{folder / results.MANIFEST}", base_dir=manifest.get("base_dir", ".")
+    )
 
 
-def run_scenario(scenario: Scenario, out_dir: Path, options: ExecutorOptions, *, resume: bool = False,
-                 progress: bool = True,
-                 finish: Callable[[RunTables], None] | None = None) -> RunSummary:
+def run_scenario(
+    scenario: Scenario,
+    out_dir: Path,
+    options: ExecutorOptions,
+    *,
+    resume: bool = False,
+    progress: bool = True,
+    finish: Callable[[RunTables], None] | None = None,
+) -> RunSummary:
     """Run every (missing) trial of ``scenario`` into ``out_dir`` and assemble its tables.
 
     Args:
@@ -105,7 +112,9 @@ def run_scenario(scenario: Scenario, out_dir: Path, options: ExecutorOptions, *,
     if resume:
         manifest = results.read_manifest(out_dir)
         if manifest["scenario_sha256"] != scenario.sha256():
-            raise ResultsError(f"{out_dir}: was run with another scenario; cannot resume it with this one")
+            raise ResultsError(
+                f"{out_dir}: was run with another scenario; cannot resume it with this one"
+            )
     else:
         if out_dir.exists() and any(out_dir.iterdir()):
             raise ResultsError(
@@ -125,8 +134,12 @@ def run_scenario(scenario: Scenario, out_dir: Path, options: ExecutorOptions, *,
     try:
         if progress and todo:
             with Progress(
-                TextColumn("[bold]{task.description}"), BarColumn(), MofNCompleteColumn(),
-                TimeElapsedColumn(), TimeRemainingColumn(), transient=False,
+                TextColumn("[bold]{task.description}"),
+                BarColumn(),
+                MofNCompleteColumn(),
+                TimeElapsedColumn(),
+                TimeRemainingColumn(),
+                transient=False,
             ) as bar:
                 task = bar.add_task(f"{scenario.name}: trials", total=len(todo))
 
@@ -147,7 +160,8 @@ def run_scenario(scenario: Scenario, out_dir: Path, options: ExecutorOptions, *,
     n_failed = int((trials["status"] != TrialStatus.OK.value).sum())
     all_failures = tuple(
         f"trial {r.trial} ({r.arbiter}, participant {r.participant}, {r.ring}, gamma {r.gamma:g}): {r.reason}"
-        for r in trials.itertuples() if r.status != TrialStatus.OK.value
+        for r in trials.itertuples()
+        if r.status != TrialStatus.OK.value
     )
     if finish is not None:
         finish(RunTables(out_dir, scenario, reaches, trials, manifest, all_failures))
@@ -155,4 +169,6 @@ def run_scenario(scenario: Scenario, out_dir: Path, options: ExecutorOptions, *,
     manifest["finished"] = datetime.now(timezone.utc).isoformat(timespec="seconds")
     manifest["n_failed"] = n_failed
     results.write_json(manifest_path, manifest)
-    return RunSummary(out_dir, len(specs), n_failed, len(todo), time.perf_counter() - t0, all_failures)
+    return RunSummary(
+        out_dir, len(specs), n_failed, len(todo), time.perf_counter() - t0, all_failures
+    )

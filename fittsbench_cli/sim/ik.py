@@ -13,11 +13,10 @@ from typing import NamedTuple
 
 import numpy as np
 import pinocchio as pin
-
+from fittsbench.config.scenario import IKSpec
 from fittsbench.core.errors import ScenarioError, TrialFault
 from fittsbench.sim.kernels import dls_step
 from fittsbench.sim.robot import Robot
-from fittsbench.config.scenario import IKSpec
 
 _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 
@@ -116,8 +115,20 @@ class DampedLeastSquaresIK:
             J = pin.computeFrameJacobian(model, data, q, fid, _LWA)  # also updates oMf[fid]
             M = data.oMf[fid]
             q_new, err_norm, residual = dls_step(
-                J, target, M.translation, last, self.R_des, M.rotation, q, self.rest,
-                self.lower, self.upper, self._w_o, self._lam2, self._gain, self._tol,
+                J,
+                target,
+                M.translation,
+                last,
+                self.R_des,
+                M.rotation,
+                q,
+                self.rest,
+                self.lower,
+                self.upper,
+                self._w_o,
+                self._lam2,
+                self._gain,
+                self._tol,
             )
             if it == 1:
                 self.last_residual_m = residual
@@ -125,27 +136,43 @@ class DampedLeastSquaresIK:
                 break
             q = q_new
             if q[0] != q[0]:  # nan: a non-finite target or a singular system
-                raise TrialFault("ik", f"IK diverged (non-finite solution for target {target.tolist()})")
+                raise TrialFault(
+                    "ik", f"IK diverged (non-finite solution for target {target.tolist()})"
+                )
         self.q = q
         last[0], last[1], last[2] = target[0], target[1], target[2]
         return IKResult(q, err_norm, it)
 
 
-def solve_start(kin: Kinematics, spec: IKSpec, target: np.ndarray, q0: np.ndarray, R_des: np.ndarray | None = None, iterations: int = 200) -> IKResult:
+def solve_start(
+    kin: Kinematics,
+    spec: IKSpec,
+    target: np.ndarray,
+    q0: np.ndarray,
+    R_des: np.ndarray | None = None,
+    iterations: int = 200,
+) -> IKResult:
     """Converge IK from ``q0`` onto a fixed target (the start posture of a trial).
 
     The posture pull settles the redundancy first; a few iterations without it then remove
     the small bias the damped null-space projection leaves on the task (~1e-7 m).
     """
-    ik = DampedLeastSquaresIK(kin, spec.model_copy(update={"max_iterations": iterations, "tolerance_m": 1e-12}))
+    ik = DampedLeastSquaresIK(
+        kin, spec.model_copy(update={"max_iterations": iterations, "tolerance_m": 1e-12})
+    )
     ik.reset(q0, R_des)
     ik.solve(target)
-    exact = DampedLeastSquaresIK(kin, spec.model_copy(update={"max_iterations": 50, "tolerance_m": 1e-12, "posture_gain": 0.0}))
+    exact = DampedLeastSquaresIK(
+        kin,
+        spec.model_copy(update={"max_iterations": 50, "tolerance_m": 1e-12, "posture_gain": 0.0}),
+    )
     exact.reset(ik.q, ik.R_des)
     return exact.solve(target)
 
 
-def check_reachable(kin: Kinematics, spec: IKSpec, points: np.ndarray, q0: np.ndarray, R_des: np.ndarray, what: str) -> np.ndarray:
+def check_reachable(
+    kin: Kinematics, spec: IKSpec, points: np.ndarray, q0: np.ndarray, R_des: np.ndarray, what: str
+) -> np.ndarray:
     """Solve IK for each point in turn and return the start posture for the first.
 
     Raises:

@@ -12,15 +12,26 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
-
 from fittsbench.plugin.linalg import cholesky, orientation_error
+from numba import njit
 
 
 @njit(cache=True, fastmath=False)
-def dls_update(J: np.ndarray, dx: float, dy: float, dz: float, R_des: np.ndarray, R: np.ndarray,
-               q: np.ndarray, rest: np.ndarray, lower: np.ndarray, upper: np.ndarray,
-               w_o: float, lam2: float, gain: float) -> np.ndarray:  # pragma: no cover - compiled
+def dls_update(
+    J: np.ndarray,
+    dx: float,
+    dy: float,
+    dz: float,
+    R_des: np.ndarray,
+    R: np.ndarray,
+    q: np.ndarray,
+    rest: np.ndarray,
+    lower: np.ndarray,
+    upper: np.ndarray,
+    w_o: float,
+    lam2: float,
+    gain: float,
+) -> np.ndarray:  # pragma: no cover - compiled
     """One update ``q + p + Jw^T (Jw Jw^T + lam2 I)^-1 (ew - Jw p)``, clipped to the limits.
 
     ``J`` is the 6 x n world-aligned TCP Jacobian (linear rows first), ``(dx, dy, dz)`` the
@@ -83,15 +94,23 @@ def dls_update(J: np.ndarray, dx: float, dy: float, dz: float, R_des: np.ndarray
 
 
 @njit(cache=True, fastmath=False)
-def feedforward(q_ref: np.ndarray, q_prev: np.ndarray, tau: np.ndarray, out: np.ndarray) -> None:  # pragma: no cover - compiled
+def feedforward(
+    q_ref: np.ndarray, q_prev: np.ndarray, tau: np.ndarray, out: np.ndarray
+) -> None:  # pragma: no cover - compiled
     """Servo command with velocity feed-forward: ``out = q_ref + tau * (q_ref - q_prev)``."""
     for c in range(q_ref.shape[0]):
         out[c] = q_ref[c] + tau[c] * (q_ref[c] - q_prev[c])
 
 
 @njit(cache=True, fastmath=False)
-def accumulate_effort(uh: np.ndarray, uh_prev: np.ndarray, ur: np.ndarray, goal: np.ndarray,
-                      inv_dt: float, acc: np.ndarray) -> None:  # pragma: no cover - compiled
+def accumulate_effort(
+    uh: np.ndarray,
+    uh_prev: np.ndarray,
+    ur: np.ndarray,
+    goal: np.ndarray,
+    inv_dt: float,
+    acc: np.ndarray,
+) -> None:  # pragma: no cover - compiled
     """One step of a reach's effort measures (ring-plane offsets [m]).
 
     ``acc``: [sum of human input speed [m/s], its peak [m/s], sum of the robot's lead [m]
@@ -104,17 +123,31 @@ def accumulate_effort(uh: np.ndarray, uh_prev: np.ndarray, ur: np.ndarray, goal:
     acc[0] += speed
     if speed > acc[1]:
         acc[1] = speed
-    acc[2] += math.hypot(goal[0] - uh[0], goal[1] - uh[1]) - math.hypot(goal[0] - ur[0], goal[1] - ur[1])
+    acc[2] += math.hypot(goal[0] - uh[0], goal[1] - uh[1]) - math.hypot(
+        goal[0] - ur[0], goal[1] - ur[1]
+    )
     acc[3] += 1.0
     uh_prev[0] = uh[0]
     uh_prev[1] = uh[1]
 
 
 @njit(cache=True, fastmath=False)
-def dls_step(J: np.ndarray, target: np.ndarray, x: np.ndarray, last_target: np.ndarray,
-             R_des: np.ndarray, R: np.ndarray, q: np.ndarray, rest: np.ndarray,
-             lower: np.ndarray, upper: np.ndarray, w_o: float, lam2: float, gain: float,
-             tol: float) -> tuple[np.ndarray, float, float]:  # pragma: no cover - compiled
+def dls_step(
+    J: np.ndarray,
+    target: np.ndarray,
+    x: np.ndarray,
+    last_target: np.ndarray,
+    R_des: np.ndarray,
+    R: np.ndarray,
+    q: np.ndarray,
+    rest: np.ndarray,
+    lower: np.ndarray,
+    upper: np.ndarray,
+    w_o: float,
+    lam2: float,
+    gain: float,
+    tol: float,
+) -> tuple[np.ndarray, float, float]:  # pragma: no cover - compiled
     """One IK iteration from ``q`` at TCP position ``x``: ``(q_new, error, residual)``.
 
     ``error`` is ``|target - x|`` [m]; when it is below ``tol`` no update is made (``q_new`` is
@@ -127,4 +160,8 @@ def dls_step(J: np.ndarray, target: np.ndarray, x: np.ndarray, last_target: np.n
     residual = math.sqrt(rx * rx + ry * ry + rz * rz)
     if err < tol:
         return q, err, residual
-    return dls_update(J, dx, dy, dz, R_des, R, q, rest, lower, upper, w_o, lam2, gain), err, residual
+    return (
+        dls_update(J, dx, dy, dz, R_des, R, q, rest, lower, upper, w_o, lam2, gain),
+        err,
+        residual,
+    )

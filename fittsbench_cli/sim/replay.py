@@ -12,7 +12,6 @@ from dataclasses import dataclass
 from typing import NamedTuple
 
 import numpy as np
-
 from fittsbench.config.scenario import Scenario
 from fittsbench.plugin import HumanModel, InputDevice, RingGeometry
 from fittsbench.sim.step import TrialStep, run_steps

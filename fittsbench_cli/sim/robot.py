@@ -17,9 +17,8 @@ from pathlib import Path
 import mujoco
 import numpy as np
 import pinocchio as pin
-
-from fittsbench.core.errors import ScenarioError
 from fittsbench.config.scenario import RobotSpec
+from fittsbench.core.errors import ScenarioError
 
 FR3_ARM_JOINTS = 7
 FR3_HOME_Q = (0.0, -0.3, 0.0, -2.2, 0.0, 1.9, 0.785)  # a comfortable elbow-up posture [rad]
@@ -139,7 +138,9 @@ def build_robot(spec_in: RobotSpec, base_dir: Path | None = None) -> Robot:
     nq = model.nq
     lower = model.jnt_range[:, 0].copy()
     upper = model.jnt_range[:, 1].copy()
-    home = np.clip(np.array(FR3_HOME_Q[:nq] if nq == FR3_ARM_JOINTS else np.zeros(nq)), lower, upper)
+    home = np.clip(
+        np.array(FR3_HOME_Q[:nq] if nq == FR3_ARM_JOINTS else np.zeros(nq)), lower, upper
+    )
     v_max = FR3_V_MAX.copy() if nq == FR3_ARM_JOINTS else np.full(nq, 2.0)
     return Robot(
         model=model,

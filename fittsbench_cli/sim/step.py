@@ -24,7 +24,6 @@ import math
 from typing import NamedTuple, Protocol
 
 import numpy as np
-
 from fittsbench.plugin import (
     AutonomousReference,
     HumanContext,
@@ -75,9 +74,17 @@ class TrialStep:
         rng: the trial's random generator.
     """
 
-    def __init__(self, human: HumanModel, params: dict[str, float], device: InputDevice,
-                 ring: RingGeometry, profile: str, dt_s: float, timeout_s: float,
-                 rng: np.random.Generator) -> None:
+    def __init__(
+        self,
+        human: HumanModel,
+        params: dict[str, float],
+        device: InputDevice,
+        ring: RingGeometry,
+        profile: str,
+        dt_s: float,
+        timeout_s: float,
+        rng: np.random.Generator,
+    ) -> None:
         self.human = human
         self.device = device
         self.ring = ring
@@ -88,11 +95,18 @@ class TrialStep:
         self.n_moves = len(self.order) - 1
         self.half_width2 = (0.5 * ring.width_m) ** 2
         self.start_2d = self.targets_2d[self.order[0]].copy()
-        human.reset(HumanContext(
-            params=dict(params), targets_2d=self.targets_2d, order=self.order,
-            width_m=ring.width_m, device=device, dt_s=dt_s, rng=rng,
-            hand_start_2d=self.start_2d / device.scale,
-        ))
+        human.reset(
+            HumanContext(
+                params=dict(params),
+                targets_2d=self.targets_2d,
+                order=self.order,
+                width_m=ring.width_m,
+                device=device,
+                dt_s=dt_s,
+                rng=rng,
+                hand_start_2d=self.start_2d / device.scale,
+            )
+        )
         self.reference = AutonomousReference(profile, ring.reference_duration_s)
         self.obs = Observation()
         self.uh_2d = np.zeros(2)  # the human's command [m]

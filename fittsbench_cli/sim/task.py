@@ -9,7 +9,6 @@ from __future__ import annotations
 import math
 
 import numpy as np
-
 from fittsbench.config.scenario import Ring, RingPlacement, TaskSpec
 from fittsbench.core.fitts import ring_label, shannon_id
 from fittsbench.plugin.geometry import AutonomousReference, RingGeometry
@@ -33,7 +32,9 @@ def chord_amplitude(radius_m: float, n_targets: int, step: int) -> float:
     return 2.0 * radius_m * abs(math.sin(theta / 2.0))
 
 
-def build_ring(ring: Ring, task: TaskSpec, placement: RingPlacement, default_duration_s: float) -> RingGeometry:
+def build_ring(
+    ring: Ring, task: TaskSpec, placement: RingPlacement, default_duration_s: float
+) -> RingGeometry:
     """Concrete geometry of one ring of a scenario."""
     order = task.visiting_order()
     # The angular step between consecutive targets of the sequence sets the amplitude.
@@ -66,6 +67,8 @@ def build_ring(ring: Ring, task: TaskSpec, placement: RingPlacement, default_dur
     )
 
 
-def build_rings(task: TaskSpec, placement: RingPlacement, default_duration_s: float) -> list[RingGeometry]:
+def build_rings(
+    task: TaskSpec, placement: RingPlacement, default_duration_s: float
+) -> list[RingGeometry]:
     """All rings of a scenario, in scenario order."""
     return [build_ring(r, task, placement, default_duration_s) for r in task.rings]

@@ -9,7 +9,6 @@ import time
 
 import mujoco
 import numpy as np
-
 from fittsbench.arbiters import ARBITERS
 from fittsbench.config.scenario import Scenario
 from fittsbench.core.errors import TrialFault
@@ -41,8 +40,19 @@ __all__ = [
 ]
 
 TRAJECTORY_COLUMNS = (
-    "t_s", "target", "uh_y", "uh_z", "ur_y", "ur_z", "u_y", "u_z", "tcp_x", "tcp_y", "tcp_z",
-    "q_err_rad", "alpha",
+    "t_s",
+    "target",
+    "uh_y",
+    "uh_z",
+    "ur_y",
+    "ur_z",
+    "u_y",
+    "u_z",
+    "tcp_x",
+    "tcp_y",
+    "tcp_z",
+    "q_err_rad",
+    "alpha",
 )
 _WARNINGS_CHECKED = (
     mujoco.mjtWarning.mjWARN_BADQACC,
@@ -80,7 +90,11 @@ class TrialEnvironment:
             ring = self.rings[ring_index]
             pts = np.array([ring.to_world(p) for p in ring.sequence_2d])
             self._start_q[ring_index] = check_reachable(
-                self.kin, self.scenario.ik, pts, self.robot.home_q, self.R_des,
+                self.kin,
+                self.scenario.ik,
+                pts,
+                self.robot.home_q,
+                self.R_des,
                 f"task.rings[{ring_index}] ({ring.label})",
             )
         return self._start_q[ring_index]
@@ -166,8 +180,15 @@ class _ArmMix:
 
     step: TrialStep
 
-    def __init__(self, env: TrialEnvironment, spec: TrialSpec, ring: RingGeometry, gamma: float,
-                 rng: np.random.Generator, log: _TrajectoryLog) -> None:
+    def __init__(
+        self,
+        env: TrialEnvironment,
+        spec: TrialSpec,
+        ring: RingGeometry,
+        gamma: float,
+        rng: np.random.Generator,
+        log: _TrajectoryLog,
+    ) -> None:
         self.env, self.spec, self.ring, self.gamma, self.rng = env, spec, ring, gamma, rng
         self.log = log
         self.reaches: list[ReachRecord] = []
@@ -192,7 +213,8 @@ class _ArmMix:
         if not run_steps(step, self):
             timeout = sc.task.trial_timeout_s
             raise TrialFault(
-                "timeout", f"trial exceeded {timeout:g} s after {step.k - 1} of {step.n_moves} movements"
+                "timeout",
+                f"trial exceeded {timeout:g} s after {step.k - 1} of {step.n_moves} movements",
             )
 
     # --- set-up ------------------------------------------------------------------------------
@@ -213,22 +235,39 @@ class _ArmMix:
         sc = self.env.scenario
         device = InputDevice(sc.human.input_scale, sc.human.workspace_m)
         return TrialStep(
-            make_human(sc), dict(self.spec.params), device, self.ring, sc.autonomy.profile,
-            1.0 / sc.rates.control_hz, sc.task.trial_timeout_s, self.rng,
+            make_human(sc),
+            dict(self.spec.params),
+            device,
+            self.ring,
+            sc.autonomy.profile,
+            1.0 / sc.rates.control_hz,
+            sc.task.trial_timeout_s,
+            self.rng,
         )
 
     def _reset_arbiter(self) -> None:
         env, ring, sc, robot = self.env, self.ring, self.env.scenario, self.env.robot
         self.targets_world = np.array([ring.to_world(p) for p in ring.targets_2d])
         arbiter = make_arbiter(sc, self.spec.arbiter_index)
-        arbiter.reset(ArbiterContext(
-            gamma=self.gamma, ring=ring, targets_world=self.targets_world, kinematics=env.kin,
-            dt_s=self.step.dt_s, q_lower=robot.q_lower, q_upper=robot.q_upper,
-            v_max=robot.v_max, rng=self.rng, q_start=self.q0.copy(),
-            # For arbiters that plan their own reference (policy_blend) or solve IK themselves
-            # (qp_arbitration): once per trial, not per step.
-            autonomy_profile=sc.autonomy.profile, ik=sc.ik.settings(), R_des=env.R_des,
-        ))
+        arbiter.reset(
+            ArbiterContext(
+                gamma=self.gamma,
+                ring=ring,
+                targets_world=self.targets_world,
+                kinematics=env.kin,
+                dt_s=self.step.dt_s,
+                q_lower=robot.q_lower,
+                q_upper=robot.q_upper,
+                v_max=robot.v_max,
+                rng=self.rng,
+                q_start=self.q0.copy(),
+                # For arbiters that plan their own reference (policy_blend) or solve IK themselves
+                # (qp_arbitration): once per trial, not per step.
+                autonomy_profile=sc.autonomy.profile,
+                ik=sc.ik.settings(),
+                R_des=env.R_des,
+            )
+        )
         self.arbiter = arbiter
         self.joints_out = arbiter.output == "joints"
 
@@ -259,7 +298,9 @@ class _ArmMix:
         self.state = state
         self.u_world = u_world
         self.blended_2d = start2.copy()  # blended command, ring plane
-        self.tcp_2d = start2.copy()  # the TCP in the ring plane (when the view or the reach needs it)
+        self.tcp_2d = (
+            start2.copy()
+        )  # the TCP in the ring plane (when the view or the reach needs it)
         self.need_tcp_2d = not (self.reach_on_command and self.observe_command)
         # Per-reach effort accumulators: speed sum, peak speed, lead sum, steps.
         self.effort = np.zeros(4)
@@ -272,8 +313,18 @@ class _ArmMix:
         spec = self.spec
         # The columns every reach of this trial shares (see ReachRecord).
         self.reach_prefix = (
-            sc.name, a.display, sc.human.display, spec.participant, spec.trial, spec.order,
-            ring.label, ring.radius_m, ring.width_m, ring.amplitude_m, ring.id_bits, self.gamma,
+            sc.name,
+            a.display,
+            sc.human.display,
+            spec.participant,
+            spec.trial,
+            spec.order,
+            ring.label,
+            ring.radius_m,
+            ring.width_m,
+            ring.amplitude_m,
+            ring.id_bits,
+            self.gamma,
         )
 
     # --- one step ----------------------------------------------------------------------------
@@ -293,7 +344,12 @@ class _ArmMix:
         reach_pt = u2 if reach_on_command else tcp2
         ctrl, qpos = data.ctrl, data.qpos
         cols, n_log_max, log_every = log.cols, self.n_log_max, self.log_every
-        log_t, log_target, log_alpha, log_q_err = cols["t_s"], cols["target"], cols["alpha"], cols["q_err_rad"]
+        log_t, log_target, log_alpha, log_q_err = (
+            cols["t_s"],
+            cols["target"],
+            cols["alpha"],
+            cols["q_err_rad"],
+        )
         log_uh = (cols["uh_y"], cols["uh_z"])
         log_ur = (cols["ur_y"], cols["ur_z"])
         log_u = (cols["u_y"], cols["u_z"])
@@ -331,8 +387,13 @@ class _ArmMix:
                 if residual > max_ik_error:
                     self.max_ik_error = max_ik_error = residual
                     if residual > fail_err:
-                        raise TrialFault("ik", f"IK error {residual * 1000:.2f} mm at t = {t:.3f} s exceeds {fail_err * 1000:.2f} mm")
-                elif residual != residual and i > 0:  # nan: diverged (no residual at the first step)
+                        raise TrialFault(
+                            "ik",
+                            f"IK error {residual * 1000:.2f} mm at t = {t:.3f} s exceeds {fail_err * 1000:.2f} mm",
+                        )
+                elif (
+                    residual != residual and i > 0
+                ):  # nan: diverged (no residual at the first step)
                     raise TrialFault("ik", f"IK diverged (non-finite solution) at t = {t:.3f} s")
             u2[0] = u_world[h] - origin[h]
             u2[1] = u_world[v] - origin[v]
@@ -371,21 +432,23 @@ class _ArmMix:
             end = step.endpoint(point_2d)
             n = max(effort[3], 1.0)
             k = step.k
-            reaches.append(ReachRecord(
-                *prefix,
-                movement=k,
-                target=int(step.active),
-                t_start_s=step.t_start_s,
-                t_reach_s=t_reach,
-                mt_s=t_reach - step.t_start_s,
-                excluded=bool(first_excluded and k == 1),
-                human_mean_speed_mps=effort[0] / n,
-                human_peak_speed_mps=float(effort[1]),
-                robot_lead_m=effort[2] / n,
-                endpoint_along_m=end.along_m,
-                endpoint_across_m=end.across_m,
-                actual_amplitude_m=end.actual_amplitude_m,
-            ))
+            reaches.append(
+                ReachRecord(
+                    *prefix,
+                    movement=k,
+                    target=int(step.active),
+                    t_start_s=step.t_start_s,
+                    t_reach_s=t_reach,
+                    mt_s=t_reach - step.t_start_s,
+                    excluded=bool(first_excluded and k == 1),
+                    human_mean_speed_mps=effort[0] / n,
+                    human_peak_speed_mps=float(effort[1]),
+                    robot_lead_m=effort[2] / n,
+                    endpoint_along_m=end.along_m,
+                    endpoint_across_m=end.across_m,
+                    actual_amplitude_m=end.actual_amplitude_m,
+                )
+            )
             state.start_u[:] = u_world
             effort[:] = 0.0
             return t_reach
@@ -410,4 +473,6 @@ def _check_simulation(data: mujoco.MjData, t: float) -> None:
         raise TrialFault("unstable", f"non-finite simulation state at t = {t:.3f} s")
     for w in _WARNINGS_CHECKED:
         if data.warning[w].number:
-            raise TrialFault("unstable", f"MuJoCo warning {mujoco.mjtWarning(w).name} at t = {t:.3f} s")
+            raise TrialFault(
+                "unstable", f"MuJoCo warning {mujoco.mjtWarning(w).name} at t = {t:.3f} s"
+            )

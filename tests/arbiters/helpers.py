@@ -7,11 +7,10 @@ from typing import Any
 
 import numpy as np
 import pytest
-
 from fittsbench.arbiters import ARBITERS, Arbiter, ArbiterContext, StepState
-from fittsbench.sim import trial as trial_module
-from fittsbench.runner.executor import expand_trials, preflight, trial_rng
 from fittsbench.config.scenario import Scenario, parse_scenario
+from fittsbench.runner.executor import expand_trials, preflight, trial_rng
+from fittsbench.sim import trial as trial_module
 from fittsbench.sim.trial import TrialEnvironment, TrialResult, run_trial
 
 from ..conftest import small_scenario_dict
@@ -50,12 +49,21 @@ class Recorder:
 
     def command(self, state: StepState) -> np.ndarray:
         out = self.inner.command(state)
-        self.steps.append(Step(
-            state.t_s, state.u_h.copy(), state.u_r.copy(), np.array(state.q_ref, dtype=float),
-            state.active, state.previous, state.activated, state.start_u.copy(),
-            np.array(out, dtype=float), self.inner.weight(),
-            getattr(self.inner, "last_active", None),
-        ))
+        self.steps.append(
+            Step(
+                state.t_s,
+                state.u_h.copy(),
+                state.u_r.copy(),
+                np.array(state.q_ref, dtype=float),
+                state.active,
+                state.previous,
+                state.activated,
+                state.start_u.copy(),
+                np.array(out, dtype=float),
+                self.inner.weight(),
+                getattr(self.inner, "last_active", None),
+            )
+        )
         return out
 
     def weight(self) -> float:
@@ -78,8 +86,9 @@ def environment(sc: Scenario) -> TrialEnvironment:
     return _ENVS[key]
 
 
-def recorded_trial(monkeypatch: pytest.MonkeyPatch, sc: Scenario, arbiter: Arbiter,
-                   trial: int = 0) -> tuple[TrialResult, Recorder]:
+def recorded_trial(
+    monkeypatch: pytest.MonkeyPatch, sc: Scenario, arbiter: Arbiter, trial: int = 0
+) -> tuple[TrialResult, Recorder]:
     """Run trial ``trial`` of ``sc`` with ``arbiter`` in the real closed loop, recording it."""
     rec = Recorder(arbiter)
     monkeypatch.setattr(trial_module, "make_arbiter", lambda _sc, _i: rec)

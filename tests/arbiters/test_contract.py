@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-
 from fittsbench.arbiters import ARBITERS, Arbiter
 
 from .helpers import make, recorded_trial, scenario
@@ -33,7 +32,9 @@ def test_unknown_parameter_is_a_value_error_naming_it(name: str) -> None:
 
 @pytest.mark.parametrize("name", NAMES)
 @pytest.mark.parametrize("gamma", [0.0, 0.8])
-def test_real_trial_finite_output_of_the_right_shape(monkeypatch: pytest.MonkeyPatch, name: str, gamma: float) -> None:
+def test_real_trial_finite_output_of_the_right_shape(
+    monkeypatch: pytest.MonkeyPatch, name: str, gamma: float
+) -> None:
     sc = scenario(gamma)
     arbiter = make(name)
     result, rec = recorded_trial(monkeypatch, sc, arbiter)
@@ -63,7 +64,9 @@ def test_deterministic_same_trial_same_commands(monkeypatch: pytest.MonkeyPatch,
 
 
 @pytest.mark.parametrize("name", NAMES)
-def test_reusing_an_instance_for_a_second_trial_gives_the_same_commands(monkeypatch: pytest.MonkeyPatch, name: str) -> None:
+def test_reusing_an_instance_for_a_second_trial_gives_the_same_commands(
+    monkeypatch: pytest.MonkeyPatch, name: str
+) -> None:
     """reset() starts a trial afresh: no state leaks from the previous trial."""
     sc = scenario(0.8)
     arbiter = make(name)

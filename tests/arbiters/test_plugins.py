@@ -13,12 +13,11 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-
 from fittsbench.arbiters import ARBITERS
 from fittsbench.core.errors import PluginError, ScenarioError
+from fittsbench.human_models import HUMAN_MODELS
 from fittsbench.runner.executor import expand_trials, preflight, trial_rng
 from fittsbench.sim.trial import run_trial
-from fittsbench.human_models import HUMAN_MODELS
 
 from .helpers import scenario
 
@@ -55,8 +54,9 @@ def installed_plugin(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Path:
     (pkg / "steady.py").write_text(HUMAN_PLUGIN, encoding="utf-8")
     dist = tmp_path / "my_arbiters-0.1.dist-info"
     dist.mkdir()
-    (dist / "METADATA").write_text("Metadata-Version: 2.1\nName: my-arbiters\nVersion: 0.1\n",
-                                   encoding="utf-8")
+    (dist / "METADATA").write_text(
+        "Metadata-Version: 2.1\nName: my-arbiters\nVersion: 0.1\n", encoding="utf-8"
+    )
     (dist / "entry_points.txt").write_text(
         "[fittsbench.arbiters]\nramp_blend = my_arbiters.ramp_blend:RampBlend\n\n"
         "[fittsbench.human_models]\nsteady_min_jerk = my_arbiters.steady:SteadyMinJerk\n",
@@ -79,7 +79,9 @@ def _run_one(sc) -> list:
 
 
 def test_module_class_path_in_a_scenario_runs_a_real_trial(installed_plugin: Path) -> None:
-    sc = scenario(0.8, arbiters=[{"name": "my_arbiters.ramp_blend:RampBlend", "params": {"ramp_s": 0.2}}])
+    sc = scenario(
+        0.8, arbiters=[{"name": "my_arbiters.ramp_blend:RampBlend", "params": {"ramp_s": 0.2}}]
+    )
     result = _run_one(sc)
     alpha = result.trajectory["alpha"]
     assert alpha.min() == 0.0 and alpha.max() == pytest.approx(0.8)
@@ -95,7 +97,9 @@ def test_entry_point_names_resolve_list_and_run(installed_plugin: Path) -> None:
 
 def test_plugin_parameters_are_validated_before_any_trial(installed_plugin: Path) -> None:
     sc = scenario(0.4, arbiters=[{"name": "ramp_blend", "params": {"ramp_s": -1}}])
-    with pytest.raises(ScenarioError, match=r"`ramp_s` must be in the range \[0.001, 10.0\], got -1.0"):
+    with pytest.raises(
+        ScenarioError, match=r"`ramp_s` must be in the range \[0.001, 10.0\], got -1.0"
+    ):
         preflight(sc)
 
 
@@ -106,11 +110,14 @@ def test_a_typo_suggests_the_nearest_name() -> None:
         ARBITERS.get("qp_arbitation")
 
 
-@pytest.mark.parametrize(("path", "match"), [
-    ("no_such_pkg.mod:Cls", "cannot import module 'no_such_pkg.mod'"),
-    ("arbiters.linear_blend:Nope", "has no 'Nope'"),
-    ("numpy:ndarray", "is not a subclass of Arbiter"),
-])
+@pytest.mark.parametrize(
+    ("path", "match"),
+    [
+        ("no_such_pkg.mod:Cls", "cannot import module 'no_such_pkg.mod'"),
+        ("arbiters.linear_blend:Nope", "has no 'Nope'"),
+        ("numpy:ndarray", "is not a subclass of Arbiter"),
+    ],
+)
 def test_bad_plugin_paths_are_plugin_errors(path: str, match: str) -> None:
     with pytest.raises(PluginError, match=match):
         ARBITERS.get(path)
@@ -118,9 +125,8 @@ def test_bad_plugin_paths_are_plugin_errors(path: str, match: str) -> None:
 
 def test_the_example_equals_linear_blend_once_ramped(installed_plugin: Path) -> None:
     """A tiny ramp makes the example the linear blend after the first step of each movement."""
-    from my_arbiters.ramp_blend import RampBlend  # type: ignore[import-not-found]
-
     from fittsbench.plugin import StepState
+    from my_arbiters.ramp_blend import RampBlend  # type: ignore[import-not-found]
 
     arb = RampBlend(ramp_s=0.001)
     sc = scenario(0.4)
@@ -128,11 +134,20 @@ def test_the_example_equals_linear_blend_once_ramped(installed_plugin: Path) -> 
     from fittsbench.plugin import ArbiterContext
 
     ring = env.rings[0]
-    arb.reset(ArbiterContext(
-        gamma=0.4, ring=ring, targets_world=np.zeros((9, 3)), kinematics=env.kin, dt_s=0.002,
-        q_lower=env.robot.q_lower, q_upper=env.robot.q_upper, v_max=env.robot.v_max,
-        rng=np.random.default_rng(0), q_start=env.robot.home_q,
-    ))
+    arb.reset(
+        ArbiterContext(
+            gamma=0.4,
+            ring=ring,
+            targets_world=np.zeros((9, 3)),
+            kinematics=env.kin,
+            dt_s=0.002,
+            q_lower=env.robot.q_lower,
+            q_upper=env.robot.q_upper,
+            v_max=env.robot.v_max,
+            rng=np.random.default_rng(0),
+            q_start=env.robot.home_q,
+        )
+    )
     state = StepState(t_s=0.0, activated=True)
     state.u_h[:] = [0.5, 0.0, 0.4]
     state.u_r[:] = [0.5, 0.1, 0.5]

@@ -6,7 +6,6 @@ import math
 
 import numpy as np
 import pytest
-
 from fittsbench.arbiters import ARBITERS, StepState
 from fittsbench.arbiters.goal_inference import GoalInference, confidence_ramp
 
@@ -25,12 +24,17 @@ class _Blindfold:
         return getattr(self._state, name)
 
 
-@pytest.mark.parametrize(("name", "params"), [
-    ("policy_blend", {}),
-    ("policy_blend", {"weight": "constant"}),
-    ("qp_arbitration", {"weight": "confidence"}),
-])
-def test_inferring_arbiters_never_read_the_active_target(monkeypatch: pytest.MonkeyPatch, name: str, params: dict) -> None:
+@pytest.mark.parametrize(
+    ("name", "params"),
+    [
+        ("policy_blend", {}),
+        ("policy_blend", {"weight": "constant"}),
+        ("qp_arbitration", {"weight": "confidence"}),
+    ],
+)
+def test_inferring_arbiters_never_read_the_active_target(
+    monkeypatch: pytest.MonkeyPatch, name: str, params: dict
+) -> None:
     inner = make(name, **params)
     original = inner.command
     monkeypatch.setattr(inner, "command", lambda state: original(_Blindfold(state)))
@@ -39,7 +43,9 @@ def test_inferring_arbiters_never_read_the_active_target(monkeypatch: pytest.Mon
     assert len(result.reaches) == 8
 
 
-def test_the_prediction_ends_each_movement_on_the_active_target_with_confidence(monkeypatch: pytest.MonkeyPatch) -> None:
+def test_the_prediction_ends_each_movement_on_the_active_target_with_confidence(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
     arbiter = make("policy_blend")
     inference = arbiter.inference
     predicted: list[tuple[int, int, float, np.ndarray]] = []
@@ -47,8 +53,14 @@ def test_the_prediction_ends_each_movement_on_the_active_target_with_confidence(
 
     def spy(state: StepState) -> np.ndarray:
         out = original(state)
-        predicted.append((state.active, inference.predicted, inference.confidence,
-                          inference.robot_command(state.t_s).copy()))
+        predicted.append(
+            (
+                state.active,
+                inference.predicted,
+                inference.confidence,
+                inference.robot_command(state.t_s).copy(),
+            )
+        )
         return out
 
     monkeypatch.setattr(arbiter, "command", spy)
@@ -77,9 +89,16 @@ def test_uniform_before_the_operator_moves_and_the_previous_target_excluded() ->
     ring = env.rings[0]
     targets = np.array([ring.to_world(p) for p in ring.targets_2d])
     ctx = ArbiterContext(
-        gamma=0.8, ring=ring, targets_world=targets, kinematics=env.kin, dt_s=0.002,
-        q_lower=env.robot.q_lower, q_upper=env.robot.q_upper, v_max=env.robot.v_max,
-        rng=np.random.default_rng(0), q_start=env.robot.home_q,
+        gamma=0.8,
+        ring=ring,
+        targets_world=targets,
+        kinematics=env.kin,
+        dt_s=0.002,
+        q_lower=env.robot.q_lower,
+        q_upper=env.robot.q_upper,
+        v_max=env.robot.v_max,
+        rng=np.random.default_rng(0),
+        q_start=env.robot.home_q,
     )
     inf = GoalInference(12.0)
     inf.reset(ctx)
@@ -104,7 +123,9 @@ def test_uniform_before_the_operator_moves_and_the_previous_target_excluded() ->
     assert math.isclose(inf.probabilities.sum(), 1.0)
 
 
-@pytest.mark.parametrize(("c", "expected"), [(0.0, 0.0), (0.4, 0.0), (0.6, 0.5), (0.8, 1.0), (1.0, 1.0)])
+@pytest.mark.parametrize(
+    ("c", "expected"), [(0.0, 0.0), (0.4, 0.0), (0.6, 0.5), (0.8, 1.0), (1.0, 1.0)]
+)
 def test_confidence_ramp(c: float, expected: float) -> None:
     assert confidence_ramp(c, 0.4, 0.8) == pytest.approx(expected)
 
@@ -118,14 +139,20 @@ def test_the_robot_share_is_capped_at_gamma(monkeypatch: pytest.MonkeyPatch) -> 
     assert np.all(weights <= 0.4 + 1e-15)
 
 
-@pytest.mark.parametrize(("params", "match"), [
-    ({"confidence_low": 1.5}, r"`confidence_low` must be in the range \[0.0, 1.0\], got 1.5"),
-    ({"confidence_low": 0.9, "confidence_high": 0.5}, "`confidence_low` must be below `confidence_high`"),
-    ({"rationality": -1}, r"`rationality` must be in the range"),
-    ({"rationality": "high"}, r"`rationality` must be a number"),
-    ({"weight": "sigmoid"}, "`weight` must be 'ramp' or 'constant', got 'sigmoid'"),
-    ({"goal_known": "yes"}, "`goal_known` must be true or false"),
-])
+@pytest.mark.parametrize(
+    ("params", "match"),
+    [
+        ({"confidence_low": 1.5}, r"`confidence_low` must be in the range \[0.0, 1.0\], got 1.5"),
+        (
+            {"confidence_low": 0.9, "confidence_high": 0.5},
+            "`confidence_low` must be below `confidence_high`",
+        ),
+        ({"rationality": -1}, r"`rationality` must be in the range"),
+        ({"rationality": "high"}, r"`rationality` must be a number"),
+        ({"weight": "sigmoid"}, "`weight` must be 'ramp' or 'constant', got 'sigmoid'"),
+        ({"goal_known": "yes"}, "`goal_known` must be true or false"),
+    ],
+)
 def test_invalid_parameters_name_the_parameter_value_and_range(params: dict, match: str) -> None:
     with pytest.raises(ValueError, match=match):
         ARBITERS.get("policy_blend")(**params)
@@ -136,12 +163,18 @@ def test_a_bad_parameter_in_a_scenario_is_a_user_error_before_any_trial() -> Non
     from fittsbench.runner.executor import preflight
 
     sc = scenario(0.4, arbiters=[{"name": "policy_blend", "params": {"confidence_high": 2}}])
-    with pytest.raises(ScenarioError, match=r"arbiters\[0\]\.params \(policy_blend\): `confidence_high`"):
+    with pytest.raises(
+        ScenarioError, match=r"arbiters\[0\]\.params \(policy_blend\): `confidence_high`"
+    ):
         preflight(sc)
 
 
-@pytest.mark.parametrize(("name", "params"), [("policy_blend", {}), ("qp_arbitration", {"weight": "confidence"})])
-def test_the_share_changes_at_a_bounded_rate(monkeypatch: pytest.MonkeyPatch, name: str, params: dict) -> None:
+@pytest.mark.parametrize(
+    ("name", "params"), [("policy_blend", {}), ("qp_arbitration", {"weight": "confidence"})]
+)
+def test_the_share_changes_at_a_bounded_rate(
+    monkeypatch: pytest.MonkeyPatch, name: str, params: dict
+) -> None:
     arbiter = make(name, weight_rate_per_s=5.0, **params)
     result, rec = recorded_trial(monkeypatch, scenario(0.8), arbiter)
     assert result.status == "ok", result.reason

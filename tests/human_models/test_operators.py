@@ -6,13 +6,12 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-
 from fittsbench.analysis.calibration import KinematicSetup, kinematic_trial
-from fittsbench.runner.executor import population, population_path, preflight, trial_rng
 from fittsbench.config.scenario import SHIPPED_DIR, load_scenario, parse_scenario
+from fittsbench.human_models import HUMAN_MODELS
+from fittsbench.runner.executor import population, population_path, preflight, trial_rng
 from fittsbench.sim.task import build_rings
 from fittsbench.sim.trial import TrialSpec, run_trial
-from fittsbench.human_models import HUMAN_MODELS
 
 from ..conftest import small_scenario_dict
 
@@ -31,11 +30,13 @@ def _scenario(model: str, **human):
     spec = {"name": model, "participants": 1, **human}
     if pop.is_file():
         spec["population"] = str(pop)
-    return parse_scenario(small_scenario_dict(
-        task={"rings": STUDY_RINGS, "trial_timeout_s": 40},
-        autonomy={"levels": [0.0, 0.4, 0.8]},
-        human=spec,
-    ))
+    return parse_scenario(
+        small_scenario_dict(
+            task={"rings": STUDY_RINGS, "trial_timeout_s": 40},
+            autonomy={"levels": [0.0, 0.4, 0.8]},
+            human=spec,
+        )
+    )
 
 
 def test_every_shipped_model_is_registered() -> None:
@@ -51,7 +52,9 @@ def test_reaches_every_target_of_the_four_rings(model: str) -> None:
         for g in range(3):
             spec = TrialSpec(0, 0, 1, 1, r, g, params)
             res = run_trial(env, spec, trial_rng(sc, spec))
-            assert res.status == "ok", f"{model} ring {r} gamma {sc.autonomy.levels[g]}: {res.reason}"
+            assert res.status == "ok", (
+                f"{model} ring {r} gamma {sc.autonomy.levels[g]}: {res.reason}"
+            )
             assert len(res.reaches) == 8
             assert all(m.mt_s > 0.1 for m in res.reaches)
 
@@ -80,8 +83,14 @@ def test_kinematic_replay_matches_the_simulator(model: str) -> None:
     for r, g in ((0, 0), (3, 2)):
         spec = TrialSpec(0, 0, 1, 1, r, g, tuple(sorted(params.items())))
         sim = [m.mt_s for m in run_trial(env, spec, trial_rng(sc, spec)).reaches]
-        kin, ok = kinematic_trial(HUMAN_MODELS.get(model), params, env.rings[r],
-                                  sc.autonomy.levels[g], trial_rng(sc, spec), setup)
+        kin, ok = kinematic_trial(
+            HUMAN_MODELS.get(model),
+            params,
+            env.rings[r],
+            sc.autonomy.levels[g],
+            trial_rng(sc, spec),
+            setup,
+        )
         assert ok
         np.testing.assert_allclose(kin, sim, atol=2.5e-3)
 
@@ -142,8 +151,9 @@ def test_min_jerk_never_learning_keeps_the_device_gain() -> None:
     human = HUMAN_MODELS.get("min_jerk")()
     learned = HUMAN_MODELS.get("min_jerk")()
     t_fixed, _ = kinematic_trial(human, params, ring, 0.4, np.random.default_rng(2))
-    t_learn, _ = kinematic_trial(learned, {**params, "gain_learning_rate": 0.5}, ring, 0.4,
-                                 np.random.default_rng(2))
+    t_learn, _ = kinematic_trial(
+        learned, {**params, "gain_learning_rate": 0.5}, ring, 0.4, np.random.default_rng(2)
+    )
     assert human.apparent_gain == 1.0
     assert learned.apparent_gain < 0.8
     # Homing in through the learned gain is faster under assistance.

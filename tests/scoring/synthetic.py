@@ -11,8 +11,17 @@ STUDY_RINGS = ((0.06, 0.02), (0.12, 0.02), (0.06, 0.01), (0.12, 0.01))
 
 #: The columns of anova.csv, exactly as the scoring issue lists them (the schema under test).
 ANOVA_COLUMNS = [
-    "arbiter", "measure", "effect", "df_num", "df_den", "F", "p", "ges", "epsilon",
-    "sphericity_p", "corrected",
+    "arbiter",
+    "measure",
+    "effect",
+    "df_num",
+    "df_den",
+    "F",
+    "p",
+    "ges",
+    "epsilon",
+    "sphericity_p",
+    "corrected",
 ]
 
 

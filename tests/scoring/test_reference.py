@@ -12,10 +12,15 @@ import numpy as np
 import pandas as pd
 import pingouin as pg
 import pytest
-
 from fittsbench.analysis.scoring.adapted_fitts import fit_adapted_fitts
 from fittsbench.analysis.scoring.anova import rm_anova_ring_gamma
-from fittsbench.analysis.scoring.iso import K_EXACT, K_ISO, effective_id, effective_width, throughput
+from fittsbench.analysis.scoring.iso import (
+    K_EXACT,
+    K_ISO,
+    effective_id,
+    effective_width,
+    throughput,
+)
 
 
 def _as_ring_gamma(

@@ -18,7 +18,6 @@ from dataclasses import dataclass
 
 import numpy as np
 import pandas as pd
-
 from fittsbench.core.fitts import shannon_id
 
 #: ISO 9241-411's constant for the effective width.

@@ -11,7 +11,6 @@ from dataclasses import dataclass
 
 import numpy as np
 import pandas as pd
-
 from fittsbench.core.errors import DataError
 
 FIRST_MOVEMENT_RULES = ("exclude", "include")

@@ -24,7 +24,6 @@ from typing import Any
 
 import numpy as np
 import pandas as pd
-
 from fittsbench.core.errors import DataError
 from fittsbench.core.fitts import ring_label, shannon_id
 
@@ -291,8 +290,16 @@ def _check_reaches(table: pd.DataFrame, path: Path) -> pd.DataFrame:
 
 
 #: Numeric columns of the reaches schema (those in REACHES_REQUIRED must be complete).
-REACHES_NUMERIC = ("gamma", "id_bits", "mt_s", "radius_m", "width_m", "amplitude_m",
-                   "movement", "trial")
+REACHES_NUMERIC = (
+    "gamma",
+    "id_bits",
+    "mt_s",
+    "radius_m",
+    "width_m",
+    "amplitude_m",
+    "movement",
+    "trial",
+)
 
 
 def _numeric_column(values: pd.Series, col: str, path: Path, *, required: bool) -> pd.Series:
