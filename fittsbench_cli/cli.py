@@ -242,39 +242,39 @@ def calibrate(
         str, typer.Option("--model", "-m", help="Registered human model to calibrate.")
     ],
     out: Annotated[Path, typer.Option("--out", "-o", help="Population YAML to write.")],
-    grid: Annotated[int, typer.Option(min=3, help="Grid points per calibration parameter.")] = 5,
+    design: Annotated[
+        int, typer.Option(min=8, help="Simulated participants per population evaluation.")
+    ] = 48,
+    iterations: Annotated[int, typer.Option(min=1, max=20, help="Moment-matching iterations.")] = 3,
     trials: Annotated[
-        int, typer.Option(min=1, help="Simulated trials per ring and grid point.")
-    ] = 4,
+        int, typer.Option(min=1, help="Simulated trials per participant and ring (the study: 1).")
+    ] = 1,
     seed: Annotated[int, typer.Option(min=0, help="Seed of the calibration's simulations.")] = 0,
     first_movement: Annotated[
         str, typer.Option(help="exclude | include (reaches tables that flag first movements).")
     ] = "exclude",
 ) -> None:
     """Fit a human model's population to the real gamma = 0 movements only."""
+    from fittsbench.analysis.calibration import CalibrationOptions, write_population
     from fittsbench.analysis.calibration import calibrate as run_calibration
-    from fittsbench.analysis.calibration import write_population
 
     try:
-        result = run_calibration(
-            data,
-            model,
-            grid=grid,
-            trials_per_point=trials,
+        options = CalibrationOptions(
+            design=design,
+            iterations=iterations,
             seed=seed,
+            trials=trials,
             first_movement=first_movement,
         )
+        result = run_calibration(data, model, options)
         path = write_population(result, out)
     except FittsbenchError as err:
         _fail(err)
-    names = ", ".join(
-        f"{k} = {v['mean']:.3g} +/- {v['sd']:.2g}"
-        for k, v in result.parameters.items()
-        if v["sd"] > 0
-    )
+    fit = result.fit
     out_console.print(
-        f"calibrated {model} on {len(result.per_participant)} participants ({names}; fit RMSE "
-        f"{result.fit_rmse_s:.3f} s) -> {path}",
+        f"calibrated {model} on {result.participants} participants (speed {fit.speed_mean:.4g} "
+        f"+/- {fit.speed_sd:.3g}, accuracy {fit.accuracy_mean:.4g}; spread {fit.spread_sim_s:.3f} s "
+        f"vs real {fit.spread_real_s:.3f} s) -> {path}",
         highlight=False,
     )
 
@@ -314,22 +314,47 @@ def validate(
     jobs: Annotated[
         int, typer.Option("--jobs", "-j", min=1, help="Worker processes (mujoco engine).")
     ] = 1,
+    seed: Annotated[
+        int | None, typer.Option(min=0, help="Seed of the simulation (default: the scenario's).")
+    ] = None,
+    seeds: Annotated[
+        int | None,
+        typer.Option(
+            min=1,
+            help="Run N seeds (from --seed, default 0) and report each figure's distribution.",
+        ),
+    ] = None,
 ) -> None:
     """Compare a simulated population with real data per (ring, gamma) cell; gamma > 0 is held out."""
+    import json
+
+    from fittsbench.analysis.validation import validate_seeds
     from fittsbench.pipelines import validate as run_validation
 
+    options = {"params": params, "participants": participants, "engine": engine, "jobs": jobs}
     try:
-        result = run_validation(
-            data,
-            scenario,
-            params=params,
-            participants=participants,
-            out=out,
-            engine=engine,
-            jobs=jobs,
-        )
+        if seeds is not None:
+            first = seed or 0
+            summary = validate_seeds(
+                data, scenario, seeds=[first + k for k in range(seeds)], **options
+            )
+        else:
+            result = run_validation(data, scenario, out=out, seed=seed, **options)
     except FittsbenchError as err:
         _fail(err)
+    if seeds is not None:
+        out_console.print(summary.table_text(), highlight=False, markup=False)
+        if out is not None:
+            out.mkdir(parents=True, exist_ok=True)
+            summary.cells.to_csv(out / "validation_seeds_cells.csv", index=False)
+            (out / "validation_seeds.json").write_text(
+                json.dumps(
+                    {"seeds": [r.seed for r in summary.runs], "bars": summary.bars}, indent=2
+                ),
+                encoding="utf-8",
+            )
+            out_console.print(f"-> {out}", highlight=False)
+        return
     out_console.print(result.table_text(), highlight=False, markup=False)
     if result.files:
         out_console.print(f"-> {result.files[0].parent}", highlight=False)

@@ -9,11 +9,15 @@ import pandas as pd
 import pytest
 import yaml
 from fittsbench.analysis.calibration import (
+    CalibrationOptions,
     KinematicSetup,
+    base_parameters,
     calibrate,
     calibration_scenario,
+    data_sha256,
     kinematic_trial,
     load_gamma0_cells,
+    simulate_ring_means,
     write_population,
 )
 from fittsbench.cli import app
@@ -92,47 +96,87 @@ def test_first_movement_is_dropped_from_flagged_tables(tmp_path: Path) -> None:
     assert cells["mt_s"].max() < 10.0
 
 
-def test_calibration_recovers_known_parameters(tmp_path: Path) -> None:
-    truth = {"fitts_a_s": (0.5, 0.0), "fitts_b_s": (0.25, 0.0)}
-    # Eight identical participants: the planner's speed-dependent end-point noise makes the
-    # number of corrections, hence each trial's mean, vary; fewer leave the intercept loose.
-    data = _simulated_reaches("min_jerk", truth, 8, 3)
-    path = tmp_path / "reaches.csv"
-    data.to_csv(path, index=False)
+def _known_population_cells(
+    n: int, truth: tuple[float, float, float], seed: int, rings=None
+) -> pd.DataFrame:
+    """gamma = 0 cells (one trial per participant and ring, the first movement dropped) of
+    ``n`` intermittent operators drawn from a known population."""
+    cls = HUMAN_MODELS.get("intermittent")
+    sc = calibration_scenario()
+    rings = rings or build_rings(sc.task, sc.ring, sc.autonomy.duration_s)
+    names = cls.calibration_parameters
+    rng = np.random.default_rng(seed)
+    theta = np.column_stack([rng.normal(truth[0], truth[1], n), np.full(n, truth[2])])
+    base = base_parameters(cls)
+    means = simulate_ring_means(cls, base, names, theta, rings, KinematicSetup(), seed + 1)
+    rows = [
+        {
+            "participant": i + 1,
+            "ring": r.label,
+            "radius_m": r.radius_m,
+            "width_m": r.width_m,
+            "id_bits": r.id_bits,
+            "mt_s": means[i, j],
+        }
+        for i in range(n)
+        for j, r in enumerate(rings)
+    ]
+    return pd.DataFrame(rows)
+
+
+def test_calibration_recovers_a_known_population() -> None:
+    # Speed: mean 0.85 s, SD 0.10 s per participant; accuracy floor 9.7 mm for everyone.
+    truth = (0.85, 0.10, 0.0097)
+    cells = _known_population_cells(48, truth, seed=11)
     result = calibrate(
-        path,
-        "min_jerk",
-        grid=4,
-        trials_per_point=3,
-        clones=3,
-        refine=1,
-        refine_participants=6,
-        seed=1,
+        "known", "intermittent", CalibrationOptions(design=48, iterations=3, seed=3), cells=cells
     )
-    got = result.parameters
-    assert got["fitts_a_s"]["mean"] == pytest.approx(0.5, abs=0.15)
-    assert got["fitts_b_s"]["mean"] == pytest.approx(0.25, abs=0.05)
-    out = write_population(result, tmp_path / "pop.yaml")
-    loaded = yaml.safe_load(out.read_text())
-    assert loaded["model"] == "min_jerk" and "fitts_a_s,fitts_b_s" in loaded["correlations"]
+    fit = result.fit
+    assert fit.speed_mean == pytest.approx(truth[0], rel=0.10)
+    assert fit.speed_sd == pytest.approx(truth[1], rel=0.25)
+    assert fit.accuracy_mean == pytest.approx(truth[2], rel=0.10)
+    assert result.parameters["primary_time_s"]["sd"] == pytest.approx(fit.speed_sd)
+    assert result.parameters["noise_floor_m"]["sd"] == 0.0
+
+
+def test_calibration_is_reproducible_byte_for_byte(tmp_path: Path) -> None:
+    sc = calibration_scenario()
+    rings = build_rings(sc.task, sc.ring, sc.autonomy.duration_s)[:2]
+    cells = _known_population_cells(5, (0.8, 0.1, 0.01), seed=5, rings=rings)
+    path = tmp_path / "cells.csv"
+    cells.assign(gamma=0.0, arbiter="linear_blend").to_csv(path, index=False)
+    options = CalibrationOptions(design=8, iterations=1, seed=2)
+    first = write_population(calibrate(path, "intermittent", options), tmp_path / "a.yaml")
+    text = first.read_text()
+    recorded = yaml.safe_load(text)["calibration"]
+    assert recorded["options"] == {
+        "design": 8,
+        "iterations": 1,
+        "seed": 2,
+        "trials": 1,
+        "first_movement": "exclude",
+    }
+    assert recorded["data_sha256"] == data_sha256(path) and recorded["fittsbench_version"]
+    assert recorded["command"].startswith("fittsbench calibrate cells.csv --model intermittent")
+    again = calibrate(path, "intermittent", CalibrationOptions(**recorded["options"]))
+    assert again.to_yaml() == text
+    other = calibrate(path, "intermittent", CalibrationOptions(design=8, iterations=1, seed=3))
+    assert other.to_yaml() != text
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize(
-    "model, truth",
-    [
-        ("min_jerk", {"fitts_a_s": (0.6, 0.25), "fitts_b_s": (0.2, 0.07)}),
-        ("visual_feedback", {"tau_s": (0.8, 0.15), "margin_w": (2.0, 0.6)}),
-    ],
-)
-def test_calibration_recovers_a_population(tmp_path: Path, model: str, truth) -> None:
-    data = _simulated_reaches(model, truth, 24, 4)
-    path = tmp_path / "reaches.csv"
-    data.to_csv(path, index=False)
-    result = calibrate(path, model, grid=5, trials_per_point=4, seed=2)
-    for name, (mean, sd) in truth.items():
-        assert result.parameters[name]["mean"] == pytest.approx(mean, rel=0.15)
-        assert result.parameters[name]["sd"] == pytest.approx(sd, rel=0.6)
+def test_shipped_population_is_rewritten_by_its_recorded_command(
+    study_data: Path, tmp_path: Path
+) -> None:
+    shipped = (
+        Path(__file__).resolve().parents[1] / "human_models" / "populations" / "intermittent.yaml"
+    )
+    recorded = yaml.safe_load(shipped.read_text())["calibration"]
+    assert recorded["data_sha256"] == data_sha256(study_data / "all_times")
+    result = calibrate(
+        study_data / "all_times", "intermittent", CalibrationOptions(**recorded["options"])
+    )
+    assert result.to_yaml() == shipped.read_text()
 
 
 def test_calibration_of_the_study_data_is_gamma0_only(study_data: Path) -> None:

@@ -12,31 +12,32 @@ The data flow of ``fittsbench calibrate DATA --model NAME --out FILE.yaml``:
    :func:`~fittsbench.sim.replay.kinematic_trial` replays the trial's step sequence
    (:mod:`fittsbench.sim.step`) without MuJoCo or IK (same operator, same device, same
    autonomous reference, same order of operations).
-   Over a grid of the model's two *calibration parameters* (``calibration_parameters`` on the
-   class: the ones that set the intercept and the slope of its Fitts line; every other
-   parameter held at its population mean), it simulates every ring with common random numbers
-   and fits each ring's mean MT with a cubic surface.
-3. **Random effects.** Each real participant's four ring means are inverted through the
-   surfaces (bounded least squares) into that participant's parameters. Their spread contains
-   the trial-to-trial noise of seven movements per cell; the same inversion applied to
-   simulated clones of one average participant measures that noise, and its covariance is
-   subtracted (a method-of-moments deconvolution) so that a simulated population, which adds
-   its own trial noise, shows the real between-participant spread.
-4. The population (means, SDs, bounds and the correlation of the two parameters) is written as
-   a YAML file that a scenario's ``human.population`` reads.
+3. **Moments.** The model's two ``calibration_parameters`` are a per-participant one (its
+   population mean and SD are fitted: the speed) and a population-level one (its value is
+   fitted: the accuracy). :func:`fittsbench.analysis.moments.fit_moments` matches a simulated
+   population's moments to the data's: the mean over participants of each ring's mean
+   movement time, and the SD over participants of their mean over rings. The simulation has
+   the data's trial layout (one trial per ring, the first movement dropped), so trial noise
+   enters both sides alike instead of being subtracted by a model of it. Common random
+   numbers and a fixed Jacobian make it a few Newton steps; the method's recovery is tested on
+   data simulated from a known population (``tests/test_calibration.py``).
+4. The population (means, SDs, bounds), every option, the data's sha256 and the fittsbench
+   version are written as a YAML file that a scenario's ``human.population`` reads.
 """
 
 from __future__ import annotations
 
+import hashlib
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import pandas as pd
 import yaml
+from fittsbench.analysis.moments import MomentFit, fit_moments
 from fittsbench.config.scenario import SHIPPED_DIR, Scenario, load_scenario
 from fittsbench.core.errors import DataError, PluginError, ScenarioError
 from fittsbench.human_models import HUMAN_MODELS
@@ -196,82 +197,127 @@ def data_rings(cells: pd.DataFrame, scenario: Scenario) -> list[RingGeometry]:
 # --- the fit -------------------------------------------------------------------------------
 
 
+@dataclass(frozen=True)
+class CalibrationOptions:
+    """Settings of a calibration; every one is recorded in the population file.
+
+    Attributes:
+        design: simulated participants per population evaluation.
+        iterations: moment-matching (Newton) iterations.
+        seed: seed of every simulated draw and trial.
+        trials: simulated trials per participant and ring (the study has 1).
+        first_movement: ``exclude`` drops each trial's first movement, as the data does.
+    """
+
+    design: int = 48
+    iterations: int = 3
+    seed: int = 0
+    trials: int = 1
+    first_movement: str = "exclude"
+
+    def __post_init__(self) -> None:
+        if self.design < 8:
+            raise ScenarioError(
+                f"--design: {self.design} is too small; valid: 8 or more participants"
+            )
+        if not 1 <= self.iterations <= 20:
+            raise ScenarioError(f"--iterations: {self.iterations} is not valid; valid: 1 to 20")
+        if self.trials < 1:
+            raise ScenarioError(f"--trials: {self.trials} is not valid; valid: 1 or more")
+        if self.seed < 0:
+            raise ScenarioError(f"--seed: {self.seed} is not valid; valid: 0 or more")
+        if self.first_movement not in ("exclude", "include"):
+            raise ScenarioError(
+                f"--first-movement: {self.first_movement!r} is not valid; valid: exclude, include"
+            )
+
+    def command(self, data: str, model: str) -> str:
+        """The command that reproduces the calibration."""
+        return (
+            f"fittsbench calibrate {data} --model {model} --design {self.design} "
+            f"--iterations {self.iterations} --seed {self.seed} --trials {self.trials} "
+            f"--first-movement {self.first_movement}"
+        )
+
+
 @dataclass
 class CalibrationResult:
-    """A calibrated population and how well it fits.
+    """A calibrated population and how well it matches the data's moments.
 
     Attributes:
         model: registered model name.
         parameters: name -> {mean, sd, lower, upper} (the population).
-        correlations: ``"a,b"`` -> rho.
-        per_participant: each real participant's inverted calibration parameters.
-        surface_rmse_s: RMS residual of the cubic surfaces over the grid [s].
-        fit_rmse_s: RMS residual of the participants' four ring means after inversion [s].
-        noise_sd: SD of each calibration parameter due to trial noise alone.
+        fit: the moment fit (ring means and spread, real beside simulated).
+        options: the calibration's settings.
+        participants: real participants used.
+        rings: ring labels, in the order of ``fit``'s ring means.
         note: where the data came from.
+        data_name: the data's file or folder name, as given.
+        data_sha256: content hash of the data.
     """
 
     model: str
     parameters: dict[str, dict[str, float]]
-    correlations: dict[str, float]
-    per_participant: pd.DataFrame
-    surface_rmse_s: float
-    fit_rmse_s: float
-    noise_sd: dict[str, float]
+    fit: MomentFit
+    options: CalibrationOptions
+    participants: int
+    rings: list[str]
     note: str
-    rings: list[str] = field(default_factory=list)
+    data_name: str
+    data_sha256: str
 
     def to_yaml(self) -> str:
-        """The population file a scenario's ``human.population`` reads."""
+        """The population file a scenario's ``human.population`` reads (byte-stable)."""
+        from fittsbench import __version__
+
+        fit = self.fit
         payload: dict[str, Any] = {
             "model": self.model,
             "calibration": {
+                "method": "method of moments: ring means and the spread of participant means, "
+                "gamma = 0 only",
+                "command": self.options.command(self.data_name, self.model),
+                "options": asdict(self.options),
+                "data": self.data_name,
+                "data_sha256": self.data_sha256,
                 "source": self.note,
-                "rings": self.rings,
-                "participants": int(len(self.per_participant)),
-                "surface_rmse_s": round(self.surface_rmse_s, 4),
-                "fit_rmse_s": round(self.fit_rmse_s, 4),
-                "trial_noise_sd": {k: round(v, 4) for k, v in self.noise_sd.items()},
+                "fittsbench_version": __version__,
+                "participants": int(self.participants),
+                "rings": list(self.rings),
+                "ring_means_real_s": [_num(v) for v in fit.ring_means_real],
+                "ring_means_sim_s": [_num(v) for v in fit.ring_means_sim],
+                "spread_real_s": _num(fit.spread_real_s),
+                "spread_sim_s": _num(fit.spread_sim_s),
             },
             "parameters": {
-                k: {kk: round(float(vv), 5) for kk, vv in v.items()}
-                for k, v in self.parameters.items()
+                k: {kk: _num(vv) for kk, vv in v.items()} for k, v in self.parameters.items()
             },
-            "correlations": {k: round(float(v), 4) for k, v in self.correlations.items()},
+            "correlations": {},
         }
         header = (
             f"# Population of the {self.model} operator, calibrated by `fittsbench calibrate` on\n"
             "# gamma = 0 movements only. Read by a scenario's `human.population`.\n"
         )
-        return header + yaml.safe_dump(payload, sort_keys=False)
+        return header + yaml.safe_dump(payload, sort_keys=False, width=100)
 
 
-def _features(p: np.ndarray) -> np.ndarray:
-    """Cubic design in two (normalised) parameters."""
-    x, y = p[..., 0], p[..., 1]
-    return np.stack(
-        [np.ones_like(x), x, y, x * x, x * y, y * y, x**3, x * x * y, x * y * y, y**3], axis=-1
-    )
+def _num(v: float) -> float:
+    """A float rounded to 6 significant digits (stable text in YAML)."""
+    v = float(v)
+    return float(f"{v:.6g}") if math.isfinite(v) else v
 
 
-@dataclass(frozen=True)
-class _Surface:
-    lo: np.ndarray
-    hi: np.ndarray
-    coef: np.ndarray  # (10, n_rings)
-
-    def norm(self, p: np.ndarray) -> np.ndarray:
-        return (p - self.lo) / (self.hi - self.lo)
-
-    def predict(self, p: np.ndarray) -> np.ndarray:
-        return _features(self.norm(np.asarray(p, dtype=float))) @ self.coef
-
-    def invert(self, y: np.ndarray, start: np.ndarray) -> np.ndarray:
-        from scipy.optimize import least_squares
-
-        ok = np.isfinite(y)
-        res = least_squares(lambda p: (self.predict(p) - y)[ok], start, bounds=(self.lo, self.hi))
-        return res.x
+def data_sha256(path: Path | str) -> str:
+    """sha256 of a data file, or of a folder's files (relative names and contents, sorted)."""
+    path = Path(path)
+    h = hashlib.sha256()
+    if path.is_dir():
+        for f in sorted(p for p in path.rglob("*") if p.is_file()):
+            h.update(f.relative_to(path).as_posix().encode())
+            h.update(hashlib.sha256(f.read_bytes()).digest())
+    else:
+        h.update(path.read_bytes())
+    return h.hexdigest()
 
 
 def model_class(name: str) -> type[HumanModel]:
@@ -298,247 +344,133 @@ def base_parameters(cls: type[HumanModel], base: dict[str, Any] | None = None) -
     return params
 
 
-def _grid_bounds(cls: type[HumanModel], names: Sequence[str]) -> tuple[np.ndarray, np.ndarray]:
-    ranges = getattr(cls, "calibration_ranges", {})
-    lo, hi = [], []
-    for n in names:
-        if n in ranges:
-            a, b = ranges[n]
-        else:
-            mean, sd, lower, upper = cls.population_defaults[n]
-            a, b = max(lower, mean - 3 * sd), min(upper, mean + 3 * sd)
-        lo.append(a)
-        hi.append(b)
-    return np.array(lo, float), np.array(hi, float)
-
-
-def simulate_cell_means(
+def simulate_ring_means(
     cls: type[HumanModel],
-    params: dict[str, float],
+    base: dict[str, float],
+    names: Sequence[str],
+    theta: np.ndarray,
     rings: Sequence[RingGeometry],
-    gamma: float,
-    seeds: Sequence[int],
     setup: KinematicSetup,
+    seed: int,
+    trials: int = 1,
     first_movement: str = "exclude",
 ) -> np.ndarray:
-    """Mean scored MT per ring over one trial per seed (kinematic replay) [s]."""
+    """Each simulated participant's mean scored MT per ring (arm-free replay at gamma = 0) [s].
+
+    Args:
+        cls: the operator.
+        base: every parameter's value; ``theta`` overrides ``names``.
+        names: the two calibration parameters.
+        theta: (participants, 2) their values.
+        rings: the rings.
+        setup: device, rate, time-out.
+        seed: trial ``(i, ring j, k)`` draws from ``default_rng([seed, i, j, k])``.
+        trials: trials per participant and ring.
+        first_movement: ``exclude`` drops each trial's first movement.
+    """
     human = cls()
-    out = np.empty(len(rings))
-    for j, ring in enumerate(rings):
-        vals = []
-        for s in seeds:
-            times = kinematic_trial(
-                human, params, ring, gamma, np.random.default_rng(s), setup
-            ).times_s
-            kept = times[1:] if first_movement == "exclude" else times
-            vals.extend(kept)
-        out[j] = float(np.mean(vals)) if vals else math.nan
+    out = np.full((len(theta), len(rings)), math.nan)
+    for i, row in enumerate(np.asarray(theta, dtype=float)):
+        params = {**base, names[0]: float(row[0]), names[1]: float(row[1])}
+        for j, ring in enumerate(rings):
+            kept: list[float] = []
+            for k in range(trials):
+                res = kinematic_trial(
+                    human, params, ring, 0.0, np.random.default_rng([seed, i, j, k]), setup
+                )
+                if res.completed:
+                    kept.extend(res.times_s[1:] if first_movement == "exclude" else res.times_s)
+            if kept:
+                out[i, j] = float(np.mean(kept))
     return out
+
+
+def cells_matrix(cells: pd.DataFrame, labels: Sequence[str]) -> np.ndarray:
+    """(participants, rings) mean MT, participants with every ring only."""
+    wide = cells.pivot_table(index="participant", columns="ring", values="mt_s", aggfunc="mean")
+    wide = wide.reindex(columns=list(labels)).dropna()
+    if len(wide) < 3:
+        raise DataError(
+            f"calibration needs at least 3 participants with every ring; got {len(wide)}"
+        )
+    return wide.to_numpy(float)
 
 
 def calibrate(
     data: Path | str,
     model: str,
+    options: CalibrationOptions = CalibrationOptions(),
     *,
-    grid: int = 5,
-    trials_per_point: int = 4,
-    clones: int = 16,
-    seed: int = 0,
-    first_movement: str = "exclude",
     scenario: Scenario | None = None,
-    refine: int = 2,
-    refine_participants: int = 48,
-    progress: Any = None,
+    cells: pd.DataFrame | None = None,
 ) -> CalibrationResult:
     """Fit ``model``'s population to the gamma = 0 movements of ``data``.
+
+    The first calibration parameter varies per participant (its mean and SD are fitted), the
+    second is shared by the population (its value is fitted); see :func:`fit_moments`.
 
     Args:
         data: see :func:`load_gamma0_cells`.
         model: a registered operator declaring ``calibration_parameters``.
-        grid: grid points per calibration parameter (at least 3).
-        trials_per_point: simulated trials per ring and grid point (common random numbers).
-        clones: simulated copies of the average participant that measure the trial noise.
-        seed: seed of the simulations.
-        first_movement: the rule for reaches tables that flag first movements.
+        options: the calibration's settings.
         scenario: rings, device and rates to replay (default: the study replica).
-        refine: moment-matching iterations of the population means.
-        refine_participants: simulated participants per moment-matching iteration.
-        progress: optional callable ``progress(done, total)``.
-
-    Returns:
-        A :class:`CalibrationResult`.
+        cells: the gamma = 0 cells already loaded (``data`` is then only named and hashed).
 
     Raises:
         DataError: for unusable data; ScenarioError: for an unknown model or bad options.
     """
-    if grid < 3:
-        raise ScenarioError(f"--grid: {grid} is too small; valid: 3 or more points per parameter")
-    if trials_per_point < 1 or clones < 2:
-        raise ScenarioError("--trials must be >= 1 and the clones >= 2")
     cls = model_class(model)
     sc = scenario or calibration_scenario()
-    cells, note = load_gamma0_cells(data, sc, first_movement)
+    if cells is None:
+        cells, note = load_gamma0_cells(data, sc, options.first_movement)
+        digest = data_sha256(data)
+    else:
+        note = "cells given directly"
+        digest = hashlib.sha256(cells.to_csv(index=False).encode()).hexdigest()
     rings = data_rings(cells, sc)
     labels = [g.label for g in rings]
-    wide = cells.assign(
-        ring=cells["ring"].map(dict(zip(sorted(cells["ring"].unique()), labels, strict=True)))
-    )
-    y = wide.pivot(index="participant", columns="ring", values="mt_s").reindex(columns=labels)
     if len(labels) < 2:
         raise DataError(
             f"{data}: gamma = 0 data of a single ring cannot set a Fitts line; need >= 2 rings"
         )
+    data_labels = sorted(cells["ring"].unique())
+    cells = cells.assign(ring=cells["ring"].map(dict(zip(data_labels, labels, strict=True))))
+    real = cells_matrix(cells, labels)
     setup = KinematicSetup.from_scenario(sc)
     names = tuple(cls.calibration_parameters)  # type: ignore[attr-defined]
     base = base_parameters(cls)
-    lo, hi = _grid_bounds(cls, names)
+    spec = {n: cls.population_defaults[n] for n in names}
+    lo = np.array([spec[n][2] for n in names])
+    hi = np.array([spec[n][3] for n in names])
 
-    axes = [np.linspace(lo[i], hi[i], grid) for i in range(2)]
-    points = np.array([(a, b) for a in axes[0] for b in axes[1]])
-    total = len(points) + clones + refine
-    seeds = [seed * 1000 + s for s in range(trials_per_point)]
-    means = np.empty((len(points), len(rings)))
-    for n, p in enumerate(points):
-        params = {**base, names[0]: float(p[0]), names[1]: float(p[1])}
-        means[n] = simulate_cell_means(cls, params, rings, 0.0, seeds, setup)
-        if progress:
-            progress(n + 1, total)
-    if not np.all(np.isfinite(means)):
-        raise DataError(
-            f"{model}: some grid points never reached a target; narrow its calibration ranges"
+    def simulate(theta: np.ndarray, seed: int) -> np.ndarray:
+        return simulate_ring_means(
+            cls, base, names, theta, rings, setup, seed, options.trials, options.first_movement
         )
-    surface0 = _Surface(lo, hi, np.zeros((10, len(rings))))
-    design = _features(surface0.norm(points))
-    coef, *_ = np.linalg.lstsq(design, means, rcond=None)
-    surface = _Surface(lo, hi, coef)
-    surface_rmse = float(np.sqrt(np.mean((design @ coef - means) ** 2)))
 
-    start = np.array([base[names[0]], base[names[1]]])
-    start = np.clip(start, lo, hi)
-    fitted = np.array([surface.invert(row, start) for row in y.to_numpy(float)])
-    resid = np.array(
-        [surface.predict(p) - row for p, row in zip(fitted, y.to_numpy(float), strict=True)]
+    fit = fit_moments(
+        real,
+        simulate,
+        (spec[names[0]][0], spec[names[0]][1], spec[names[1]][0]),
+        lo,
+        hi,
+        design=options.design,
+        iterations=options.iterations,
+        seed=options.seed,
     )
-    fit_rmse = float(np.sqrt(np.nanmean(resid**2)))
-    mean_p = fitted.mean(axis=0)
-
-    # Trial noise: clones of the average participant, one trial per ring like the real data.
-    mean_params = {**base, names[0]: float(mean_p[0]), names[1]: float(mean_p[1])}
-    clone_p = []
-    for c in range(clones):
-        cm = simulate_cell_means(cls, mean_params, rings, 0.0, [seed * 1000 + 500 + c], setup)
-        clone_p.append(surface.invert(cm, mean_p))
-        if progress:
-            progress(len(points) + c + 1, total)
-    cov_noise = np.cov(np.array(clone_p).T)
-    cov_obs = np.cov(fitted.T) if len(fitted) > 1 else np.zeros((2, 2))
-    cov_pop = _psd(cov_obs - cov_noise, floor=0.05 * np.diag(cov_obs))
-    sd = np.sqrt(np.diag(cov_pop))
-    rho = float(cov_pop[0, 1] / (sd[0] * sd[1])) if sd[0] > 0 and sd[1] > 0 else 0.0
-
-    # Moment matching: the mean of a nonlinear map is not the map of the mean, so shift the
-    # population means until a simulated population matches the real ring means.
-    target = np.nanmean(y.to_numpy(float), axis=0)
-    for it in range(refine):
-        sim = _population_ring_means(
-            cls,
-            base,
-            names,
-            mean_p,
-            sd,
-            rho,
-            lo,
-            hi,
-            rings,
-            setup,
-            refine_participants,
-            seed + 7 + it,
-        )
-        jac = _jacobian(surface, mean_p)
-        step, *_ = np.linalg.lstsq(jac, target - sim, rcond=None)
-        mean_p = np.clip(mean_p + step, lo, hi)
-        if progress:
-            progress(total - refine + it + 1, total)
-
     parameters: dict[str, dict[str, float]] = {}
     for k, v in cls.population_defaults.items():
         parameters[k] = {
             "mean": base[k],
-            "sd": float(v[1]) if k not in names else 0.0,
+            "sd": 0.0 if k in names else float(v[1]),
             "lower": float(v[2]),
             "upper": float(v[3]),
         }
-    for i, n in enumerate(names):
-        lower, upper = cls.population_defaults[n][2], cls.population_defaults[n][3]
-        parameters[n] = {
-            "mean": float(mean_p[i]),
-            "sd": float(sd[i]),
-            "lower": float(max(lower, lo[i])),
-            "upper": float(min(upper, hi[i])),
-        }
-    per = pd.DataFrame(fitted, columns=list(names))
-    per.insert(0, "participant", y.index.to_numpy())
+    parameters[names[0]].update(mean=fit.speed_mean, sd=fit.speed_sd)
+    parameters[names[1]].update(mean=fit.accuracy_mean, sd=0.0)
     return CalibrationResult(
-        model=model,
-        parameters=parameters,
-        correlations={f"{names[0]},{names[1]}": rho},
-        per_participant=per,
-        surface_rmse_s=surface_rmse,
-        fit_rmse_s=fit_rmse,
-        noise_sd={n: float(math.sqrt(max(cov_noise[i, i], 0.0))) for i, n in enumerate(names)},
-        note=note,
-        rings=labels,
+        model, parameters, fit, options, len(real), labels, note, Path(data).name, digest
     )
-
-
-def _jacobian(surface: _Surface, p: np.ndarray, rel: float = 1e-3) -> np.ndarray:
-    """d(ring means)/d(parameters) of the surfaces at ``p`` (central differences)."""
-    h = rel * (surface.hi - surface.lo)
-    cols = []
-    for i in range(len(p)):
-        e = np.zeros(len(p))
-        e[i] = h[i]
-        cols.append((surface.predict(p + e) - surface.predict(p - e)) / (2 * h[i]))
-    return np.column_stack(cols)
-
-
-def _population_ring_means(
-    cls: type[HumanModel],
-    base: dict[str, float],
-    names: Sequence[str],
-    mean_p: np.ndarray,
-    sd: np.ndarray,
-    rho: float,
-    lo: np.ndarray,
-    hi: np.ndarray,
-    rings: Sequence[RingGeometry],
-    setup: KinematicSetup,
-    n: int,
-    seed: int,
-) -> np.ndarray:
-    """Ring means over ``n`` participants drawn from the population (one trial per ring)."""
-    rng = np.random.default_rng(seed)
-    cov = np.array([[sd[0] ** 2, rho * sd[0] * sd[1]], [rho * sd[0] * sd[1], sd[1] ** 2]])
-    draws = np.clip(rng.multivariate_normal(mean_p, cov, size=n, method="eigh"), lo, hi)
-    out = np.zeros(len(rings))
-    for j, p in enumerate(draws):
-        params = {**base, names[0]: float(p[0]), names[1]: float(p[1])}
-        out += simulate_cell_means(cls, params, rings, 0.0, [seed * 100 + j], setup)
-    return out / n
-
-
-def _psd(cov: np.ndarray, floor: np.ndarray) -> np.ndarray:
-    """Nearest covariance with each variance at least ``floor`` (eigenvalues clipped at 0)."""
-    w, v = np.linalg.eigh(cov)
-    out = (v * np.clip(w, 0.0, None)) @ v.T
-    d = np.sqrt(np.maximum(np.diag(out), floor))
-    # Keep the correlation of the clipped matrix, impose the (floored) SDs.
-    sd0 = np.sqrt(np.maximum(np.diag(out), 1e-300))
-    corr = out / np.outer(sd0, sd0)
-    np.fill_diagonal(corr, 1.0)
-    corr = np.clip(corr, -0.99, 0.99)
-    np.fill_diagonal(corr, 1.0)
-    return corr * np.outer(d, d)
 
 
 def write_population(result: CalibrationResult, out: Path | str) -> Path:

@@ -27,6 +27,7 @@ import pandas as pd
 import yaml
 from fittsbench.config.scenario import SHIPPED_DIR, Scenario, load_scenario
 from fittsbench.core.errors import DataError, ScenarioError
+from fittsbench.core.fitts import ring_label
 
 #: Bars of the synthetic-operator issue.
 BAR_GAMMA0_PCT = 5.0
@@ -62,6 +63,13 @@ class ValidationResult:
     real_means: pd.DataFrame = field(default_factory=pd.DataFrame)
     sim_means: pd.DataFrame = field(default_factory=pd.DataFrame)
     files: list[Path] = field(default_factory=list)
+    #: per (gamma, ring): movement-time shape, real beside simulated (skewness, long movements,
+    #: within-participant CV, SDs between and within participants).
+    shape: pd.DataFrame = field(default_factory=pd.DataFrame)
+    #: per (gamma, ring): kinematics of the human command, real (the study's raw logs) beside
+    #: simulated (see :mod:`fittsbench.analysis.kinematics`); empty without raw logs.
+    kinematics: pd.DataFrame = field(default_factory=pd.DataFrame)
+    seed: int = 0
 
     def table_text(self) -> str:
         """The cell table and the bars as plain text."""
@@ -74,6 +82,26 @@ class ValidationResult:
                 f"{r.ring:<12} {r.id_bits:5.2f} {r.gamma:5.1f}  {r.real_mean_s:8.3f} {r.real_sd_s:6.3f}  "
                 f"{r.sim_mean_s:8.3f} {r.sim_sd_s:6.3f}  {r.error_pct:+6.1f}{mark}"
             )
+        if not self.kinematics.empty:
+            lines += ["", "kinematics of the human command (real / simulated):"]
+            for r in self.kinematics.itertuples():
+                lines.append(
+                    f"{r.ring:<12} gamma {r.gamma:3.1f}  peaks {r.n_peaks_real:4.2f}/{r.n_peaks_sim:4.2f}  "
+                    f"single {r.single_peak_real:4.2f}/{r.single_peak_sim:4.2f}  peak speed "
+                    f"{r.peak_speed_mps_real:5.3f}/{r.peak_speed_mps_sim:5.3f} m/s  t-peak "
+                    f"{r.time_to_peak_frac_real:4.2f}/{r.time_to_peak_frac_sim:4.2f}  path "
+                    f"{r.path_ratio_real:4.2f}/{r.path_ratio_sim:4.2f}"
+                )
+        if not self.shape.empty:
+            lines += ["", "movement-time shape (real / simulated):"]
+            for r in self.shape.itertuples():
+                lines.append(
+                    f"{r.ring:<12} gamma {r.gamma:3.1f}  skew {r.skewness_real:5.2f}/{r.skewness_sim:5.2f}  "
+                    f">2x median {r.over_2x_median_real:5.3f}/{r.over_2x_median_sim:5.3f}  CV "
+                    f"{r.cv_within_real:4.2f}/{r.cv_within_sim:4.2f}  SD between "
+                    f"{r.sd_between_s_real:5.3f}/{r.sd_between_s_sim:5.3f} s  within "
+                    f"{r.sd_within_s_real:5.3f}/{r.sd_within_s_sim:5.3f} s"
+                )
         lines.append("")
         for name, b in self.bars.items():
             lines.append(f"{'PASS' if b['pass'] else 'FAIL'}  {name}: {b['text']}")
@@ -110,13 +138,18 @@ def simulate(
     jobs: int = 1,
     first_movement: str = "exclude",
     progress: Callable[[int, int], None] | None = None,
+    kinematics: list[pd.DataFrame] | None = None,
 ) -> tuple[pd.DataFrame, int]:
     """Run every trial of ``scenario``; return its scored movements and the failures.
+
+    When ``kinematics`` is a list, each trial's per-movement kinematics of the human command
+    (labelled with participant, ring and gamma) are appended to it.
 
     Returns:
         ``(reaches, n_failed)``: one row per kept movement with ``participant, ring, gamma,
         id_bits, mt_s`` (the first movement dropped when ``first_movement`` is ``exclude``).
     """
+    from fittsbench.analysis.kinematics import movement_kinematics
     from fittsbench.runner.executor import (
         ExecutorOptions,
         expand_trials,
@@ -124,7 +157,7 @@ def simulate(
         run_trials,
         trial_rng,
     )
-    from fittsbench.sim.replay import KinematicSetup, kinematic_supported, kinematic_trial
+    from fittsbench.sim.replay import KinematicSetup, kinematic_log, kinematic_supported
     from fittsbench.sim.task import build_rings
     from fittsbench.sim.trial import make_human
 
@@ -133,6 +166,19 @@ def simulate(
     rows: list[dict[str, Any]] = []
     failed = 0
     done = 0
+
+    def keep_log(spec: Any, t: Any, target: Any, a: Any, b: Any) -> None:
+        if kinematics is None:
+            return
+        kin = movement_kinematics(t, target, a, b)
+        ring = rings[spec.ring_index]
+        kinematics.append(
+            kin.assign(
+                participant=spec.participant,
+                ring=ring.label,
+                gamma=scenario.autonomy.levels[spec.gamma_index],
+            )
+        )
 
     def keep(spec: Any, times: list[float], ok: bool) -> None:
         nonlocal failed, done
@@ -167,20 +213,28 @@ def simulate(
         setup = KinematicSetup.from_scenario(scenario)
         for spec in specs:
             human = make_human(scenario)
-            times, ok = kinematic_trial(
+            res, log = kinematic_log(
                 human,
                 dict(spec.params),
                 rings[spec.ring_index],
                 scenario.autonomy.levels[spec.gamma_index],
                 trial_rng(scenario, spec),
                 setup,
+                scenario.rates.log_hz,
             )
+            times, ok = res.times_s, res.completed
+            if ok:
+                keep_log(spec, log[:, 0], log[:, 1], log[:, 2], log[:, 3])
             keep(spec, times, ok)
     elif engine == "mujoco":
         preflight(scenario)
 
         def on_result(res: Any) -> None:
-            keep(res.spec, [r["mt_s"] for r in res.reaches], res.status == "ok")
+            ok = res.status == "ok"
+            keep(res.spec, [r["mt_s"] for r in res.reaches], ok)
+            if ok:
+                tr = res.trajectory
+                keep_log(res.spec, tr["t_s"], tr["target"], tr["uh_y"], tr["uh_z"])
 
         run_trials(scenario, specs, ExecutorOptions(jobs=jobs), on_result)
     else:
@@ -221,8 +275,14 @@ def validate(
     engine: str = "mujoco",
     jobs: int = 1,
     progress: Callable[[int, int], None] | None = None,
+    seed: int | None = None,
+    raw_logs: Path | str | None = None,
 ) -> ValidationResult:
     """Simulate the scenario with the population and compare it with the real data.
+
+    Besides the cells and coefficients it compares the movement-time distribution's shape per
+    cell and, where the study's ``raw_logs/`` are found (``raw_logs``, or a ``raw_logs`` folder
+    beside ``data``), the kinematics of the human command per cell.
 
     Args:
         data: real movements (any table ``fittsbench score`` reads: the study's ``all_times/``
@@ -233,10 +293,13 @@ def validate(
         engine: ``mujoco`` or ``kinematic``.
         jobs: worker processes for the mujoco engine.
         progress: optional callable ``progress(done, total)``.
+        seed: the scenario's seed replaced (default: the scenario's own).
+        raw_logs: the study's raw logs for the kinematics (default: beside ``data``).
 
     Raises:
         DataError: unusable data; ScenarioError: bad scenario or options.
     """
+    from fittsbench.analysis.kinematics import movement_time_shape, study_raw_kinematics, summarize
     from fittsbench.analysis.scoring.study_data import load_table
 
     sc = load_scenario(scenario_path if scenario_path is not None else SHIPPED_DIR / "pan2025.yaml")
@@ -248,7 +311,12 @@ def validate(
     real_rows = real_rows.assign(
         gamma=real_rows["gamma"].astype(float).round(6), ring=real_rows["ring"].astype(str)
     )
-    sim_rows, n_failed = simulate(sc, engine, jobs, first, progress)
+    if seed is not None:
+        if seed < 0:
+            raise ScenarioError(f"--seed: {seed} is not valid; valid: 0 or more")
+        sc = sc.model_copy(update={"seed": int(seed)})
+    sim_kin: list[pd.DataFrame] = []
+    sim_rows, n_failed = simulate(sc, engine, jobs, first, progress, sim_kin)
     if sim_rows.empty:
         raise DataError("the simulation produced no movements (every trial failed)")
     sim_rows["gamma"] = sim_rows["gamma"].astype(float).round(6)
@@ -292,14 +360,152 @@ def validate(
         "real": float(np.std(_slopes(real_m), ddof=1)) if len(_slopes(real_m)) > 1 else math.nan,
         "simulated": float(np.std(_slopes(sim_m), ddof=1)) if len(_slopes(sim_m)) > 1 else math.nan,
     }
+    keys = ["gamma", "ring"]
+    shape = movement_time_shape(real_rows, keys).merge(
+        movement_time_shape(sim_rows, keys), on=keys, suffixes=("_real", "_sim")
+    )
+    kin_table = pd.DataFrame()
+    logs = Path(raw_logs) if raw_logs is not None else Path(data).parent / "raw_logs"
+    if logs.is_dir() and sim_kin:
+        real_kin = study_raw_kinematics(logs)
+        real_kin = real_kin.assign(
+            ring=[
+                ring_label(r, w)
+                for r, w in zip(real_kin["radius_m"], real_kin["width_m"], strict=True)
+            ]
+        )
+        sim_all = pd.concat(sim_kin, ignore_index=True)
+        if first == "exclude":
+            real_kin = real_kin[real_kin["movement"] > 1]
+            sim_all = sim_all[sim_all["movement"] > 1]
+        kin_table = summarize(real_kin, keys).merge(
+            summarize(sim_all, keys), on=keys, suffixes=("_real", "_sim")
+        )
     bars = _bars(cells, sim_m, coefficients, slope_sd)
+    bars.update(_shape_bars(shape, kin_table))
     model_name = sc.human.name
     note = (
         f"engine {engine}; operator {model_name}, {sc.human.participants} participants, "
         f"population {sc.human.population or 'model defaults'}; real data {info.path} "
         f"({info.note}); first movement: {first}"
     )
-    return ValidationResult(cells, coefficients, slope_sd, bars, n_failed, note, real_m, sim_m)
+    return ValidationResult(
+        cells,
+        coefficients,
+        slope_sd,
+        bars,
+        n_failed,
+        note,
+        real_m,
+        sim_m,
+        shape=shape,
+        kinematics=kin_table,
+        seed=sc.seed,
+    )
+
+
+#: Kinematic figures of the gamma = 0 movements that must be within this fraction of the real.
+BAR_KINEMATICS_REL = 0.2
+#: Skewness of movement times that three of four gamma = 0 rings must reach.
+BAR_SKEWNESS = 1.0
+
+
+def _shape_bars(shape: pd.DataFrame, kin: pd.DataFrame) -> dict[str, dict[str, Any]]:
+    """Bars on the gamma = 0 movement-time shape and kinematics."""
+    bars: dict[str, dict[str, Any]] = {}
+    g0 = shape[np.isclose(shape["gamma"], 0.0)]
+    if len(g0):
+        n_ok = int((g0["skewness_sim"] >= BAR_SKEWNESS).sum())
+        need = math.ceil(0.75 * len(g0))
+        bars["gamma0_skewness"] = {
+            "value": float(g0["skewness_sim"].median()),
+            "limit": BAR_SKEWNESS,
+            "pass": n_ok >= need,
+            "text": f"movement-time skewness >= {BAR_SKEWNESS:g} in {n_ok} of {len(g0)} gamma = 0 rings "
+            f"(bar {need}; real {', '.join(f'{v:.2f}' for v in g0['skewness_real'])}; "
+            f"simulated {', '.join(f'{v:.2f}' for v in g0['skewness_sim'])})",
+        }
+    k0 = kin[np.isclose(kin["gamma"], 0.0)] if not kin.empty else kin
+    if len(k0):
+        for measure in ("n_peaks", "single_peak", "peak_speed_mps"):
+            w_real = np.average(k0[f"{measure}_real"], weights=k0["movements_real"])
+            w_sim = np.average(k0[f"{measure}_sim"], weights=k0["movements_sim"])
+            rel = w_sim / w_real - 1.0 if w_real else math.inf
+            bars[f"gamma0_{measure}"] = {
+                "value": float(w_sim),
+                "limit": BAR_KINEMATICS_REL,
+                "pass": abs(rel) <= BAR_KINEMATICS_REL,
+                "text": f"gamma = 0 {measure} simulated {w_sim:.3f} vs real {w_real:.3f} "
+                f"({100 * rel:+.0f} %; bar +/-{100 * BAR_KINEMATICS_REL:g} %)",
+            }
+    return bars
+
+
+@dataclass
+class SeedsResult:
+    """``validate`` over several seeds: each seed's result and the distribution of every bar.
+
+    Attributes:
+        runs: one :class:`ValidationResult` per seed.
+        bars: name -> {median, min, max, pass_fraction, passes, seeds}.
+        cells: per (ring, gamma): the error's mean, median, min and max over seeds [%].
+    """
+
+    runs: list[ValidationResult]
+    bars: dict[str, dict[str, float]]
+    cells: pd.DataFrame
+
+    def table_text(self) -> str:
+        lines = [
+            f"{len(self.runs)} seeds: {', '.join(str(r.seed) for r in self.runs)}",
+            "",
+            f"{'ring':<12} {'gamma':>5}  {'mean err %':>10} {'median':>7} {'min':>7} {'max':>7}",
+        ]
+        for r in self.cells.itertuples():
+            lines.append(
+                f"{r.ring:<12} {r.gamma:5.1f}  {r.mean_pct:+10.1f} {r.median_pct:+7.1f} "
+                f"{r.min_pct:+7.1f} {r.max_pct:+7.1f}{'  held out' if r.held_out else ''}"
+            )
+        lines.append("")
+        for name, b in self.bars.items():
+            lines.append(
+                f"{name}: passes in {b['passes']:.0f} of {b['seeds']:.0f} seeds "
+                f"({100 * b['pass_fraction']:.0f} %); value median {b['median']:.4g}, "
+                f"range {b['min']:.4g} to {b['max']:.4g}"
+            )
+        return "\n".join(lines)
+
+
+def validate_seeds(
+    data: Path | str, scenario_path: Path | str | None = None, *, seeds: list[int], **options: Any
+) -> SeedsResult:
+    """:func:`validate` at every seed of ``seeds``, with the distribution of each figure."""
+    if not seeds:
+        raise ScenarioError("--seeds: give at least 1 seed")
+    runs = [validate(data, scenario_path, seed=s, **options) for s in seeds]
+    bars: dict[str, dict[str, float]] = {}
+    for name in runs[0].bars:
+        vals = [r.bars[name]["value"] for r in runs if name in r.bars]
+        passes = [bool(r.bars[name]["pass"]) for r in runs if name in r.bars]
+        bars[name] = {
+            "median": float(np.median(vals)),
+            "min": float(np.min(vals)),
+            "max": float(np.max(vals)),
+            "passes": float(sum(passes)),
+            "seeds": float(len(passes)),
+            "pass_fraction": float(np.mean(passes)),
+        }
+    allc = pd.concat([r.cells.assign(seed=r.seed) for r in runs], ignore_index=True)
+    cells = (
+        allc.groupby(["ring", "gamma", "held_out"], sort=False)["error_pct"]
+        .agg(mean_pct="mean", median_pct="median", min_pct="min", max_pct="max")
+        .reset_index()
+    )
+    mean_abs = allc.groupby(["ring", "gamma"])["error_pct"].apply(lambda e: float(e.abs().mean()))
+    cells["mean_abs_pct"] = [
+        mean_abs[(r, g)] for r, g in zip(cells["ring"], cells["gamma"], strict=True)
+    ]
+    return SeedsResult(runs, bars, cells)
 
 
 def _bars(

@@ -84,6 +84,9 @@ class _BlendMix:
         self.human_share = 1.0 - gamma
         self.blended_2d = step.start_2d.copy()
         self.times: list[float] = []
+        self.log: list[tuple[float, int, float, float]] | None = None
+        self.log_every = 1.0
+        self.next_log = 0.0
 
     def mix(self, i: int, t: float, uh2: np.ndarray, ur2: np.ndarray) -> np.ndarray:
         u2, gamma, g_h = self.blended_2d, self.gamma, self.human_share
@@ -91,6 +94,9 @@ class _BlendMix:
         u2[1] = gamma * ur2[1] + g_h * uh2[1]
         seen2 = self.step.seen_2d
         seen2[0], seen2[1] = u2[0], u2[1]
+        if self.log is not None and i >= self.next_log:
+            self.log.append((t, self.step.active, float(uh2[0]), float(uh2[1])))
+            self.next_log += self.log_every
         return u2
 
     def on_reach(self, i: int, t: float, point_2d: np.ndarray) -> float:
@@ -124,9 +130,46 @@ def kinematic_trial(
     Returns:
         The movement times and whether the trial completed.
     """
+    return _replay(model, params, ring, gamma, rng, setup, None)[0]
+
+
+def kinematic_log(
+    model: type[HumanModel] | HumanModel,
+    params: dict[str, float],
+    ring: RingGeometry,
+    gamma: float,
+    rng: np.random.Generator,
+    setup: KinematicSetup = KinematicSetup(),
+    log_hz: float = 40.0,
+) -> tuple[ReplayResult, np.ndarray]:
+    """:func:`kinematic_trial` with the human command logged at ``log_hz`` (as a run's
+    ``trajectories.parquet`` logs it), for :mod:`fittsbench.analysis.kinematics`.
+
+    Returns:
+        The replay and its log, (samples, 4): ``t_s``, active target, ``u_h`` in the ring
+        plane (two coordinates) [m].
+    """
+    res, log = _replay(model, params, ring, gamma, rng, setup, log_hz)
+    assert log is not None
+    return res, log
+
+
+def _replay(
+    model: type[HumanModel] | HumanModel,
+    params: dict[str, float],
+    ring: RingGeometry,
+    gamma: float,
+    rng: np.random.Generator,
+    setup: KinematicSetup,
+    log_hz: float | None,
+) -> tuple[ReplayResult, np.ndarray | None]:
     human = model() if isinstance(model, type) else model
     device = InputDevice(setup.input_scale, setup.workspace_m)
     step = TrialStep(human, params, device, ring, setup.profile, setup.dt_s, setup.timeout_s, rng)
     blend = _BlendMix(step, gamma)
+    if log_hz is not None:
+        blend.log = []
+        blend.log_every = 1.0 / (log_hz * setup.dt_s)  # steps per log row, as the trial loop
     completed = run_steps(step, blend)
-    return ReplayResult(blend.times, completed)
+    log = np.array(blend.log, dtype=float) if blend.log is not None else None
+    return ReplayResult(blend.times, completed), log

@@ -1,0 +1,229 @@
+"""Intermittent submovement operator: delayed vision, superposed minimum-jerk submovements.
+
+A model of how people home in on a target through a stick and a display, built from three
+well-documented mechanisms:
+
+* **Submovements** (Woodworth 1899; Meyer et al. 1988): the hand moves in discrete
+  minimum-jerk strokes (Flash & Hogan 1985); a stroke over a command distance ``d`` lasts
+  ``primary_time_s * (d / 0.1 m) ** amp_exponent`` (at least ``min_duration_s``): a longer
+  stroke is faster on average, as ballistic movements are (Gan & Hoffmann 1988's square-root
+  law has exponent 0.5). Strokes overlap and add (Flash & Henis 1991): a correction starts
+  before the previous stroke has ended, once it is ``overlap_from`` of the way through.
+* **Signal-dependent noise** (Harris & Wolpert 1998; Schmidt et al. 1979): a stroke's end point
+  scatters with an SD of ``endpoint_cv`` times its amplitude along the stroke and
+  ``across_ratio`` times that across it, plus an amplitude-independent floor
+  ``noise_floor_m`` (command space); the primary stroke aims short by ``undershoot`` (people
+  undershoot rather than overshoot, Elliott et al. 2001), and its path bulges sideways by a
+  random ``curvature`` fraction of its length.
+* **Intermittent, delayed visual control** (Gawthrop et al. 2011; Miall et al. 1993): the
+  operator sees the display ``visual_delay_s`` late; it predicts where its strokes will leave
+  the displayed point from that delayed view plus an efference copy of what it has commanded
+  since (a Smith predictor at the device's gain), and decides at intermittent moments, the
+  open-loop intervals being log-normal (median ``interval_s``, log-SD ``interval_sigma``),
+  whether to add a correction toward the target. A new target is answered after an
+  ex-Gaussian reaction time (``reaction_s`` plus an exponential tail of mean
+  ``reaction_tail_s``; Luce 1986), which gives movement times their right tail.
+
+It never sees gamma, the robot's command or the arbiter: only the displayed point, the
+targets and its own hand. The primary stroke aims the hand at the target's position in the
+stick's workspace (the mapping learnt in the training trials); corrections aim at the
+predicted error through the device's gain.
+
+Every structural constant was set on the study's gamma = 0 movements only (times of all 24
+participants, kinematics of the raw logs of participants 1-4); the two per-participant
+parameters ``primary_time_s`` (speed) and ``noise_floor_m`` (accuracy) are calibrated on the gamma = 0 movement
+times by ``fittsbench calibrate``. See ``docs/human_models.md`` for which data set each value.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from fittsbench.plugin import HumanContext, HumanModel, Observation
+
+#: Reference command distance of ``primary_time_s`` [m].
+REFERENCE_DISTANCE_M = 0.1
+
+
+class Intermittent(HumanModel):
+    """Intermittent control with superposed minimum-jerk submovements and delayed vision.
+
+    Per-participant parameters (population mean, SD, lower, upper; the calibrated population
+    ships in ``human_models/populations/intermittent.yaml``):
+        primary_time_s: duration of a stroke over 0.1 m of command [s]. Calibrated.
+        endpoint_cv: end-point SD along a stroke per unit of its amplitude [-].
+        reaction_s: Gaussian part of the reaction to a new target [s].
+        reaction_tail_s: mean of the exponential part of that reaction time [s].
+        interval_s: median open-loop interval between two decisions [s].
+        interval_sigma: log-SD of that interval [-].
+        overlap_from: a correction may start once the last stroke is this far through [-].
+        undershoot: the primary stroke aims short by this fraction of the distance [-].
+        across_ratio: end-point SD across a stroke over the SD along it [-].
+        noise_floor_m: amplitude-independent end-point SD, command space [m]. Calibrated.
+        amp_exponent: exponent of a stroke's duration in its distance [-].
+        min_duration_s: shortest stroke [s].
+        curvature: SD of the primary stroke's sideways bulge per unit of its length [-].
+        visual_delay_s: delay of the operator's view of the display [s].
+    """
+
+    population_defaults = {
+        "primary_time_s": (0.85, 0.10, 0.2, 2.5),
+        "endpoint_cv": (0.163, 0.0, 0.0, 0.6),
+        "reaction_s": (0.112, 0.0, 0.0, 1.0),
+        "reaction_tail_s": (0.242, 0.0, 0.0, 2.0),
+        "interval_s": (0.30, 0.0, 0.02, 2.0),
+        "interval_sigma": (0.20, 0.0, 0.0, 2.0),
+        "overlap_from": (0.862, 0.0, 0.0, 1.0),
+        "undershoot": (0.25, 0.0, 0.0, 0.9),
+        "across_ratio": (0.80, 0.0, 0.0, 5.0),
+        "noise_floor_m": (0.0097, 0.0025, 0.0, 0.05),
+        "amp_exponent": (0.50, 0.0, 0.0, 1.5),
+        "min_duration_s": (0.17, 0.0, 0.02, 2.0),
+        "curvature": (0.044, 0.0, 0.0, 1.0),
+        "visual_delay_s": (0.10, 0.0, 0.0, 0.5),
+    }
+    population_correlations: dict[tuple[str, str], float] = {}
+    #: The two parameters ``fittsbench calibrate`` fits: the strokes' speed (mostly the
+    #: amplitude effect) and their accuracy floor (mostly the width effect).
+    calibration_parameters = ("primary_time_s", "noise_floor_m")
+
+    def reset(self, ctx: HumanContext) -> None:
+        super().reset(ctx)
+        p = ctx.params
+        self.t_ref = p["primary_time_s"]
+        self.cv = p["endpoint_cv"]
+        self.reaction = p["reaction_s"]
+        self.reaction_tail = p["reaction_tail_s"]
+        self.interval = p["interval_s"]
+        self.interval_sigma = p["interval_sigma"]
+        self.overlap = p["overlap_from"]
+        self.undershoot = p["undershoot"]
+        self.across = p["across_ratio"]
+        self.floor = p["noise_floor_m"]
+        self.exponent = p["amp_exponent"]
+        self.min_d = p["min_duration_s"]
+        self.curvature = p["curvature"]
+        self.scale = ctx.device.scale
+        self.rng = ctx.rng
+        # Delayed view: ring buffers of the seen point and of the intended hand, one slot per
+        # control step of the delay (plus the current one).
+        n = max(int(round(p["visual_delay_s"] / ctx.dt_s)), 0) + 1
+        self.n_buf = n
+        self.seen_buf = np.empty((n, 2))
+        self.seen_buf[:] = ctx.hand_start_2d * self.scale
+        self.int_buf = np.empty((n, 2))
+        self.int_buf[:] = ctx.hand_start_2d
+        self.slot = 0
+        self.hand = ctx.hand_start_2d.copy()
+        # Finished strokes folded into a base (actual and intended); live strokes as lists:
+        # [t0, duration, intended dx, dy, actual dx, dy, bulge x, y].
+        self.base_x, self.base_y = float(self.hand[0]), float(self.hand[1])
+        self.ibase_x, self.ibase_y = self.base_x, self.base_y
+        self.strokes: list[list[float]] = []
+        self.decide_at = math.inf
+        self.primary = False
+
+    def _decide(self, obs: Observation) -> None:
+        """Add a stroke toward the target from the predicted end of the live strokes."""
+        oldest = (self.slot + 1) % self.n_buf
+        seen = self.seen_buf[oldest]
+        intended = self.int_buf[oldest]
+        fx, fy = self.ibase_x, self.ibase_y
+        for s in self.strokes:
+            fx += s[2]
+            fy += s[3]
+        g = obs.target_2d
+        ex = g[0] - (seen[0] + self.scale * (fx - intended[0]))
+        ey = g[1] - (seen[1] + self.scale * (fy - intended[1]))
+        err = math.hypot(ex, ey)
+        if err < 1e-6:
+            return
+        ux, uy = ex / err, ey / err
+        dist = err * (1.0 - self.undershoot) if self.primary else err  # command space [m]
+        duration = max(self.t_ref * (dist / REFERENCE_DISTANCE_M) ** self.exponent, self.min_d)
+        n = self.rng.standard_normal(3)
+        sd_along = math.hypot(self.cv * dist, self.floor)
+        sd_across = math.hypot(self.across * self.cv * dist, self.floor)
+        along = (dist + sd_along * n[0]) / self.scale
+        across = sd_across * n[1] / self.scale
+        bulge = self.curvature * dist * n[2] / self.scale if self.primary else 0.0
+        d = dist / self.scale
+        self.strokes.append(
+            [
+                obs.t_s,
+                duration,
+                ux * d,
+                uy * d,
+                ux * along - uy * across,
+                uy * along + ux * across,
+                -uy * bulge,
+                ux * bulge,
+            ]
+        )
+        self.primary = False
+
+    def _ready(self, t: float) -> bool:
+        """A decision may add a stroke once every live stroke is far enough through."""
+        if self.primary:
+            return True
+        for s in self.strokes:
+            if (t - s[0]) < self.overlap * s[1]:
+                return False
+        return True
+
+    def step(self, obs: Observation) -> np.ndarray:
+        t = obs.t_s
+        slot = self.slot + 1
+        if slot == self.n_buf:
+            slot = 0
+        self.slot = slot
+        seen = obs.seen_2d
+        buf = self.seen_buf[slot]
+        buf[0] = seen[0]
+        buf[1] = seen[1]
+        if obs.activated:
+            self.primary = True
+            self.decide_at = (
+                t + self.reaction + self.reaction_tail * self.rng.standard_exponential()
+            )
+        if t >= self.decide_at and self._ready(t):
+            self._decide(obs)
+            self.decide_at = t + self.interval * math.exp(
+                self.interval_sigma * self.rng.standard_normal()
+            )
+        hx, hy = self.base_x, self.base_y
+        ix, iy = self.ibase_x, self.ibase_y
+        if self.strokes:
+            live = []
+            for s in self.strokes:
+                tau = (t - s[0]) / s[1]
+                if tau >= 1.0:
+                    self.base_x += s[4]
+                    self.base_y += s[5]
+                    self.ibase_x += s[2]
+                    self.ibase_y += s[3]
+                    hx += s[4]
+                    hy += s[5]
+                    ix += s[2]
+                    iy += s[3]
+                    continue
+                live.append(s)
+                if tau > 0.0:
+                    tau2 = tau * tau
+                    m = tau2 * tau * (10.0 - 15.0 * tau + 6.0 * tau2)  # minimum jerk
+                    one = 1.0 - tau
+                    bell = 16.0 * tau2 * one * one
+                    hx += s[4] * m + s[6] * bell
+                    hy += s[5] * m + s[7] * bell
+                    ix += s[2] * m
+                    iy += s[3] * m
+            if len(live) != len(self.strokes):
+                self.strokes = live
+        ib = self.int_buf[slot]
+        ib[0] = ix
+        ib[1] = iy
+        hand = self.hand
+        hand[0] = hx
+        hand[1] = hy
+        return hand

@@ -1,0 +1,108 @@
+# Population of the intermittent operator, calibrated by `fittsbench calibrate` on
+# gamma = 0 movements only. Read by a scenario's `human.population`.
+model: intermittent
+calibration:
+  method: 'method of moments: ring means and the spread of participant means, gamma = 0 only'
+  command: fittsbench calibrate all_times --model intermittent --design 48 --iterations 3 --seed 0 --trials
+    1 --first-movement exclude
+  options:
+    design: 48
+    iterations: 3
+    seed: 0
+    trials: 1
+    first_movement: exclude
+  data: all_times
+  data_sha256: 04619f6762aa9a559a79a16d052c60086a1cb9b8c239bec1fea09f3e900c7594
+  source: 'the study''s all_times files: 7 movements per trial, the first movement already dropped by
+    the study; gamma = 0 rows only (672 rows, 24 participants)'
+  fittsbench_version: 0.1.0
+  participants: 24
+  rings:
+  - R0.06-W0.01
+  - R0.06-W0.02
+  - R0.12-W0.01
+  - R0.12-W0.02
+  ring_means_real_s:
+  - 1.63829
+  - 1.21772
+  - 2.15987
+  - 1.70013
+  ring_means_sim_s:
+  - 1.64538
+  - 1.28025
+  - 2.0567
+  - 1.74802
+  spread_real_s: 0.21731
+  spread_sim_s: 0.2156
+parameters:
+  primary_time_s:
+    mean: 0.685233
+    sd: 0.126298
+    lower: 0.2
+    upper: 2.5
+  endpoint_cv:
+    mean: 0.163
+    sd: 0.0
+    lower: 0.0
+    upper: 0.6
+  reaction_s:
+    mean: 0.112
+    sd: 0.0
+    lower: 0.0
+    upper: 1.0
+  reaction_tail_s:
+    mean: 0.242
+    sd: 0.0
+    lower: 0.0
+    upper: 2.0
+  interval_s:
+    mean: 0.3
+    sd: 0.0
+    lower: 0.02
+    upper: 2.0
+  interval_sigma:
+    mean: 0.2
+    sd: 0.0
+    lower: 0.0
+    upper: 2.0
+  overlap_from:
+    mean: 0.862
+    sd: 0.0
+    lower: 0.0
+    upper: 1.0
+  undershoot:
+    mean: 0.25
+    sd: 0.0
+    lower: 0.0
+    upper: 0.9
+  across_ratio:
+    mean: 0.8
+    sd: 0.0
+    lower: 0.0
+    upper: 5.0
+  noise_floor_m:
+    mean: 0.00734934
+    sd: 0.0
+    lower: 0.0
+    upper: 0.05
+  amp_exponent:
+    mean: 0.5
+    sd: 0.0
+    lower: 0.0
+    upper: 1.5
+  min_duration_s:
+    mean: 0.17
+    sd: 0.0
+    lower: 0.02
+    upper: 2.0
+  curvature:
+    mean: 0.044
+    sd: 0.0
+    lower: 0.0
+    upper: 1.0
+  visual_delay_s:
+    mean: 0.1
+    sd: 0.0
+    lower: 0.0
+    upper: 0.5
+correlations: {}
