@@ -83,7 +83,6 @@ class Intermittent(HumanModel):
         "curvature": (0.044, 0.0, 0.0, 1.0),
         "visual_delay_s": (0.10, 0.0, 0.0, 0.5),
     }
-    population_correlations: dict[tuple[str, str], float] = {}
     #: The two parameters ``fittsbench calibrate`` fits: the strokes' speed (mostly the
     #: amplitude effect) and their accuracy floor (mostly the width effect).
     calibration_parameters = ("primary_time_s", "noise_floor_m")
