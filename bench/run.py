@@ -6,6 +6,7 @@ Usage::
     python bench/run.py --full           # plus the study replica with three arbiters, --jobs 1 and 2
     python bench/run.py --memory         # plus the sweep's peak memory at two sizes
     python bench/run.py --json out.json  # also write the figures as JSON
+    python bench/run.py --human intermittent  # another shipped operator
 
 Every figure is measured in this run, on this machine: the ratio of closed-loop to bare
 ``mj_step`` cost uses the same model, options and start state, measured back to back.
@@ -149,11 +150,17 @@ def main() -> None:
         help="also measure the sweep's peak memory at 1 and 3 participants",
     )
     parser.add_argument("--json", type=Path, help="write the figures to this JSON file")
+    parser.add_argument(
+        "--human",
+        help="the operator (a shipped model with its shipped population; default: the replica's)",
+    )
     args = parser.parse_args()
 
     import yaml
 
     base = yaml.safe_load((REPO / "scenarios" / "pan2025.yaml").read_text())
+    if args.human:
+        base["human"] = {**base["human"], "name": args.human, "population": args.human}
     arbiters = [{"name": "linear_blend"}]
     if ARBITERS_SCENARIO.exists():
         arbiters = yaml.safe_load(ARBITERS_SCENARIO.read_text())["arbiters"]
@@ -165,6 +172,7 @@ def main() -> None:
         "machine": platform.platform(),
         "python": platform.python_version(),
         "mujoco": mujoco.__version__,
+        "human": base["human"]["name"],
         "arbiters": {},
     }
     print(

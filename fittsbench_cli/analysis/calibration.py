@@ -268,7 +268,7 @@ class CalibrationResult:
 
     def to_yaml(self) -> str:
         """The population file a scenario's ``human.population`` reads (byte-stable)."""
-        from fittsbench import __version__
+        from fittsbench.core.version import __version__
 
         fit = self.fit
         payload: dict[str, Any] = {
