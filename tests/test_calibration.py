@@ -196,8 +196,14 @@ def test_validate_runs_on_a_small_subset(study_data: Path, tmp_path: Path) -> No
         "validation_mt_vs_id.png",
         "validation_cells.csv",
         "validation.json",
+        "validation_kinematics.png",
+        "validation_kinematics.csv",
+        "validation_shape.csv",
     ):
         assert (tmp_path / name).is_file()
+    # Kinematics real (the raw logs beside all_times) beside simulated, per (gamma, ring).
+    assert len(result.kinematics) == 12 and (result.kinematics["movements_real"] > 0).all()
+    assert {"gamma0_n_peaks", "gamma0_skewness"} <= set(result.bars)
     assert "held out" in (tmp_path / "validation.md").read_text()
 
 
