@@ -112,8 +112,11 @@ def load(result_dir: str | Path) -> Result:
         result_dir: the folder.
 
     Raises:
-        ResultsError: for a missing folder, another schema version or missing tables.
+        ResultsError: for a missing folder, another schema version, missing tables, or a
+            reaches table whose columns are not the reach schema's.
     """
+    from fittsbench.core.errors import ResultsError
+    from fittsbench.core.schema import reach_columns_problem
     from fittsbench.runner import results
 
     folder = Path(result_dir)
@@ -124,10 +127,14 @@ def load(result_dir: str | Path) -> Result:
         if coefficients_path.is_file()
         else {}
     )
+    reaches = results.read_table(folder, "reaches.parquet")
+    problem = reach_columns_problem(reaches.columns)
+    if problem:
+        raise ResultsError(f"{folder / 'reaches.parquet'}: {problem}")
     return Result(
         path=folder,
         manifest=manifest,
-        reaches=results.read_table(folder, "reaches.parquet"),
+        reaches=reaches,
         trials=results.read_table(folder, "trials.parquet"),
         coefficients=coefficients,
     )

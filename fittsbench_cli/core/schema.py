@@ -6,6 +6,7 @@ trial loop fills one record per movement and the result tables are built from th
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from enum import Enum
 from typing import Any, NamedTuple, get_type_hints
@@ -88,6 +89,35 @@ class ReachRecord(NamedTuple):
 REACH_COLUMNS: tuple[str, ...] = ReachRecord._fields
 #: Column -> Python type of the reaches table (``int``, ``float``, ``bool`` or ``str``).
 REACH_TYPES: dict[str, type] = get_type_hints(ReachRecord)
+
+
+def reach_columns_problem(columns: Sequence[str]) -> str:
+    """What is wrong with a reaches table's columns against :data:`REACH_COLUMNS`.
+
+    A renamed column shows as one missing and one unexpected column, so a table written by
+    another version is refused rather than read with an all-empty column.
+
+    Args:
+        columns: The table's column names, in order.
+
+    Returns:
+        ``""`` when the columns are exactly :data:`REACH_COLUMNS` in order; otherwise one
+        sentence naming the missing and unexpected columns (or saying the order differs).
+    """
+    columns = [str(c) for c in columns]
+    if tuple(columns) == REACH_COLUMNS:
+        return ""
+    missing = [c for c in REACH_COLUMNS if c not in columns]
+    unexpected = [c for c in columns if c not in REACH_COLUMNS]
+    if not missing and not unexpected:
+        return f"columns {columns} are not in the reach schema's order {list(REACH_COLUMNS)}"
+    parts = [
+        f"missing {missing}" if missing else "",
+        f"unexpected {unexpected}" if unexpected else "",
+    ]
+    return "columns do not follow the reach schema (ReachRecord): " + ", ".join(
+        p for p in parts if p
+    )
 
 
 @dataclass(frozen=True)

@@ -33,7 +33,14 @@ from fittsbench.core.io import (
     write_parquet_atomic,
     write_text_atomic,
 )
-from fittsbench.core.schema import REACH_COLUMNS, REACH_TYPES, ReachRecord, TrialResult, TrialSpec
+from fittsbench.core.schema import (
+    REACH_COLUMNS,
+    REACH_TYPES,
+    ReachRecord,
+    TrialResult,
+    TrialSpec,
+    reach_columns_problem,
+)
 from fittsbench.plugin.geometry import RingGeometry
 from fittsbench.runner.manifest import MANIFEST, SCHEMA_VERSION, new_manifest, read_manifest  # noqa: F401 (re-exported)
 
@@ -159,7 +166,14 @@ def assemble(folder: Path, trials: Iterable[int]) -> tuple[pd.DataFrame, pd.Data
     for t in trials:
         stem = part_stem(folder, t)
         rows.append(json.loads(stem.with_suffix(".json").read_text(encoding="utf-8")))
-        reach_tables.append(pq.read_table(stem.with_suffix(".reaches.parquet")))
+        table = pq.read_table(stem.with_suffix(".reaches.parquet"))
+        problem = reach_columns_problem(table.column_names)
+        if problem:
+            raise ResultsError(
+                f"{stem.with_suffix('.reaches.parquet')}: {problem}; it was written by another "
+                "fittsbench version: run the scenario again into a new folder"
+            )
+        reach_tables.append(table)
     reaches = (pa.concat_tables(reach_tables) if reach_tables else reaches_table([])).to_pandas()
     trials_df = pd.DataFrame(rows, columns=list(TRIAL_COLUMNS))
     write_parquet(folder / "reaches.parquet", pa.Table.from_pandas(reaches, preserve_index=False))
