@@ -394,7 +394,7 @@ def main(argv: list[str] | None = None) -> int:
                     path.write_text(original, encoding="utf-8")
                 took = f"{time.perf_counter() - t0:.0f} s"
                 if rc == 1:
-                    failed = re.findall(r"^FAILED (\S+)", output, flags=re.M)
+                    failed = re.findall(r"^FAILED (.+?)(?: - .*)?$", output, flags=re.M)
                     shown = ", ".join(f.split("::", 1)[-1] for f in failed[:3])
                     more = f" and {len(failed) - 3} more" if len(failed) > 3 else ""
                     outcome, detail = "killed", f"{took}; failed: {shown}{more}"

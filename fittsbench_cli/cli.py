@@ -1,19 +1,28 @@
 """The `fittsbench` command line: parse options, call one function, turn errors into exit codes.
 
-Exit codes: 0 success; 1 a regression check found a drift; 2 a user error (bad scenario,
-option, data or result folder; nothing is written); 3 the run finished but some trials failed
-(they are recorded in trials.csv with their reason), or a worker process died (resumable); 130 interrupted (finished trials are kept:
-continue with ``fittsbench run --resume DIR``).
+Exit codes: 0 success; 1 a regression check found a drift (nothing else exits 1); 2 a user error
+(bad scenario, option, data, plug-in or result folder; nothing is written); 3 the run finished but
+some trials failed (they are recorded in trials.csv with their reason), or a worker process died
+(resumable); 4 an environment error (disk full or a file-size limit, permissions, a missing system
+library, an unreachable scheduler); 70 an internal error (a bug: please report it with the output
+of ``--debug``); 130 / 143 interrupted by Ctrl-C / SIGTERM (finished trials are kept: continue
+with ``fittsbench run --resume DIR``). No traceback is printed unless ``--debug`` is given.
 """
 
 from __future__ import annotations
 
+import functools
+import signal
 import sys
+import traceback
+from collections.abc import Callable
 from pathlib import Path
-from typing import Annotated
+from typing import Annotated, Any, TypeVar
 
+import click
 import typer
-from fittsbench.core.errors import FittsbenchError
+from fittsbench.core import interrupt
+from fittsbench.core.errors import FittsbenchError, os_problem, shorten
 from rich.console import Console
 
 app = typer.Typer(
@@ -25,13 +34,123 @@ app = typer.Typer(
 err_console = Console(stderr=True)
 out_console = Console(soft_wrap=True)
 
+EXIT_DRIFT = 1
+EXIT_USER = 2
+EXIT_ENVIRONMENT = 4
+#: A bug in fittsbench (BSD sysexits' EX_SOFTWARE), never a drift.
+EXIT_INTERNAL = 70
+#: Longest message printed (a hostile input never floods the terminal).
+MESSAGE_LIMIT = 4000
+
+
+class _Options:
+    debug = False
+
+
+OPTIONS = _Options()
+
+
+def _message(text: str) -> str:
+    lines = [shorten(line, 600) for line in str(text).splitlines()[:60]]
+    return shorten("\n".join(lines), MESSAGE_LIMIT)
+
+
+def _print_error(text: str) -> None:
+    from rich.text import Text
+
+    err_console.print(
+        Text.assemble(("error:", "bold red"), " ", _message(text)), highlight=False, soft_wrap=True
+    )
+
 
 def _fail(err: FittsbenchError) -> None:
-    err_console.print(f"[bold red]error:[/] {err}", highlight=False, markup=True, soft_wrap=True)
+    _print_error(str(err))
     raise typer.Exit(err.exit_code)
 
 
-@app.command()
+def _chain(exc: BaseException) -> list[BaseException]:
+    seen: list[BaseException] = []
+    cur: BaseException | None = exc
+    while cur is not None and cur not in seen and len(seen) < 20:
+        seen.append(cur)
+        cur = cur.__cause__ or cur.__context__
+    return seen
+
+
+def classify(exc: BaseException) -> tuple[int, str]:
+    """The exit code and the one message for an exception that reached the command line."""
+    chain = _chain(exc)
+    for link in chain:  # an interrupt, even one a compiled kernel wrapped in a SystemError
+        if isinstance(link, KeyboardInterrupt):
+            code = interrupt.exit_code(link)
+            name = "SIGTERM" if code == 143 else "Ctrl-C"
+            return code, f"interrupted ({name}); files are written whole or not at all"
+    if isinstance(exc, FittsbenchError):
+        return exc.exit_code, str(exc)
+    if isinstance(exc, MemoryError):
+        return EXIT_ENVIRONMENT, "out of memory"
+    if isinstance(exc, RecursionError):
+        return EXIT_USER, "the input is nested too deeply"
+    if isinstance(exc, OSError):
+        target = exc.filename if exc.filename is not None else "a file"
+        err = os_problem(exc, f"cannot use {target}")
+        return err.exit_code, str(err)
+    if isinstance(exc, ImportError):
+        return (
+            EXIT_ENVIRONMENT,
+            f"a library is missing or cannot be loaded: {shorten(exc, 400)}",
+        )
+    what = f"{type(exc).__name__}: {shorten(exc, 400)}"
+    if isinstance(exc, SystemExit):
+        what = f"something called sys.exit({shorten(exc.code, 100)})"
+    return (
+        EXIT_INTERNAL,
+        f"internal error ({what}); run again with --debug for the traceback and please report it",
+    )
+
+
+F = TypeVar("F", bound=Callable[..., Any])
+
+
+def _guarded(fn: F) -> F:
+    """Every exception of a command becomes one message and its exit code (a traceback only
+    with --debug)."""
+
+    @functools.wraps(fn)
+    def wrapper(*args: Any, **kwargs: Any) -> Any:
+        try:
+            return fn(*args, **kwargs)
+        except (typer.Exit, typer.Abort, click.exceptions.Exit, click.ClickException, click.Abort):
+            raise
+        except BaseException as exc:  # noqa: BLE001 - the one place every error ends
+            code, text = classify(exc)
+            if OPTIONS.debug:
+                traceback.print_exception(exc)
+            _print_error(text)
+            raise typer.Exit(code) from None
+
+    return wrapper  # type: ignore[return-value]
+
+
+def _command(*args: Any, **kwargs: Any) -> Callable[[F], F]:
+    def register(fn: F) -> F:
+        app.command(*args, **kwargs)(_guarded(fn))
+        return fn
+
+    return register
+
+
+@app.callback()
+def _root(
+    debug: Annotated[
+        bool, typer.Option("--debug", help="Show the traceback of an error (for bug reports).")
+    ] = False,
+) -> None:
+    """Benchmark shared-control arbiters with the adapted Fitts' law on a simulated FR3."""
+    OPTIONS.debug = debug or OPTIONS.debug
+
+
+@_command()
 def run(
     scenario: Annotated[
         Path | None,
@@ -62,7 +181,6 @@ def run(
     from fittsbench.pipelines import run_scenario
     from fittsbench.runner.executor import ExecutorOptions, default_jobs
     from fittsbench.runner.session import (
-        EXIT_INTERRUPTED,
         EXIT_TRIAL_FAILED,
         default_out_dir,
         scenario_from_manifest,
@@ -93,12 +211,14 @@ def run(
         summary = run_scenario(sc, out_dir, options, resume=resume is not None, progress=not quiet)
     except FittsbenchError as err:
         _fail(err)
-    except KeyboardInterrupt:
-        target = out_dir if "out_dir" in locals() else "DIR"
-        err_console.print(
-            f"interrupted: finished trials are saved; continue with: fittsbench run --resume {target}"
-        )
-        raise typer.Exit(EXIT_INTERRUPTED) from None
+    except KeyboardInterrupt as exc:
+        target = locals().get("out_dir")
+        if target is not None and (Path(target) / "manifest.json").is_file():
+            text = f"finished trials are saved; continue with: fittsbench run --resume {target}"
+        else:
+            text = "before the run started; nothing was written"
+        err_console.print(f"interrupted: {text}", highlight=False, soft_wrap=True)
+        raise typer.Exit(interrupt.exit_code(exc)) from None
     out_console.print(
         f"{summary.n_trials} trials ({summary.n_run} run now, {summary.n_failed} failed) in "
         f"{summary.wall_s:.1f} s -> {summary.out_dir}",
@@ -110,7 +230,7 @@ def run(
         raise typer.Exit(EXIT_TRIAL_FAILED)
 
 
-@app.command()
+@_command()
 def scenarios() -> None:
     """List the scenarios shipped with fittsbench."""
     from fittsbench.config.scenario import load_scenario, shipped_scenarios
@@ -120,7 +240,7 @@ def scenarios() -> None:
         out_console.print(f"[bold]{path.stem}[/]  {sc.description}  ({path})", highlight=False)
 
 
-@app.command()
+@_command()
 def score(
     data: Annotated[
         Path,
@@ -174,7 +294,7 @@ def score(
         out_console.print(text, highlight=False)
 
 
-@app.command()
+@_command()
 def compare(
     dirs: Annotated[
         list[Path], typer.Argument(help="Result folders (with --baseline: the candidate).")
@@ -212,7 +332,7 @@ def compare(
         _fail(err)
 
 
-@app.command()
+@_command()
 def baseline(
     run_dir: Annotated[Path, typer.Argument(help="A finished result folder.")],
     out: Annotated[
@@ -230,7 +350,7 @@ def baseline(
     out_console.print(f"baseline written: {out}", highlight=False)
 
 
-@app.command()
+@_command()
 def calibrate(
     data: Annotated[
         Path,
@@ -279,7 +399,7 @@ def calibrate(
     )
 
 
-@app.command()
+@_command()
 def validate(
     scenario: Annotated[
         Path | None,
@@ -360,7 +480,7 @@ def validate(
         out_console.print(f"-> {result.files[0].parent}", highlight=False)
 
 
-@app.command()
+@_command()
 def render(
     result_dir: Annotated[Path, typer.Argument(help="A result folder of `fittsbench run`.")],
     trial: Annotated[
@@ -398,7 +518,7 @@ def render(
     )
 
 
-@app.command("plot-trial")
+@_command("plot-trial")
 def plot_trial(
     result_dir: Annotated[Path, typer.Argument(help="A result folder of `fittsbench run`.")],
     trial: Annotated[
@@ -417,11 +537,27 @@ def plot_trial(
 
 
 def main() -> None:
-    """Console-script entry point."""
+    """Console-script entry point: Ctrl-C and SIGTERM handled, a file-size limit reported as an
+    error (not a crash), and whatever escapes a command mapped to its exit code."""
+    argv = sys.argv[1:]
+    if "--debug" in argv[1:]:  # accepted after the command name too
+        OPTIONS.debug = True
+        argv = [argv[0], *(a for a in argv[1:] if a != "--debug")]
+    if hasattr(signal, "SIGXFSZ"):
+        signal.signal(signal.SIGXFSZ, signal.SIG_IGN)  # writes past `ulimit -f` fail with EFBIG
+    interrupt.install()
     try:
-        app()
+        app(args=argv, prog_name="fittsbench")
+    except SystemExit:
+        raise
     except BrokenPipeError:  # pragma: no cover - `fittsbench ... | head`
         sys.exit(0)
+    except BaseException as exc:  # noqa: BLE001 - outside any command (option parsing)
+        code, text = classify(exc)
+        if OPTIONS.debug:
+            traceback.print_exception(exc)
+        _print_error(text)
+        sys.exit(code)
 
 
 if __name__ == "__main__":  # pragma: no cover

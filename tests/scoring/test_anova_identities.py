@@ -43,13 +43,13 @@ def _reaction_means(
 
 CASES = {
     # Mauchly rejects sphericity for gamma (p ~ 1e-10): GG-corrected; ring and ring:gamma not.
-    "two-way, sphericity rejected": _reaction_means(12, 0),
+    "two-way-sphericity-rejected": _reaction_means(12, 0),
     # 5 participants, ring:gamma has 6 contrasts: Mauchly undefined, GG applied.
-    "two-way, Mauchly undefined": _reaction_means(5, 0, n_rings=4),
+    "two-way-mauchly-undefined": _reaction_means(5, 0, n_rings=4),
     # One ring: the one-way path (degrees of freedom from the error row).
-    "one-way, sphericity rejected": _reaction_means(12, 0, n_rings=1),
+    "one-way-sphericity-rejected": _reaction_means(12, 0, n_rings=1),
     # Sphericity holds everywhere: no row corrected.
-    "two-way, sphericity holds": _reaction_means(8, 3, gamma_spread=(0.3, 0.3, 0.3)),
+    "two-way-sphericity-holds": _reaction_means(8, 3, gamma_spread=(0.3, 0.3, 0.3)),
 }
 
 
@@ -85,7 +85,7 @@ def test_corrected_rows_use_the_corrected_degrees_of_freedom(case: str) -> None:
 
 
 def test_uncorrected_rows_keep_the_integer_degrees_of_freedom() -> None:
-    table = rm_anova_ring_gamma(CASES["two-way, sphericity holds"], "y", "x").set_index("effect")
+    table = rm_anova_ring_gamma(CASES["two-way-sphericity-holds"], "y", "x").set_index("effect")
     assert not table["corrected"].astype(bool).any()
     n = 8
     assert (table.loc["ring", "df_num"], table.loc["ring", "df_den"]) == (1, n - 1)
