@@ -18,22 +18,57 @@ from typing import IO, Any
 
 import numpy as np
 import pandas as pd
-from fittsbench.core.errors import ResultsError
+from fittsbench.core import interrupt
+from fittsbench.core.errors import os_problem
+
+#: Temporary files being written now (removed if the process must exit at once).
+_LIVE_TEMPS: set[Path] = set()
+
+
+def remove_live_temps() -> None:
+    """Remove the temporary files of writes in progress (before an immediate exit)."""
+    for tmp in list(_LIVE_TEMPS):
+        try:
+            tmp.unlink(missing_ok=True)
+        except OSError:
+            pass
+
+
+interrupt.add_permanent_hook(remove_live_temps)
+
+#: Marks the temporary names made by :func:`atomic_path` (``.NAME.<random>.fbtmp<suffix>``).
+TEMP_MARK = ".fbtmp"
+
+
+def stale_temps(folder: Path) -> list[Path]:
+    """Temporary files a killed process left in ``folder`` (not recursive)."""
+    if not folder.is_dir():
+        return []
+    return sorted(
+        p
+        for p in folder.iterdir()
+        if p.name.startswith(".") and TEMP_MARK in p.name and p.is_file()
+    )
 
 
 @contextmanager
 def atomic_path(path: Path, suffix: str) -> Iterator[Path]:
     """Yield a temporary path next to ``path``; move it onto ``path`` on success."""
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp_name = tempfile.mkstemp(prefix=f".{path.name}.", suffix=suffix, dir=path.parent)
+    fd, tmp_name = tempfile.mkstemp(
+        prefix=f".{path.name}.", suffix=f"{TEMP_MARK}{suffix}", dir=path.parent
+    )
     os.close(fd)
     tmp = Path(tmp_name)
+    _LIVE_TEMPS.add(tmp)
     try:
         yield tmp
         os.replace(tmp, path)
     except BaseException:
         tmp.unlink(missing_ok=True)
         raise
+    finally:
+        _LIVE_TEMPS.discard(tmp)
 
 
 def write_text_atomic(path: Path, text: str) -> Path:
@@ -42,7 +77,7 @@ def write_text_atomic(path: Path, text: str) -> Path:
         with atomic_path(path, ".tmp") as tmp:
             tmp.write_text(text, encoding="utf-8")
     except OSError as exc:
-        raise ResultsError(f"cannot write {path}: {exc.strerror or exc}") from exc
+        raise os_problem(exc, f"cannot write {path}") from None
     return path
 
 
@@ -52,7 +87,7 @@ def write_with_atomic(path: Path, writer: Callable[[IO[bytes]], None]) -> Path:
         with atomic_path(path, path.suffix or ".tmp") as tmp, tmp.open("wb") as handle:
             writer(handle)
     except OSError as exc:
-        raise ResultsError(f"cannot write {path}: {exc.strerror or exc}") from exc
+        raise os_problem(exc, f"cannot write {path}") from None
     return path
 
 
@@ -93,5 +128,5 @@ def write_parquet_atomic(path: Path, table: Any) -> Path:
         with atomic_path(path, ".tmp") as tmp:
             pq.write_table(table, tmp)
     except OSError as exc:
-        raise ResultsError(f"cannot write {path}: {exc.strerror or exc}") from exc
+        raise os_problem(exc, f"cannot write {path}") from None
     return path

@@ -23,7 +23,13 @@ from typing import Any
 import numpy as np
 import yaml
 from fittsbench.config.scenario import Scenario
-from fittsbench.core.errors import PluginError, RunError, ScenarioError
+from fittsbench.core.errors import (
+    EnvironmentProblem,
+    PluginError,
+    RunError,
+    ScenarioError,
+    shorten,
+)
 from fittsbench.human_models import HUMAN_MODELS
 from fittsbench.sim.trial import (
     TrialEnvironment,
@@ -281,7 +287,16 @@ def _dask_results(
         raise ScenarioError(
             "--executor dask needs the optional extra: pip install 'fittsbench[dask]'"
         ) from None
-    client = Client(scheduler) if scheduler else Client(processes=True)
+    try:
+        client = Client(scheduler, timeout="20s") if scheduler else Client(processes=True)
+    except (OSError, TimeoutError) as err:
+        where = (
+            f"the Dask scheduler {shorten(scheduler, 200)}" if scheduler else "a local Dask cluster"
+        )
+        raise EnvironmentProblem(
+            f"--scheduler: cannot reach {where} ({shorten(err, 300)}); the finished trials (if "
+            "any) are kept: resume with `fittsbench run --resume DIR` once it is reachable"
+        ) from None
     try:
         futures = client.map(execute, [payload] * len(specs), specs, pure=False)
         for fut in as_completed(futures):

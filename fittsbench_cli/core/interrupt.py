@@ -1,0 +1,137 @@
+"""Ctrl-C and SIGTERM: one handler, two modes.
+
+Outside a run the handler raises :class:`Interrupt` at once (a ``KeyboardInterrupt`` that knows
+its signal; atomic writes remove their temporary files on the way out). During a run
+(:func:`deferred`) the first signal only sets a flag, which the trial loop checks between control
+steps and the runner between trials, so an interrupt never lands inside compiled code; the run
+then saves what finished and raises :class:`Interrupt` itself. A second signal while the first is
+being handled exits at once (exit code 128 + signal): the hooks registered with
+:func:`on_hard_exit` mark the folder resumable, stop the workers and remove temporary files.
+"""
+
+from __future__ import annotations
+
+import os
+import signal
+import threading
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
+from types import FrameType
+from typing import Any
+
+#: The signals handled like Ctrl-C.
+SIGNALS = (signal.SIGINT, signal.SIGTERM)
+
+
+class Interrupt(KeyboardInterrupt):
+    """Ctrl-C or SIGTERM, with the exit code a shell expects (130 or 143)."""
+
+    def __init__(self, signum: int = signal.SIGINT) -> None:
+        super().__init__(signal.Signals(signum).name)
+        self.signum = int(signum)
+
+    @property
+    def exit_code(self) -> int:
+        return 128 + self.signum
+
+
+class _State:
+    signum = 0  # the first signal received while deferring (0: none)
+    deferring = 0  # depth of nested deferred() blocks
+    hooks: list[Callable[[], None]] = []
+
+
+_STATE = _State()
+
+
+def exit_code(exc: BaseException) -> int:
+    """The exit code of an interrupt (130 for a plain ``KeyboardInterrupt``)."""
+    return exc.exit_code if isinstance(exc, Interrupt) else 130
+
+
+def requested() -> int:
+    """The signal waiting to be acted on (0: none)."""
+    return _STATE.signum
+
+
+def check() -> None:
+    """Raise :class:`Interrupt` when a signal arrived (the check between steps and trials)."""
+    if _STATE.signum:
+        raise Interrupt(_STATE.signum)
+
+
+def _hard_exit(signum: int) -> None:
+    for hook in list(reversed(_STATE.hooks)):
+        try:
+            hook()
+        except BaseException:  # noqa: BLE001 - leaving now whatever a hook does
+            pass
+    try:
+        os.write(2, b"interrupted twice: stopped at once\n")
+    finally:
+        os._exit(128 + signum)
+
+
+def _handler(signum: int, frame: FrameType | None) -> None:
+    if _STATE.deferring:
+        if _STATE.signum:
+            _hard_exit(signum)
+        _STATE.signum = signum
+        return
+    raise Interrupt(signum)
+
+
+def install() -> None:
+    """Handle SIGINT and SIGTERM in this process (raise :class:`Interrupt`, or set the flag in
+    a :func:`deferred` block). A no-op outside the main thread."""
+    if threading.current_thread() is not threading.main_thread():
+        return
+    for sig in SIGNALS:
+        signal.signal(sig, _handler)
+
+
+@contextmanager
+def deferred() -> Iterator[None]:
+    """A block in which the first signal only sets the flag (see :func:`check`)."""
+    in_main = threading.current_thread() is threading.main_thread()
+    previous: dict[int, Any] = {}
+    if in_main:
+        for sig in SIGNALS:
+            previous[sig] = signal.getsignal(sig)
+            signal.signal(sig, _handler)
+    if not _STATE.deferring:
+        _STATE.signum = 0
+    _STATE.deferring += 1
+    try:
+        yield
+    finally:
+        _STATE.deferring -= 1
+        if not _STATE.deferring:
+            _STATE.signum = 0
+        if in_main:
+            for sig, old in previous.items():
+                signal.signal(sig, old if old is not None else signal.SIG_DFL)
+
+
+@contextmanager
+def on_hard_exit(hook: Callable[[], None]) -> Iterator[None]:
+    """Run ``hook`` if a second signal makes the process exit at once inside this block."""
+    _STATE.hooks.append(hook)
+    try:
+        yield
+    finally:
+        _STATE.hooks.remove(hook)
+
+
+def add_permanent_hook(hook: Callable[[], None]) -> None:
+    """A hook kept for the life of the process (the temporary-file clean-up)."""
+    _STATE.hooks.insert(0, hook)
+
+
+def in_worker() -> None:
+    """Reset a forked worker: Ctrl-C belongs to the main process, SIGTERM kills, no hooks."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    _STATE.hooks = []
+    _STATE.signum = 0
+    _STATE.deferring = 0
