@@ -297,14 +297,18 @@ def score(
 @_command()
 def compare(
     dirs: Annotated[
-        list[Path], typer.Argument(help="Result folders (with --baseline: the candidate).")
+        list[Path],
+        typer.Argument(
+            help="Result folders (with --baseline: the candidate), or one run and real data "
+            "(a `fittsbench score` folder or a table)."
+        ),
     ],
     baseline: Annotated[
         Path | None, typer.Option(help="Baseline folder: exit 1 when a coefficient drifts.")
     ] = None,
     fmt: Annotated[str, typer.Option("--format", "-f", help="table | md | json | csv")] = "table",
     allow_mismatch: Annotated[
-        bool, typer.Option(help="Compare results of different scenarios.")
+        bool, typer.Option(help="Put results of different scenarios side by side.")
     ] = False,
     abs_tol: Annotated[
         float | None, typer.Option(help="Absolute tolerance for every coefficient [s, s/bit].")
@@ -312,9 +316,45 @@ def compare(
     rel_tol: Annotated[
         float | None, typer.Option(help="Relative tolerance for every coefficient.")
     ] = None,
+    reference: Annotated[
+        str | None,
+        typer.Option(help="Reference arbiter of a verdict (default: the first arbiter)."),
+    ] = None,
+    random_effects: Annotated[
+        str,
+        typer.Option(
+            help="Random effects of the verdict model, one for all arbiters: intercept (the "
+            "study's model) | intercept+id | intercept+gamma | intercept+gamma+id | "
+            "intercept+arbiter | intercept+cell (pairs each participant's cell across arbiters)."
+        ),
+    ] = "intercept",
+    margin: Annotated[
+        float | None,
+        typer.Option(
+            help="Equivalence margin [s] for MT differences (TOST): mean MT, cells, a, b2."
+        ),
+    ] = None,
+    margin_slope: Annotated[
+        float | None,
+        typer.Option(help="Equivalence margin [s/bit] for slope differences (TOST): b1, b3."),
+    ] = None,
+    out: Annotated[
+        Path | None,
+        typer.Option(
+            "--out", "-o", help="Write the comparison report (report.md, report.html, tables)."
+        ),
+    ] = None,
+    column: Annotated[
+        list[str] | None,
+        typer.Option("--column", "-c", help="For a data table: map a column OURS=THEIRS."),
+    ] = None,
+    first_movement: Annotated[
+        str, typer.Option(help="For a data table that flags first movements: exclude | include.")
+    ] = "exclude",
 ) -> None:
-    """Coefficients and key measures side by side; with --baseline, a regression check."""
-    from fittsbench.analysis.compare import check_baseline, compare_dirs
+    """Compare runs: side by side (seeds), statistically (runs differing only in arbiters),
+    or a simulation beside real data; with --baseline, a regression check."""
+    from fittsbench.analysis.compare import check_baseline, compare_paths
     from fittsbench.core.errors import DataError
 
     try:
@@ -327,7 +367,38 @@ def compare(
             ok, text = check_baseline(baseline, dirs[0], tolerances)
             typer.echo(text)
             raise typer.Exit(0 if ok else 1)
-        typer.echo(compare_dirs(dirs, allow_mismatch=allow_mismatch, fmt=fmt))
+        if first_movement not in ("exclude", "include"):
+            raise DataError(
+                f"--first-movement: {first_movement!r} is not valid; valid: exclude, include"
+            )
+        from fittsbench.analysis.scoring.study_data import parse_column_map
+        from fittsbench.analysis.verdicts import VerdictOptions
+
+        options = VerdictOptions(
+            reference=reference,
+            random_effects=random_effects,
+            margin_s=margin,
+            margin_s_per_bit=margin_slope,
+        )
+        result = compare_paths(
+            dirs,
+            allow_mismatch=allow_mismatch,
+            fmt=fmt,
+            options=options,
+            column_map=parse_column_map(column or []),
+            first_movement=first_movement,
+        )
+        typer.echo(result.text)
+        if out is not None:
+            from fittsbench.report.comparison import write_comparison
+
+            if result.kind == "side_by_side":
+                raise DataError(
+                    "--out writes the report of a verdict or of a simulation beside data; "
+                    "these folders were put side by side"
+                )
+            report = write_comparison(out, result)
+            err_console.print(f"comparison report -> {report}", highlight=False)
     except FittsbenchError as err:
         _fail(err)
 

@@ -511,6 +511,10 @@ def score_run(run: RunTables) -> None:
             title=scenario.name,
             preamble="\n".join(lines),
         )
+        if len(scenario.arbiters) > 1:  # one model over the arbiters: the comparison section
+            from fittsbench.report.comparison import write_run_verdict
+
+            write_run_verdict(out_dir)
     except DataError as err:
         # Nothing scoreable (e.g. every trial failed): the run's tables stay, the report says why.
         lines += ["## Scoring", "", f"Not scored: {err}", ""]

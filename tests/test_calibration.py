@@ -75,7 +75,7 @@ def _simulated_reaches(
 
 def test_gamma_above_zero_never_enters_calibration(tmp_path: Path) -> None:
     table = _simulated_reaches("min_jerk", {}, 2, 1, gammas=(0.0,))
-    poisoned = table.assign(gamma=0.8, mt_s=99.0)
+    poisoned = table.assign(gamma=0.8, mt_s=25.0)  # implausibly slow, yet in range
     path = tmp_path / "reaches.csv"
     pd.concat([table, poisoned]).to_csv(path, index=False)
     cells, note = load_gamma0_cells(path)

@@ -86,7 +86,12 @@ def calibration_scenario() -> Scenario:
 
 
 def load_gamma0_cells(
-    path: Path | str, scenario: Scenario | None = None, first_movement: str = "exclude"
+    path: Path | str,
+    scenario: Scenario | None = None,
+    first_movement: str = "exclude",
+    *,
+    column_map: Any = None,
+    units: Any = None,
 ) -> tuple[pd.DataFrame, str]:
     """Each participant's mean movement time per ring, from the gamma = 0 rows only.
 
@@ -95,6 +100,8 @@ def load_gamma0_cells(
             ``linreg_params.csv``, or a fittsbench reaches table or result folder.
         scenario: gives the rings' IDs for ``linreg_params.csv`` (default: the study replica).
         first_movement: for reaches tables that flag first movements, ``exclude`` drops them.
+        column_map, units: the column mapping and units of ``fittsbench score`` (see
+            :func:`fittsbench.analysis.scoring.study_data.load_table`).
 
     Returns:
         ``(cells, note)``: a table with :data:`CELL_COLUMNS` and one sentence on the source.
@@ -113,7 +120,7 @@ def load_gamma0_cells(
         head = pd.read_csv(path, nrows=1)
         if set(LINREG_COLUMNS) <= set(head.columns) and "move_time" not in head.columns:
             return _cells_from_lines(path, scenario or calibration_scenario())
-    table, info = load_table(path)
+    table, info = load_table(path, column_map, units=units)
     missing = [
         c for c in ("participant", "gamma", "mt_s", "id_bits", "ring") if c not in table.columns
     ]
@@ -403,6 +410,8 @@ def calibrate(
     *,
     scenario: Scenario | None = None,
     cells: pd.DataFrame | None = None,
+    column_map: Any = None,
+    units: Any = None,
 ) -> CalibrationResult:
     """Fit ``model``'s population to the gamma = 0 movements of ``data``.
 
@@ -422,7 +431,9 @@ def calibrate(
     cls = model_class(model)
     sc = scenario or calibration_scenario()
     if cells is None:
-        cells, note = load_gamma0_cells(data, sc, options.first_movement)
+        cells, note = load_gamma0_cells(
+            data, sc, options.first_movement, column_map=column_map, units=units
+        )
         digest = data_sha256(data)
     else:
         note = "cells given directly"

@@ -277,6 +277,8 @@ def validate(
     progress: Callable[[int, int], None] | None = None,
     seed: int | None = None,
     raw_logs: Path | str | None = None,
+    column_map: Any = None,
+    units: Any = None,
 ) -> ValidationResult:
     """Simulate the scenario with the population and compare it with the real data.
 
@@ -295,6 +297,7 @@ def validate(
         progress: optional callable ``progress(done, total)``.
         seed: the scenario's seed replaced (default: the scenario's own).
         raw_logs: the study's raw logs for the kinematics (default: beside ``data``).
+        column_map, units: the column mapping and units of ``fittsbench score``.
 
     Raises:
         DataError: unusable data; ScenarioError: bad scenario or options.
@@ -304,7 +307,7 @@ def validate(
 
     sc = load_scenario(scenario_path if scenario_path is not None else SHIPPED_DIR / "pan2025.yaml")
     sc = with_population(sc, Path(params) if params is not None else None, participants)
-    real_rows, info = load_table(data)
+    real_rows, info = load_table(data, column_map, units=units)
     first = info.first_movement or sc.task.first_movement
     if info.first_movement is None and first == "exclude" and "excluded" in real_rows.columns:
         real_rows = real_rows[~real_rows["excluded"].fillna(False).astype(bool)]

@@ -180,6 +180,7 @@ def build_report(
     first_movement: str,
     first_movement_note: str,
     coefficients: Mapping[str, Any],
+    data_notes: Sequence[str] = (),
     fitts: pd.DataFrame,
     anova: pd.DataFrame,
     posthoc: pd.DataFrame,
@@ -201,6 +202,7 @@ def build_report(
     out += [f"- First-movement rule: {rule}."]
     if first_movement_note:
         out += [f"- Note: {first_movement_note}"]
+    out += [f"- {line}" for line in data_notes]
     out += [
         (
             f"- Rows read: {counts['n_rows_in']}; rows scored: {counts['n_rows_used']}; "

@@ -6,6 +6,7 @@ each trial, but the means behind its published figures average all 8 movements.
 
 from __future__ import annotations
 
+import difflib
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -62,8 +63,16 @@ def check_measures(table: pd.DataFrame, measures: Sequence[str], source: str) ->
     ]
     bad = [m for m in measures if m not in numeric]
     if bad:
+        hints = []
+        for m in bad:
+            close = difflib.get_close_matches(m, numeric, n=1, cutoff=0.6)
+            if m in table.columns:
+                hints.append(f"{m!r} is not numeric")
+            elif close:
+                hints.append(f"did you mean {close[0]!r} for {m!r}?")
+        hint = f" ({'; '.join(hints)})" if hints else ""
         raise DataError(
-            f"{source}: measure(s) {bad} are not numeric columns of the table; "
+            f"{source}: measure(s) {bad} are not numeric columns of the table{hint}; "
             f"valid measures are {numeric}"
         )
     if not measures:

@@ -16,6 +16,7 @@ radius and target width (``ring_id`` 1..4 = (0.06, 0.02), (0.12, 0.02), (0.06, 0
 
 from __future__ import annotations
 
+import difflib
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field, replace
@@ -24,6 +25,13 @@ from typing import Any
 
 import numpy as np
 import pandas as pd
+from fittsbench.analysis.scoring.units import (
+    check_plausible,
+    convert_units,
+    describe_units,
+    gamma_percent_problem,
+    parse_units,
+)
 from fittsbench.core.errors import DataError
 from fittsbench.core.fitts import ring_label, shannon_id
 
@@ -41,8 +49,46 @@ STUDY_RINGS_M: dict[int, tuple[float, float]] = {
 #: Arbiter label given to the study's own data (its linear blend).
 STUDY_ARBITER = "linear_blend"
 
-#: Columns a fittsbench reaches table must have to be scored.
+#: Columns a fittsbench reaches table written by ``fittsbench run`` has (recognised as one).
 REACHES_REQUIRED = ("arbiter", "participant", "ring", "gamma", "id_bits", "mt_s")
+
+#: Columns every table must have, in fittsbench's names (after any ``--column`` mapping), for
+#: ``score``, ``calibrate`` and ``validate`` alike; plus ``id_bits``, or ``radius_m`` and
+#: ``width_m``, or ``amplitude_m`` and ``width_m``.
+MINIMAL_REQUIRED = ("participant", "gamma", "mt_s")
+
+#: The required columns in words, for messages.
+REQUIRED_TEXT = (
+    "participant, gamma, mt_s and id_bits (or radius_m and width_m, or amplitude_m and "
+    "width_m); optional: arbiter (without it the table is one condition), ring (without it "
+    "rings come from R and W, or from ID), block, movement, excluded"
+)
+
+#: Every column name of fittsbench's reaches schema that a mapping may target.
+SCHEMA_COLUMNS = (
+    "participant",
+    "gamma",
+    "mt_s",
+    "id_bits",
+    "radius_m",
+    "width_m",
+    "amplitude_m",
+    "ring",
+    "arbiter",
+    "human_model",
+    "block",
+    "trial",
+    "order",
+    "movement",
+    "target",
+    "excluded",
+    "endpoint_along_m",
+    "endpoint_across_m",
+    "actual_amplitude_m",
+    "human_mean_speed_mps",
+    "human_peak_speed_mps",
+    "robot_lead_m",
+)
 
 STUDY_ALL_DATA_COLUMNS = ("part_id", "auto_num", "ring_id", "fitts_id_num", "average_mt")
 STUDY_ALL_TIMES_COLUMNS = ("pid", "auto_num", "ring_id", "fitts_id_num", "move_time")
@@ -70,6 +116,9 @@ class TableInfo:
         note: One sentence for the report on how the movement times were formed.
         measures: Numeric columns available as ``--measure``.
         trials_path: A trials table found next to the reaches table, if any.
+        units: The units declared for the table (``{quantity: unit}``; empty: fittsbench's
+            own, s, m, bits, gamma as a fraction).
+        column_map: The column mapping applied (``{ours: theirs}``).
     """
 
     path: Path
@@ -79,6 +128,13 @@ class TableInfo:
     note: str
     measures: tuple[str, ...] = field(default_factory=tuple)
     trials_path: Path | None = None
+    units: dict[str, str] = field(default_factory=dict)
+    column_map: dict[str, str] = field(default_factory=dict)
+
+    @property
+    def units_text(self) -> str:
+        """The units the table was read in, for the report."""
+        return describe_units(self.units)
 
 
 def amplitude_m(radius_m: float | np.ndarray) -> float | np.ndarray:
@@ -173,8 +229,39 @@ def from_study_all_times(raw: pd.DataFrame, path: Path) -> pd.DataFrame:
     return out.reset_index(drop=True)
 
 
-def apply_column_map(raw: pd.DataFrame, column_map: Mapping[str, str], path: Path) -> pd.DataFrame:
-    """Rename another lab's columns into the reaches schema.
+def _mapping_problem(raw: pd.DataFrame, ours: str, theirs: str) -> str:
+    """Why ``ours=theirs`` cannot be applied to ``raw`` ("" when it can)."""
+    columns = [str(c) for c in raw.columns]
+    if theirs in columns:
+        if ours not in SCHEMA_COLUMNS:
+            close = difflib.get_close_matches(ours, SCHEMA_COLUMNS, n=1, cutoff=0.6)
+            if close:
+                return (
+                    f"--column {ours}={theirs}: {ours!r} is not a column of fittsbench's schema; "
+                    f"did you mean {close[0]}={theirs}?"
+                )
+        return ""
+    if ours in columns and theirs in SCHEMA_COLUMNS:
+        return (
+            f"--column {ours}={theirs}: the mapping looks reversed ({ours!r} is the file's "
+            f"column, {theirs!r} fittsbench's); the form is OURS=THEIRS: swap it to "
+            f"--column {theirs}={ours}"
+        )
+    close = difflib.get_close_matches(theirs, columns, n=1, cutoff=0.6)
+    hint = f"; did you mean {ours}={close[0]}?" if close else ""
+    return (
+        f"--column {ours}={theirs}: the file has no column {theirs!r}{hint} Its columns are "
+        f"{columns}"
+    )
+
+
+def apply_column_map(
+    raw: pd.DataFrame,
+    column_map: Mapping[str, str],
+    path: Path,
+    units: Mapping[str, str] | None = None,
+) -> pd.DataFrame:
+    """Rename another lab's columns into the reaches schema, convert units, fill what is implied.
 
     Args:
         raw: The table as read.
@@ -183,43 +270,64 @@ def apply_column_map(raw: pd.DataFrame, column_map: Mapping[str, str], path: Pat
             (from which ID is computed for the 160-degree ring), or ``amplitude_m`` and
             ``width_m``.
         path: For error messages.
+        units: Declared units (``{quantity: unit}``, see :mod:`.units`); columns are converted
+            before ID and ring labels are formed.
 
     Returns:
         A reaches-schema table; unmapped numeric columns are kept under their own names.
     """
-    missing_theirs = sorted(v for v in column_map.values() if v not in raw.columns)
-    if missing_theirs:
-        raise DataError(
-            f"{path}: column mapping names column(s) {missing_theirs} that the file lacks; "
-            f"its columns are {list(raw.columns)}"
-        )
+    problems = [_mapping_problem(raw, o, t) for o, t in column_map.items()]
+    problems = [p for p in problems if p]
+    if problems:
+        raise DataError(f"{path}: " + "; ".join(problems))
     out = raw.copy()
     for ours, theirs in column_map.items():
         out[ours] = raw[theirs]
-    needed = {"participant", "gamma", "mt_s"}
-    missing = sorted(needed - set(out.columns))
-    if missing:
+    return complete_schema(out, path, units)
+
+
+def complete_schema(
+    table: pd.DataFrame, path: Path, units: Mapping[str, str] | None = None
+) -> pd.DataFrame:
+    """Convert declared units and fill the columns the required ones imply.
+
+    ``amplitude_m`` from ``radius_m`` (the 160-degree ring), ``id_bits`` from amplitude and
+    width, ``ring`` from (R, W) or from ID, ``arbiter`` (one condition, ``"data"``) and
+    ``excluded`` (false) where absent.
+
+    Raises:
+        DataError: A required column is missing (naming the ones still missing and the ones
+            needed, the same for every command).
+    """
+    out = convert_units(table, units or {}, str(path))
+    missing = [c for c in MINIMAL_REQUIRED if c not in out.columns]
+    has_id = "id_bits" in out.columns or {"width_m", "radius_m"} <= set(out.columns)
+    has_id = has_id or {"width_m", "amplitude_m"} <= set(out.columns)
+    if missing or not has_id:
+        if not has_id:
+            missing.append("id_bits (or radius_m and width_m)")
         raise DataError(
-            f"{path}: after the column mapping, column(s) {missing} are still missing; map them "
-            "with OURS=THEIRS (needed: participant, gamma, mt_s and id_bits or radius_m+width_m)"
+            f"{path}: missing column(s) {missing}; map them with --column OURS=THEIRS. "
+            f"Needed: {REQUIRED_TEXT}. The file's columns are {[str(c) for c in table.columns]}"
         )
     if "width_m" in out.columns and "amplitude_m" not in out.columns and "radius_m" in out.columns:
-        out["amplitude_m"] = amplitude_m(out["radius_m"].astype(float))
+        out["amplitude_m"] = amplitude_m(pd.to_numeric(out["radius_m"], errors="coerce"))
     if "id_bits" not in out.columns:
-        if not {"amplitude_m", "width_m"} <= set(out.columns):
-            raise DataError(
-                f"{path}: cannot form the index of difficulty; map id_bits, or radius_m and "
-                "width_m, or amplitude_m and width_m"
-            )
-        out["id_bits"] = shannon_id(out["amplitude_m"], out["width_m"])
+        amp = pd.to_numeric(out["amplitude_m"], errors="coerce").astype(float)
+        wid = pd.to_numeric(out["width_m"], errors="coerce").astype(float)
+        with np.errstate(all="ignore"):
+            out["id_bits"] = shannon_id(amp, wid)
     if "ring" not in out.columns:
         if {"radius_m", "width_m"} <= set(out.columns):
+            radius = pd.to_numeric(out["radius_m"], errors="coerce")
+            width = pd.to_numeric(out["width_m"], errors="coerce")
             out["ring"] = [
-                ring_label(r, w) for r, w in zip(out["radius_m"], out["width_m"], strict=True)
+                ring_label(r, w) if pd.notna(r) and pd.notna(w) else None
+                for r, w in zip(radius, width, strict=True)
             ]
         else:
-            out["ring"] = [f"ID{v:.3f}" for v in out["id_bits"].astype(float)]
-    out["ring"] = out["ring"].astype(str)
+            ids = pd.to_numeric(out["id_bits"], errors="coerce")
+            out["ring"] = [f"ID{v:.3f}" if pd.notna(v) else None for v in ids]
     if "arbiter" not in out.columns:
         out["arbiter"] = "data"
     if "excluded" not in out.columns:
@@ -244,17 +352,59 @@ def parse_column_map(
     return mapping
 
 
-def _check_reaches(table: pd.DataFrame, path: Path) -> pd.DataFrame:
+def read_mapping_file(path: Path | str) -> tuple[dict[str, str], dict[str, str]]:
+    """``(column_map, units)`` from a mapping file, for a lab's tables declared once.
+
+    The file is YAML (or JSON)::
+
+        columns:            # fittsbench's name: the file's name
+          participant: subject
+          gamma: assistance
+          mt_s: movement_time
+        units:              # quantity: unit (see fittsbench.analysis.scoring.units)
+          mt: ms
+          length: cm
+
+    Raises:
+        DataError: the file is missing, not a mapping, or has other keys.
+    """
+    import yaml
+
+    path = Path(path)
+    try:
+        loaded = yaml.safe_load(path.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise DataError(f"--mapping: {path}: no such file") from None
+    except (OSError, UnicodeDecodeError, yaml.YAMLError) as exc:
+        raise DataError(f"--mapping: {path}: cannot read as YAML ({exc})") from None
+    if not isinstance(loaded, dict):
+        raise DataError(f"--mapping: {path} must be a mapping with 'columns' and/or 'units'")
+    unknown = sorted(str(k) for k in loaded if k not in ("columns", "units"))
+    if unknown:
+        raise DataError(f"--mapping: {path}: unknown key(s) {unknown}; valid: columns, units")
+    out = []
+    for key in ("columns", "units"):
+        value = loaded.get(key) or {}
+        if not isinstance(value, dict) or not all(
+            isinstance(v, (str, int, float)) for v in value.values()
+        ):
+            raise DataError(f"--mapping: {path}: {key!r} must map names to names")
+        out.append({str(k): str(v) for k, v in value.items()})
+    return out[0], parse_units(out[1])
+
+
+def _check_reaches(
+    table: pd.DataFrame, path: Path, units: Mapping[str, str] | None = None
+) -> pd.DataFrame:
+    """Check every cell of a reaches-schema table, then its plausibility in Fitts-task ranges."""
     missing = [c for c in REACHES_REQUIRED if c not in table.columns]
     if missing:
         raise DataError(
-            f"{path}: missing column(s) {missing}. A fittsbench reaches table needs "
-            f"{list(REACHES_REQUIRED)}; the study's all_data.csv is recognised by "
-            f"{list(STUDY_ALL_DATA_COLUMNS)}, its all_times files by "
-            f"{list(STUDY_ALL_TIMES_COLUMNS)}; other tables need a column mapping"
+            f"{path}: missing column(s) {missing}. Needed: {REQUIRED_TEXT}; the study's "
+            f"all_data.csv is recognised by {list(STUDY_ALL_DATA_COLUMNS)}, its all_times "
+            f"files by {list(STUDY_ALL_TIMES_COLUMNS)}; other names need --column OURS=THEIRS"
         )
     out = table.copy()
-    out["ring"] = out["ring"].astype(str)
     if "excluded" not in out.columns:
         out["excluded"] = False
     out = out.reset_index(drop=True)
@@ -262,10 +412,13 @@ def _check_reaches(table: pd.DataFrame, path: Path) -> pd.DataFrame:
         missing_rows = np.flatnonzero(out[col].isna().to_numpy())
         if len(missing_rows):
             raise DataError(f"{path}: column {col!r} has an empty cell (row {missing_rows[0] + 1})")
+    out["ring"] = out["ring"].astype(str)
     for col in REACHES_NUMERIC:
         if col in out.columns:
             out[col] = _numeric_column(out[col], col, path, required=col in REACHES_REQUIRED)
     rows = np.flatnonzero(((out["gamma"] < 0) | (out["gamma"] > 1)).to_numpy())
+    if len(rows) and gamma_percent_problem(out["gamma"], str(path)):
+        raise DataError(gamma_percent_problem(out["gamma"], str(path)))
     if len(rows):
         raise DataError(
             f"{path}: column 'gamma' must lie in [0, 1], got {float(out['gamma'].iloc[rows[0]]):g} "
@@ -286,6 +439,7 @@ def _check_reaches(table: pd.DataFrame, path: Path) -> pd.DataFrame:
             f"{out['excluded'].iloc[rows[0]]!r} (row {rows[0] + 1})"
         )
     out["excluded"] = flags.astype(bool)
+    check_plausible(out, units or {}, str(path))
     return out
 
 
@@ -343,10 +497,28 @@ def _load_all_times_folder(folder: Path) -> pd.DataFrame:
     return pd.concat(frames, ignore_index=True)
 
 
+def _study_units(units: Mapping[str, str], path: Path, kind: str) -> dict[str, str]:
+    """The declared units that apply to the study's own files (movement time only: their
+    rings are given by ``ring_id``, their gamma as a fraction)."""
+    other = sorted(q for q in units if q != "mt")
+    if other:
+        raise DataError(
+            f"{path}: --units {', '.join(other)} do not apply to the study's {kind} files, whose "
+            "rings are given by ring_id and gamma as a fraction; only mt=UNIT does"
+        )
+    return dict(units)
+
+
 def load_table(
-    path: Path | str, column_map: Mapping[str, str] | Sequence[str] | None = None
+    path: Path | str,
+    column_map: Mapping[str, str] | Sequence[str] | None = None,
+    *,
+    units: Mapping[str, str] | Sequence[str] | str | None = None,
 ) -> tuple[pd.DataFrame, TableInfo]:
     """Read any supported table and return it in the reaches schema with what was recognised.
+
+    The same reader, column mapping, units and checks serve ``score``, ``calibrate`` and
+    ``validate``.
 
     Args:
         path: A reaches table (parquet/CSV), a result folder holding ``reaches.parquet``, the
@@ -354,25 +526,31 @@ def load_table(
             or any table together with ``column_map``.
         column_map: ``{our_column: their_column}`` (or ``["ours=theirs", ...]``) for other labs'
             data; when given, the file is read through it whatever its columns.
+        units: The table's units, ``{quantity: unit}`` or ``"mt=ms,radius=cm"`` (see
+            :mod:`fittsbench.analysis.scoring.units`); default s, m, bits, gamma as a fraction.
 
     Returns:
-        ``(table, info)``: the reaches-schema table and a :class:`TableInfo`.
+        ``(table, info)``: the reaches-schema table (in s and m) and a :class:`TableInfo`.
 
     Raises:
-        DataError: The path is missing or unreadable, or lacks the columns of every format.
+        DataError: The path is missing or unreadable, lacks the columns of every format, or
+            holds values outside the ranges of a Fitts task (with the unit they look like).
     """
     path = Path(path)
     mapping = parse_column_map(column_map)
+    declared = parse_units(units)
     if not path.exists():
         raise DataError(f"{path}: no such file or folder")
 
     if path.is_dir():
         for name in ("reaches.parquet", "reaches.csv"):
             if (path / name).is_file():
-                table, info = load_table(path / name, mapping or None)
+                table, info = load_table(path / name, mapping or None, units=declared)
                 trials = path / "trials.parquet"
                 return table, replace(info, trials_path=trials if trials.is_file() else None)
+        declared = _study_units(declared, path, "all_times")
         table = _load_all_times_folder(path)
+        table = _checked_study(table, declared, path)
         return table, TableInfo(
             path=path,
             kind="study_all_times",
@@ -381,22 +559,25 @@ def load_table(
             note="the study's all_times files: 7 movements per trial, the first movement "
             "already dropped by the study",
             measures=_numeric_columns(table),
+            units=declared,
         )
 
     raw = _read_any(path)
     columns = set(raw.columns)
     if mapping:
-        table = apply_column_map(raw, mapping, path)
-        return _check_reaches(table, path), TableInfo(
+        table = apply_column_map(raw, mapping, path, declared)
+        return _check_reaches(table, path, declared), TableInfo(
             path=path,
             kind="mapped",
             rows_are="movement" if "movement" in table.columns else "condition",
             first_movement=None if "excluded" in raw.columns else "include",
-            note=f"columns mapped as {mapping}",
+            note=f"columns mapped as {mapping}" + (f"; units {declared}" if declared else ""),
             measures=_numeric_columns(table),
+            units=declared,
+            column_map=mapping,
         )
     if set(REACHES_REQUIRED) <= columns:
-        table = _check_reaches(raw, path)
+        table = _check_reaches(complete_schema(raw, path, declared), path, declared)
         return table, TableInfo(
             path=path,
             kind="reaches",
@@ -404,9 +585,11 @@ def load_table(
             first_movement=None,
             note="fittsbench reaches table, one row per movement",
             measures=_numeric_columns(table),
+            units=declared,
         )
     if set(STUDY_ALL_DATA_COLUMNS) <= columns:
-        table = from_study_all_data(raw, path)
+        declared = _study_units(declared, path, "all_data")
+        table = _checked_study(from_study_all_data(raw, path), declared, path)
         return table, TableInfo(
             path=path,
             kind="study_all_data",
@@ -416,9 +599,11 @@ def load_table(
             "the mean of all 8 movements of the trial (first movement included), as in the "
             "study's published analysis",
             measures=_numeric_columns(table),
+            units=declared,
         )
     if set(STUDY_ALL_TIMES_COLUMNS) <= columns:
-        table = from_study_all_times(raw, path)
+        declared = _study_units(declared, path, "all_times")
+        table = _checked_study(from_study_all_times(raw, path), declared, path)
         return table, TableInfo(
             path=path,
             kind="study_all_times",
@@ -427,5 +612,27 @@ def load_table(
             note="the study's all_times file: 7 movements per trial, the first movement "
             "already dropped by the study",
             measures=_numeric_columns(table),
+            units=declared,
         )
-    return _check_reaches(raw, path), TableInfo(path, "reaches", "movement", None, "")
+    # Any other table in fittsbench's names: the same required columns as a mapped one.
+    table = _check_reaches(complete_schema(raw, path, declared), path, declared)
+    return table, TableInfo(
+        path=path,
+        kind="table",
+        rows_are="movement" if "movement" in table.columns else "condition",
+        first_movement=None if "excluded" in raw.columns else "include",
+        note="a table in fittsbench's column names",
+        measures=_numeric_columns(table),
+        units=declared,
+    )
+
+
+def _checked_study(table: pd.DataFrame, units: Mapping[str, str], path: Path) -> pd.DataFrame:
+    """The study's files converted to seconds where declared, then checked for plausibility."""
+    table = convert_units(table, units, str(path))
+    if "move_time" in table.columns:
+        table["move_time"] = table["mt_s"]
+    for col in ("mt_s", "id_bits", "gamma"):
+        table[col] = _numeric_column(table[col], col, path, required=True)
+    check_plausible(table, units, str(path))
+    return table
