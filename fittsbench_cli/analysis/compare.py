@@ -171,10 +171,17 @@ def _flatten(value: Any, prefix: str = "") -> dict[str, Any]:
     return {prefix: value}
 
 
-def scenario_differences(first: ResultFolder, other: ResultFolder) -> list[str]:
-    """Scenario settings that differ between two folders (the seed excluded)."""
-    a = {k: v for k, v in _flatten(first.manifest["scenario"]).items() if k != "seed"}
-    b = {k: v for k, v in _flatten(other.manifest["scenario"]).items() if k != "seed"}
+def _ignored(key: str, ignore: Sequence[str]) -> bool:
+    return any(key == name or key.startswith((f"{name}[", f"{name}.")) for name in ignore)
+
+
+def scenario_differences(
+    first: ResultFolder, other: ResultFolder, ignore: Sequence[str] = ("seed",)
+) -> list[str]:
+    """Scenario settings that differ between two folders (the keys in ``ignore`` excluded,
+    by default the seed)."""
+    a = {k: v for k, v in _flatten(first.manifest["scenario"]).items() if not _ignored(k, ignore)}
+    b = {k: v for k, v in _flatten(other.manifest["scenario"]).items() if not _ignored(k, ignore)}
     missing = object()
     diffs = []
     for key in sorted(set(a) | set(b)):
@@ -302,16 +309,215 @@ def format_rows(rows: Sequence[Mapping[str, Any]], fmt: str, notes: Sequence[str
     raise ResultsError(f"format {fmt!r} is not valid; valid formats are {list(FORMATS)}")
 
 
-def compare_dirs(
-    dirs: Sequence[Path | str], allow_mismatch: bool = False, fmt: str = "table"
-) -> str:
-    """Coefficients, R^2 and key measures of every arbiter of every folder, side by side.
+#: Scenario keys that may differ between runs compared arbiter against arbiter: the arbiters,
+#: and the name and description, which do not change a trial.
+ARBITER_KEYS = ("arbiters", "name", "description")
+
+
+@dataclass
+class Comparison:
+    """What :func:`compare_paths` found and rendered.
+
+    Attributes:
+        kind: ``"side_by_side"`` (folders of one scenario, e.g. two seeds), ``"verdict"``
+            (runs that differ only in their arbiters, compared statistically) or ``"data"``
+            (a simulated run beside real data).
+        text: The rendered comparison.
+        verdict: The verdict (kind ``"verdict"``) and the means it was fitted to.
+        data: The simulation-vs-data comparison (kind ``"data"``).
+    """
+
+    kind: str
+    text: str
+    verdict: Any = None
+    means: Any = None
+    data: Any = None
+    notes: list[str] | None = None
+
+
+def classify(path: Path) -> str:
+    """``"run"`` (a result folder of ``fittsbench run``), ``"scored"`` (a folder of
+    ``fittsbench score``) or ``"table"`` (a lab's table, or the study's files)."""
+    from fittsbench.analysis.data_compare import is_scored_folder
+
+    if path.is_dir() and (path / "manifest.json").is_file():
+        return "run"
+    if is_scored_folder(path):
+        return "scored"
+    if path.is_dir() and not any(path.glob("*.csv")) and not any(path.glob("*.parquet")):
+        return "run"  # not a table either: let the run reader name what is missing
+    if not path.exists():
+        return "run"
+    return "table"
+
+
+def _run_folder(path: Path) -> ResultFolder:
+    """Manifest, and coefficients where the folder is scored."""
+    manifest = read_manifest(path)
+    coefficients: dict[str, Any] = {"arbiters": {}}
+    if (path / COEFFICIENTS).is_file():
+        coefficients = load_result(path).coefficients
+    return ResultFolder(path, manifest, coefficients)
+
+
+def _arbiter_labels(folder: ResultFolder) -> list[str]:
+    specs = folder.manifest["scenario"].get("arbiters") or []
+    return [str(a.get("label") or a.get("name")) for a in specs if isinstance(a, Mapping)]
+
+
+def compare_paths(
+    paths: Sequence[Path | str],
+    *,
+    allow_mismatch: bool = False,
+    fmt: str = "table",
+    options: Any = None,
+    column_map: Mapping[str, str] | None = None,
+    first_movement: str = "exclude",
+) -> Comparison:
+    """Compare result folders, or a run with real data, answering the question they pose.
+
+    * Runs of one scenario with the same arbiters (e.g. two seeds): coefficients side by side.
+    * Runs that differ only in their arbiters (one folder holding several arbiters, or
+      folders of the same scenario and seed with other arbiters): one model over every arbiter
+      (:mod:`fittsbench.analysis.verdicts`), the differences with intervals and tests.
+    * One run and real data (a ``fittsbench score`` folder, or a lab's table): the simulation
+      beside the data, cell by cell and coefficient by coefficient
+      (:mod:`fittsbench.analysis.data_compare`).
 
     Args:
-        dirs: Result folders (each with ``manifest.json`` and ``coefficients.json``).
+        paths: Result folders, a ``score`` folder or a table.
+        allow_mismatch: Put runs of different scenarios side by side anyway.
+        fmt: ``"table"``, ``"md"``, ``"json"`` or ``"csv"``.
+        options: :class:`fittsbench.analysis.verdicts.VerdictOptions` for a verdict.
+        column_map: For a lab's table: ``{our_column: their_column}``.
+        first_movement: For a lab's table that flags first movements: the rule to apply.
+
+    Raises:
+        ResultsError: Missing or corrupt folders, scenarios that differ in other keys than the
+            arbiters (listed), arbiters compared across different seeds.
+        DataError: Data that cannot be compared.
+    """
+    if fmt not in FORMATS:
+        raise ResultsError(f"format {fmt!r} is not valid; valid formats are {list(FORMATS)}")
+    if not paths:
+        raise ResultsError("no result folder to compare")
+    resolved = [Path(p) for p in paths]
+    kinds = [classify(p) for p in resolved]
+    if any(k != "run" for k in kinds):
+        return _compare_data(resolved, kinds, fmt, column_map, first_movement)
+    folders = [_run_folder(p) for p in resolved]
+    label_sets = [_arbiter_labels(f) for f in folders]
+    same_arbiters = all(labels == label_sets[0] for labels in label_sets)
+    several = len({a for labels in label_sets for a in labels}) > 1
+    if same_arbiters and (len(folders) > 1 or not several):
+        return Comparison("side_by_side", _side_by_side(folders, allow_mismatch, fmt))
+    notes: list[str] = []
+    for other in folders[1:]:
+        diffs = scenario_differences(folders[0], other, ignore=("seed", *ARBITER_KEYS))
+        if diffs and not allow_mismatch:
+            listing = "\n  ".join(diffs)
+            raise ResultsError(
+                f"{other.path} was run with a different scenario than {folders[0].path} in more "
+                f"than its arbiters:\n  {listing}\nonly runs that differ in their arbiters are "
+                "compared statistically; use --allow-mismatch to put them side by side"
+            )
+        if diffs:
+            return Comparison("side_by_side", _side_by_side(folders, True, fmt))
+        if other.manifest.get("seed") != folders[0].manifest.get("seed"):
+            if allow_mismatch:
+                return Comparison("side_by_side", _side_by_side(folders, True, fmt))
+            raise ResultsError(
+                f"{other.path} (seed {other.manifest.get('seed')}) and {folders[0].path} (seed "
+                f"{folders[0].manifest.get('seed')}) have other seeds, so other synthetic "
+                "participants: their arbiters cannot be compared paired; run both with the same "
+                "--seed (or use --allow-mismatch to put them side by side)"
+            )
+        cosmetic = scenario_differences(folders[0], other, ignore=("seed", "arbiters"))
+        notes += [f"differs, without effect on a trial: {d}" for d in cosmetic]
+    from fittsbench.analysis.verdicts import verdict_from_folders
+
+    labels = {f.path: f.label for f in folders}
+    if len(set(labels.values())) < len(labels):
+        labels = {f.path: str(f.path) for f in folders}
+    verdict, means = verdict_from_folders([f.path for f in folders], options, labels)
+    verdict.notes += notes
+    head = (
+        "runs: "
+        + ", ".join(f"{f.label} (seed {f.manifest.get('seed')})" for f in folders)
+        + f"; scenario {folders[0].manifest['scenario'].get('name')!r}"
+    )
+    if fmt == "json":
+        text = json.dumps(
+            {
+                "kind": "verdict",
+                "runs": [str(f.path) for f in folders],
+                "rows": comparison_rows(folders),
+                "verdict": verdict.to_dict(),
+            },
+            indent=2,
+            sort_keys=True,
+        )
+    elif fmt == "csv":
+        from fittsbench.analysis.verdicts import summary_rows
+
+        text = format_rows(summary_rows(verdict), "csv")
+    else:
+        text = head + "\n" + verdict.to_text(markdown=fmt == "md")
+    return Comparison("verdict", text, verdict=verdict, means=means, notes=notes)
+
+
+def _compare_data(
+    paths: list[Path],
+    kinds: list[str],
+    fmt: str,
+    column_map: Mapping[str, str] | None,
+    first_movement: str,
+) -> Comparison:
+    from fittsbench.analysis.data_compare import (
+        compare_with_data,
+        load_data_table,
+        load_scored_folder,
+    )
+
+    runs = [p for p, k in zip(paths, kinds, strict=True) if k == "run"]
+    data = [(p, k) for p, k in zip(paths, kinds, strict=True) if k != "run"]
+    if len(runs) != 1 or len(data) != 1:
+        raise ResultsError(
+            "a simulation is compared with real data one to one: give one result folder of "
+            "`fittsbench run` and one `fittsbench score` folder or data table, got "
+            f"{len(runs)} run(s) and {len(data)} data source(s)"
+        )
+    path, kind = data[0]
+    side = (
+        load_scored_folder(path)
+        if kind == "scored"
+        else load_data_table(path, first_movement, column_map)
+    )
+    result = compare_with_data(runs[0], side)
+    if fmt == "json":
+        text = json.dumps({"kind": "data", **result.to_dict()}, indent=2, sort_keys=True)
+    elif fmt == "csv":
+        text = format_rows(result.cells.to_dict(orient="records"), "csv")
+    else:
+        text = result.to_text(markdown=fmt == "md")
+    return Comparison("data", text, data=result)
+
+
+def compare_dirs(
+    dirs: Sequence[Path | str],
+    allow_mismatch: bool = False,
+    fmt: str = "table",
+    options: Any = None,
+) -> str:
+    """The rendered comparison of :func:`compare_paths` (kept for the API and scripts).
+
+    Args:
+        dirs: Result folders (each with ``manifest.json`` and ``coefficients.json``), or one
+            run and real data.
         allow_mismatch: Compare folders whose scenarios differ (the differences are listed
             under the table).
         fmt: ``"table"``, ``"md"``, ``"json"`` or ``"csv"``.
+        options: Verdict options (for runs that differ in their arbiters).
 
     Returns:
         The rendered comparison.
@@ -320,11 +526,12 @@ def compare_dirs(
         ResultsError: A folder is missing or corrupt, the format is unknown, or the scenarios
             differ and ``allow_mismatch`` is false.
     """
-    if fmt not in FORMATS:
-        raise ResultsError(f"format {fmt!r} is not valid; valid formats are {list(FORMATS)}")
-    if not dirs:
-        raise ResultsError("no result folder to compare")
-    folders = [load_result(d) for d in dirs]
+    return compare_paths(dirs, allow_mismatch=allow_mismatch, fmt=fmt, options=options).text
+
+
+def _side_by_side(folders: list[ResultFolder], allow_mismatch: bool, fmt: str) -> str:
+    """Coefficients, R^2 and key measures of every arbiter of every folder, side by side."""
+    folders = [f if f.coefficients.get("arbiters") else load_result(f.path) for f in folders]
     notes: list[str] = []
     for other in folders[1:]:
         diffs = scenario_differences(folders[0], other)

@@ -56,6 +56,8 @@ RANDOM_EFFECTS: dict[str, str] = {
     "intercept+gamma": "random intercept and gamma slope (correlated)",
     "intercept+gamma+id": "random intercept, gamma and ID slopes (correlated)",
     "intercept+arbiter": "random intercept per participant and per participant x arbiter",
+    "intercept+cell": "random intercept per participant and per participant x ring x gamma "
+    "cell (the pairing of common random numbers)",
 }
 
 #: Two-sided 95 % and one-sided 80 % normal quantiles.
@@ -488,7 +490,7 @@ def _fit_mixed(
     gammas: np.ndarray,
     arbiter_idx: np.ndarray,
     structure: str,
-    n_arbiters: int,
+    cells: np.ndarray,
 ) -> tuple[np.ndarray, np.ndarray, float, bool, str]:
     """Fixed effects, their covariance, the residual variance, convergence and a problem note."""
     ones = np.ones_like(y)
@@ -501,16 +503,16 @@ def _fit_mixed(
         z = np.column_stack([ones, gammas])
     elif structure == "intercept+gamma+id":
         z = np.column_stack([ones, gammas, ids])
-    else:  # intercept+arbiter: participant x arbiter intercepts as one variance component
+    else:  # participant x arbiter, or participant x cell, intercepts as a variance component
         z = ones[:, None]
+        level = arbiter_idx if structure == "intercept+arbiter" else cells
+        names = np.unique(level)
         mats, colnames = [], []
         for g in np.unique(groups):  # MixedLM's group order: sorted labels
             rows = groups == g
-            mats.append(
-                np.column_stack([(arbiter_idx[rows] == j).astype(float) for j in range(n_arbiters)])
-            )
-            colnames.append([f"arbiter{j}" for j in range(n_arbiters)])
-        vc = VCSpec(["arbiter"], [colnames], [mats])
+            mats.append(np.column_stack([(level[rows] == v).astype(float) for v in names]))
+            colnames.append([f"v{i}" for i in range(len(names))])
+        vc = VCSpec([structure.split("+")[1]], [colnames], [mats])
     model = MixedLM(y, x, groups, exog_re=z, exog_vc=vc)
     best, best_messages = None, []
     for method in OPTIMIZERS:
@@ -612,8 +614,9 @@ def fit_verdict(
     gamma_levels = sorted(set(gammas))
     terms, model_name = _base_terms(len(id_levels) > 1, len(gamma_levels) > 1)
     x = _design(ids, gammas, arbiter_idx, terms, k)
+    cells = (data["ring"] + "|" + data["gamma"].map(lambda g: f"{g:g}")).to_numpy(str)
     beta, cov, scale, converged, problem = _fit_mixed(
-        y, x, groups, ids, gammas, arbiter_idx, options.random_effects, k
+        y, x, groups, ids, gammas, arbiter_idx, options.random_effects, cells
     )
     if problem:
         notes.append(

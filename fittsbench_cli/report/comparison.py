@@ -1,0 +1,463 @@
+"""The comparison section of a report: arbiters against a reference, or a simulation beside data.
+
+Written by ``fittsbench compare ... --out DIR`` (a report of its own) and by a run with several
+arbiters (a section appended to the run's ``report.md``). Plots: MT against ID per arbiter,
+one panel per gamma level, with the verdict model's lines; the paired differences per cell;
+for data, the simulated beside the real cell means. Each arbiter keeps one colour in every
+plot (the reference first).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+from fittsbench.analysis.verdicts import RANDOM_EFFECTS, TERM_UNITS, Verdict
+from fittsbench.core.io import write_csv_atomic, write_text_atomic
+from fittsbench.report.figures import save_figure_atomic
+from fittsbench.report.markdown import PLOTS_DIR, REPORT_NAME, append_section, fmt, fmt_p, md_table
+from matplotlib.figure import Figure
+
+#: One colour per arbiter, in the verdict's order (the reference first); data in black.
+PALETTE = ("#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b", "#e377c2", "#17becf")
+DATA_COLOUR = "#222222"
+
+
+def arbiter_colours(arbiters: Sequence[str]) -> dict[str, str]:
+    """The colour of each arbiter, stable for a given order."""
+    return {a: PALETTE[i % len(PALETTE)] for i, a in enumerate(arbiters)}
+
+
+def _cell_stats(block: pd.DataFrame) -> pd.DataFrame:
+    out = block.groupby(["ring"]).agg(
+        id_bits=("id_bits", "first"),
+        mean=("mt_s", "mean"),
+        sd=("mt_s", lambda s: s.std(ddof=1) if len(s) > 1 else 0.0),
+        n=("mt_s", "size"),
+    )
+    out["ci"] = 1.96 * out["sd"] / np.sqrt(out["n"])
+    return out.sort_values("id_bits")
+
+
+def _panels(n: int) -> tuple[Figure, list[Any]]:
+    figure = Figure(figsize=(max(4.2 * n, 5.0), 4.0))
+    axes = [figure.add_subplot(1, n, i + 1) for i in range(n)]
+    return figure, axes
+
+
+def plot_mt_vs_id_by_gamma(verdict: Verdict, means: pd.DataFrame, path: Path) -> Path:
+    """MT against ID per arbiter, one panel per gamma: cell means +- 95 % CI and model lines."""
+    colours = arbiter_colours(verdict.arbiters)
+    coefs = verdict.coefficients.set_index(["arbiter", "term"])["estimate"]
+    figure, axes = _panels(len(verdict.gammas))
+    ids = np.linspace(min(verdict.ids), max(verdict.ids), 20)
+    offsets = np.linspace(-0.03, 0.03, len(verdict.arbiters))
+    for ax, gamma in zip(axes, verdict.gammas, strict=True):
+        for j, arbiter in enumerate(verdict.arbiters):
+            block = means[(means["arbiter"] == arbiter) & np.isclose(means["gamma"], gamma)]
+            if block.empty:
+                continue
+            st = _cell_stats(block)
+            ax.errorbar(
+                st["id_bits"] + offsets[j],
+                st["mean"],
+                yerr=st["ci"],
+                fmt="o",
+                color=colours[arbiter],
+                capsize=3,
+                markersize=4,
+                label=arbiter,
+            )
+
+            def c(term: str, arbiter: str = arbiter) -> float:
+                return float(coefs.get((arbiter, term), 0.0))
+
+            line = c("a") + c("b1") * ids + c("b2") * gamma + c("b3") * gamma * ids
+            ax.plot(ids, line, color=colours[arbiter], linewidth=1.2)
+        ax.set_title(f"γ = {gamma:g}")
+        ax.set_xlabel("ID [bits]")
+        ax.grid(alpha=0.3)
+    axes[0].set_ylabel("movement time [s]")
+    axes[0].legend(fontsize=8)
+    figure.suptitle("MT against ID per arbiter (points: cell means ± 95 % CI; lines: one model)")
+    return save_figure_atomic(path, figure)
+
+
+def plot_cell_differences(verdict: Verdict, path: Path) -> Path:
+    """Paired MT differences from the reference per cell, one panel per gamma."""
+    colours = arbiter_colours(verdict.arbiters)
+    figure, axes = _panels(len(verdict.gammas))
+    others = verdict.arbiters[1:]
+    offsets = np.linspace(-0.03, 0.03, max(len(others), 1))
+    for ax, gamma in zip(axes, verdict.gammas, strict=True):
+        ax.axhline(0.0, color="#888888", linewidth=0.8)
+        for j, arbiter in enumerate(others):
+            cells = verdict.cells
+            block = cells[(cells["arbiter"] == arbiter) & np.isclose(cells["gamma"], gamma)]
+            if block.empty:
+                continue
+            low = (block["diff"] - block["ci_low"]).fillna(0.0).to_numpy()
+            high = (block["ci_high"] - block["diff"]).fillna(0.0).to_numpy()
+            ax.errorbar(
+                block["id_bits"] + offsets[j],
+                block["diff"],
+                yerr=[low, high],
+                fmt="s",
+                color=colours[arbiter],
+                capsize=3,
+                markersize=4,
+                label=f"{arbiter} − {verdict.reference}",
+            )
+        ax.set_title(f"γ = {gamma:g}")
+        ax.set_xlabel("ID [bits]")
+        ax.grid(alpha=0.3)
+    axes[0].set_ylabel("MT difference [s]")
+    if others:
+        axes[0].legend(fontsize=8)
+    figure.suptitle("Paired MT differences per ring × γ cell (95 % t intervals)")
+    return save_figure_atomic(path, figure)
+
+
+def verdict_markdown(verdict: Verdict, plots: dict[str, str], level: int = 2) -> str:
+    """The comparison section (Markdown) of a verdict; ``plots`` maps names to relative links."""
+    h = "#" * level
+    out = [
+        f"{h} Arbiter comparison",
+        "",
+        (
+            f"One linear mixed model over every arbiter, MT ~ (ID × γ) × arbiter "
+            f"({verdict.model}), REML, with random effects `{verdict.random_effects}` "
+            f"({RANDOM_EFFECTS[verdict.random_effects]}) for all arbiters; "
+            f"{verdict.n_participants} participants paired across arbiters (common random "
+            f"numbers), {verdict.n_observations} condition means; reference "
+            f"**{verdict.reference}**; converged: {fmt(verdict.converged)}. Wald 95 % "
+            "intervals; Holm-adjusted p over each table."
+        ),
+        "",
+    ]
+    out += [f"- {line}" for line in verdict.precision_lines()]
+    out += [f"- Note: {n}" for n in verdict.notes]
+    out += [""]
+    if "mt_vs_id" in plots:
+        out += [f"![MT against ID per arbiter and γ]({plots['mt_vs_id']})", ""]
+    out += [f"{h}# Differences from {verdict.reference}", ""]
+    rows = []
+    for r in verdict.differences.itertuples():
+        rows.append(
+            [
+                r.arbiter,
+                f"Δ{r.term} [{TERM_UNITS[r.term]}]",
+                fmt(r.estimate),
+                f"[{fmt(r.ci_low)}, {fmt(r.ci_high)}]",
+                fmt_p(r.p),
+                fmt_p(r.p_holm),
+                fmt(r.mdd),
+                _tost(r.p_tost),
+            ]
+        )
+    for r in verdict.mean_mt.itertuples():
+        if r.arbiter == verdict.reference:
+            continue
+        rows.append(
+            [
+                r.arbiter,
+                "Δ mean MT [s]",
+                fmt(r.diff),
+                f"[{fmt(r.diff_ci_low)}, {fmt(r.diff_ci_high)}]",
+                fmt_p(r.p),
+                "—",
+                fmt(r.mdd),
+                _tost(r.p_tost),
+            ]
+        )
+    out += [
+        md_table(
+            ["arbiter", "difference", "estimate", "95 % CI", "p", "p (Holm)", "MDD (80 %)", "TOST"],
+            rows,
+        ),
+        "",
+        "MDD: the smallest difference this run detects at 80 % power, (z.975 + z.8) × SE.",
+        "",
+        f"{h}# Ranking by predicted mean MT",
+        "",
+        (
+            "Predicted MT averaged over the design's ID × γ cells; uncertainty from "
+            f"{verdict.options.bootstrap} parametric bootstrap draws of the fixed effects."
+        ),
+        "",
+    ]
+    out += [
+        md_table(
+            ["rank", "arbiter", "mean MT [s]", "95 % CI", "P(best)", "mean rank", "rank 95 %"],
+            [
+                [
+                    int(r.rank),
+                    r.arbiter,
+                    fmt(r.mean_mt_s),
+                    f"[{fmt(r.ci_low)}, {fmt(r.ci_high)}]",
+                    fmt(r.p_best),
+                    fmt(r.mean_rank, 2),
+                    f"{int(r.rank_low)}–{int(r.rank_high)}",
+                ]
+                for r in verdict.ranking.itertuples()
+            ],
+        ),
+        "",
+    ]
+    if len(verdict.gammas) > 1:
+        out += [
+            md_table(
+                ["γ", "best", "P(best)", "order (predicted MT)"],
+                [
+                    [f"{r.gamma:g}", r.best, fmt(r.p_best), r.order]
+                    for r in verdict.ranking_by_gamma.itertuples()
+                ],
+            ),
+            "",
+        ]
+    out += [f"{h}# Paired contrasts per ring × γ cell", ""]
+    if "cells" in plots:
+        out += [f"![Paired MT differences per cell]({plots['cells']})", ""]
+    out += [
+        md_table(
+            [
+                "arbiter",
+                "ring",
+                "γ",
+                "n",
+                "reference MT [s]",
+                "MT [s]",
+                "Δ [s]",
+                "95 % CI",
+                "p (Holm)",
+                "TOST",
+            ],
+            [
+                [
+                    r.arbiter,
+                    r.ring,
+                    f"{r.gamma:g}",
+                    int(r.n),
+                    fmt(r.ref_mt_s),
+                    fmt(r.mt_s),
+                    fmt(r.diff),
+                    f"[{fmt(r.ci_low)}, {fmt(r.ci_high)}]",
+                    fmt_p(r.p_holm),
+                    _tost(r.p_tost),
+                ]
+                for r in verdict.cells.itertuples()
+            ],
+        ),
+        "",
+        "Files: `verdict.json`, `verdict_differences.csv`, `verdict_cells.csv`, "
+        "`verdict_ranking.csv`.",
+        "",
+    ]
+    return "\n".join(out)
+
+
+def _tost(p: Any) -> str:
+    try:
+        v = float(p)
+    except (TypeError, ValueError):
+        return "—"
+    if not np.isfinite(v):
+        return "—"
+    return f"{'equivalent' if v < 0.05 else 'not shown'} ({fmt_p(v)})"
+
+
+def write_verdict_files(out_dir: Path, verdict: Verdict, means: pd.DataFrame) -> dict[str, str]:
+    """``verdict.json``, the CSV tables and the plots; returns the plots' relative links."""
+    write_text_atomic(out_dir / "verdict.json", verdict.to_json() + "\n")
+    write_csv_atomic(out_dir / "verdict_differences.csv", verdict.differences)
+    write_csv_atomic(out_dir / "verdict_cells.csv", verdict.cells)
+    write_csv_atomic(out_dir / "verdict_ranking.csv", verdict.ranking)
+    plot_dir = out_dir / PLOTS_DIR
+    plot_mt_vs_id_by_gamma(verdict, means, plot_dir / "comparison_mt_vs_id.png")
+    plots = {"mt_vs_id": f"{PLOTS_DIR}/comparison_mt_vs_id.png"}
+    if len(verdict.cells):
+        plot_cell_differences(verdict, plot_dir / "comparison_cells.png")
+        plots["cells"] = f"{PLOTS_DIR}/comparison_cells.png"
+    return plots
+
+
+def append_run_comparison(out_dir: Path, verdict: Verdict, means: pd.DataFrame) -> Path:
+    """Add the comparison section and its files to a scored run folder with several arbiters."""
+    plots = write_verdict_files(out_dir, verdict, means)
+    return append_section(out_dir, verdict_markdown(verdict, plots))
+
+
+def plot_data_cells(result: Any, path: Path) -> Path:
+    """Simulated beside real cell means (+- 95 % CI) against ID, one panel per gamma."""
+    cells = result.cells
+    gammas = sorted(cells["gamma"].unique())
+    arbiters = list(dict.fromkeys(cells["arbiter"]))
+    colours = arbiter_colours(arbiters)
+    figure, axes = _panels(len(gammas))
+    for ax, gamma in zip(axes, gammas, strict=True):
+        block = cells[np.isclose(cells["gamma"], gamma)]
+        real = block.drop_duplicates("ring").sort_values("id_bits")
+        ax.errorbar(
+            real["id_bits"] - 0.02,
+            real["data_mt_s"],
+            yerr=[
+                real["data_mt_s"] - real["data_ci_low"],
+                real["data_ci_high"] - real["data_mt_s"],
+            ],
+            fmt="D",
+            color=DATA_COLOUR,
+            capsize=3,
+            markersize=4,
+            label=f"data ({result.data})",
+        )
+        for arbiter in arbiters:
+            sim = block[block["arbiter"] == arbiter].sort_values("id_bits")
+            ax.errorbar(
+                sim["id_bits"] + 0.02,
+                sim["sim_mt_s"],
+                yerr=[sim["sim_mt_s"] - sim["sim_ci_low"], sim["sim_ci_high"] - sim["sim_mt_s"]],
+                fmt="o",
+                color=colours[arbiter],
+                capsize=3,
+                markersize=4,
+                label=f"simulated {arbiter}",
+            )
+        ax.set_title(f"γ = {gamma:g}")
+        ax.set_xlabel("ID [bits]")
+        ax.grid(alpha=0.3)
+    axes[0].set_ylabel("movement time [s]")
+    axes[0].legend(fontsize=8)
+    figure.suptitle("Simulation beside the data: cell means ± 95 % CI")
+    return save_figure_atomic(path, figure)
+
+
+def data_markdown(result: Any, plots: dict[str, str], level: int = 2) -> str:
+    """The simulation-vs-data section (Markdown)."""
+    h = "#" * level
+    out = [
+        f"{h} Simulation beside the data",
+        "",
+        (
+            f"Run `{result.run}` beside `{result.data}`, first movement {result.first_movement} "
+            "on both sides; rings matched by radius and width; 95 % t intervals over "
+            "participants; differences simulated − real with Welch intervals."
+        ),
+        "",
+    ]
+    for r in result.summary.itertuples():
+        out.append(
+            f"- {r.arbiter} vs {r.data_group}: mean absolute error {fmt(r.mae_s)} s "
+            f"({fmt(r.mape * 100, 1)} %) over {int(r.n_cells)} cells; {int(r.n_cells_outside)} "
+            f"cell(s) whose interval excludes 0; {int(r.sim_participants)} simulated vs "
+            f"{int(r.data_participants)} real participants."
+        )
+    out += [f"- Note: {n}" for n in result.notes] + [""]
+    if "cells" in plots:
+        out += [f"![Simulated beside real cell means]({plots['cells']})", ""]
+    out += [
+        md_table(
+            [
+                "arbiter",
+                "ring",
+                "γ",
+                "simulated [s]",
+                "95 % CI",
+                "real [s]",
+                "95 % CI",
+                "Δ [s]",
+                "Δ 95 % CI",
+                "rel.",
+            ],
+            [
+                [
+                    r.arbiter,
+                    r.ring,
+                    f"{r.gamma:g}",
+                    fmt(r.sim_mt_s),
+                    f"[{fmt(r.sim_ci_low)}, {fmt(r.sim_ci_high)}]",
+                    fmt(r.data_mt_s),
+                    f"[{fmt(r.data_ci_low)}, {fmt(r.data_ci_high)}]",
+                    fmt(r.diff),
+                    f"[{fmt(r.diff_ci_low)}, {fmt(r.diff_ci_high)}]",
+                    f"{r.rel_error * 100:+.1f} %",
+                ]
+                for r in result.cells.itertuples()
+            ],
+        ),
+        "",
+        f"{h}# Coefficients",
+        "",
+        md_table(
+            [
+                "arbiter",
+                "term",
+                "simulated",
+                "95 % CI",
+                "real",
+                "95 % CI",
+                "Δ",
+                "Δ 95 % CI",
+                "p",
+                "random effects (sim / real)",
+            ],
+            [
+                [
+                    r.arbiter,
+                    r.term,
+                    fmt(r.sim),
+                    f"[{fmt(r.sim_ci_low)}, {fmt(r.sim_ci_high)}]",
+                    fmt(r.data),
+                    f"[{fmt(r.data_ci_low)}, {fmt(r.data_ci_high)}]",
+                    fmt(r.diff),
+                    f"[{fmt(r.diff_ci_low)}, {fmt(r.diff_ci_high)}]",
+                    fmt_p(r.p),
+                    f"{r.sim_random_effects} / {r.data_random_effects}",
+                ]
+                for r in result.coefficients.itertuples()
+            ],
+        ),
+        "",
+        "Files: `data_comparison.json`, `data_cells.csv`, `data_coefficients.csv`.",
+        "",
+    ]
+    return "\n".join(out)
+
+
+def write_comparison(out_dir: Path | str, comparison: Any) -> Path:
+    """Write the report of a ``fittsbench compare`` (a verdict, or a simulation beside data)
+    into ``out_dir``: ``report.md``, ``report.html``, the JSON and CSV tables, the plots.
+    Returns the path of ``report.html``."""
+    from fittsbench.report.html_report import write_html_report
+
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    if comparison.kind == "verdict":
+        plots = write_verdict_files(out_dir, comparison.verdict, comparison.means)
+        body = verdict_markdown(comparison.verdict, plots)
+        title = "Arbiter comparison: " + ", ".join(comparison.verdict.arbiters)
+    else:
+        result = comparison.data
+        write_text_atomic(out_dir / "data_comparison.json", result.to_json() + "\n")
+        write_csv_atomic(out_dir / "data_cells.csv", result.cells)
+        write_csv_atomic(out_dir / "data_coefficients.csv", result.coefficients)
+        plot_data_cells(result, out_dir / PLOTS_DIR / "data_cells.png")
+        body = data_markdown(result, {"cells": f"{PLOTS_DIR}/data_cells.png"})
+        title = f"Simulation {result.run} beside {result.data}"
+    write_text_atomic(out_dir / REPORT_NAME, f"# {title}\n\n{body}")
+    return write_html_report(out_dir)
+
+
+def write_run_verdict(out_dir: Path, options: Any = None) -> Path:
+    """The comparison section of a scored run with several arbiters (verdict over all of them,
+    the scenario's first arbiter the reference), or a line saying why there is none."""
+    from fittsbench.analysis.verdicts import verdict_from_folders
+    from fittsbench.core.errors import DataError
+
+    try:
+        verdict, means = verdict_from_folders([Path(out_dir)], options)
+    except DataError as err:
+        return append_section(out_dir, f"## Arbiter comparison\n\nNot computed: {err}\n")
+    return append_run_comparison(Path(out_dir), verdict, means)
