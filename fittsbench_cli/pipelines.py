@@ -37,6 +37,7 @@ from fittsbench.analysis.scoring.fitts_line import effective_id, fitts_lines
 from fittsbench.analysis.scoring.iso import iso_throughput
 from fittsbench.analysis.scoring.means import condition_means, gamma_key, group_labels
 from fittsbench.analysis.scoring.study_data import TableInfo, load_table
+from fittsbench.analysis.scoring.units import describe_units
 from fittsbench.core.errors import DataError
 from fittsbench.core.io import write_csv_atomic, write_json_atomic, write_text_atomic
 from fittsbench.core.schema import COEFFICIENTS_SCHEMA_VERSION
@@ -204,6 +205,8 @@ def score_tables(
     preamble: str = "",
     source_note: str = "",
     first_movement_note: str = "",
+    data_notes: Sequence[str] | None = None,
+    data_info: Mapping[str, Any] | None = None,
 ) -> ScoreSummary:
     """Score a reaches table and write the result files into ``out_dir``.
 
@@ -223,6 +226,9 @@ def score_tables(
         preamble: Markdown inserted at the top of ``report.md`` (run summary, manifest ...).
         source_note: One line describing the data source for the report.
         first_movement_note: Extra explanation of the first-movement rule for the report.
+        data_notes: Lines for the report's data section (file hash, how it was read, units);
+            default: the units of a fittsbench table.
+        data_info: What was read, for ``coefficients.json`` (``data``).
 
     Returns:
         A :class:`ScoreSummary`.
@@ -288,6 +294,8 @@ def score_tables(
     anova_all = _concat(anova_parts, ANOVA_COLUMNS)
     posthoc_all = _concat(posthoc_parts, POSTHOC_COLUMNS)
     normality_all = _concat(normality_parts, NORMALITY_COLUMNS)
+    if data_notes is None:
+        data_notes = [f"Units: {describe_units({})}."]
     coefficients = {
         "schema_version": COEFFICIENTS_SCHEMA_VERSION,
         "first_movement": result.first_movement,
@@ -295,6 +303,7 @@ def score_tables(
         "measure": MT_COLUMN,
         "reach_rule": reach_rule,
         "source": source_note,
+        "data": dict(data_info or {"units": describe_units({})}),
         "arbiters": arbiters,
     }
 
@@ -327,6 +336,7 @@ def score_tables(
         source_note=source_note,
         first_movement=result.first_movement,
         first_movement_note=first_movement_note,
+        data_notes=data_notes,
         coefficients=arbiters,
         fitts=lines,
         anova=anova_all,
@@ -396,6 +406,7 @@ def score_file(
     first_movement: str = "exclude",
     column_map: Mapping[str, str] | Sequence[str] | None = None,
     *,
+    units: Mapping[str, str] | Sequence[str] | str | None = None,
     reach_rule: str | None = None,
     title: str = "",
     preamble: str = "",
@@ -411,6 +422,8 @@ def score_file(
             fixed by the data (``all_data.csv`` averages all 8 movements, ``all_times`` holds
             7); the rule actually applied is recorded and a different request is flagged.
         column_map: ``{our_column: their_column}`` or ``["ours=theirs", ...]``.
+        units: The table's units, e.g. ``"mt=ms,radius=cm"`` (see
+            :mod:`fittsbench.analysis.scoring.units`); default s, m, bits, gamma as a fraction.
         reach_rule: Override the reach rule (default: ``"command"`` for the study's data, the
             manifest's ``reach_rule`` for a result folder, else ``"command"``).
         title: Report title (default: the file name).
@@ -422,7 +435,7 @@ def score_file(
     Raises:
         DataError: Unreadable input, missing columns or invalid options.
     """
-    table, info = load_table(data_path, column_map)
+    table, info = load_table(data_path, column_map, units=units)
     trials = None
     if info.trials_path is not None:
         try:
@@ -449,7 +462,30 @@ def score_file(
         preamble=preamble,
         source_note=f"`{Path(data_path).name}` ({info.kind})",
         first_movement_note=note,
+        data_notes=_data_notes(info),
+        data_info=_data_info(info),
     )
+
+
+def _data_notes(info: TableInfo) -> list[str]:
+    """The report's lines on what was read and how."""
+    lines = []
+    if info.column_map:
+        mapped = ", ".join(f"{ours} = `{theirs}`" for ours, theirs in info.column_map.items())
+        lines.append(f"Columns mapped: {mapped}.")
+    lines.append(f"Units: {info.units_text}.")
+    return lines
+
+
+def _data_info(info: TableInfo) -> dict[str, Any]:
+    """``coefficients.json``'s record of the data read."""
+    return {
+        "file": info.path.name,
+        "kind": info.kind,
+        "units": info.units_text,
+        "units_declared": dict(info.units),
+        "column_map": dict(info.column_map),
+    }
 
 
 def run_scenario(
