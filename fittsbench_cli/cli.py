@@ -34,44 +34,6 @@ app = typer.Typer(
 err_console = Console(stderr=True)
 out_console = Console(soft_wrap=True)
 
-#: The options every data-reading command (score, calibrate, validate) shares.
-ColumnOption = Annotated[
-    list[str] | None,
-    typer.Option(
-        "--column",
-        "-c",
-        help="Map a column: OURS=THEIRS, fittsbench's name first (repeatable).",
-    ),
-]
-UnitsOption = Annotated[
-    list[str] | None,
-    typer.Option(
-        "--units",
-        "-u",
-        help="The table's units, e.g. mt=ms,radius=cm,width=cm,gamma=percent "
-        "(default: s, m, bits, gamma as a fraction).",
-    ),
-]
-MappingOption = Annotated[
-    Path | None,
-    typer.Option(
-        "--mapping", help="YAML file with 'columns' (OURS: THEIRS) and 'units', declared once."
-    ),
-]
-
-
-def _reading(
-    column: list[str] | None, units: list[str] | None, mapping: Path | None
-) -> tuple[dict[str, str], dict[str, str]]:
-    """The column mapping and units of a data-reading command (options override the file)."""
-    from fittsbench.analysis.scoring.study_data import parse_column_map, read_mapping_file
-    from fittsbench.analysis.scoring.units import parse_units
-
-    columns, declared = read_mapping_file(mapping) if mapping is not None else ({}, {})
-    columns.update(parse_column_map(column or []))
-    declared.update(parse_units(units or []))
-    return columns, declared
-
 EXIT_DRIFT = 1
 EXIT_USER = 2
 EXIT_ENVIRONMENT = 4
@@ -178,6 +140,21 @@ def _command(*args: Any, **kwargs: Any) -> Callable[[F], F]:
     return register
 
 
+ForceOption = Annotated[
+    bool,
+    typer.Option(
+        "--force",
+        help="Write even where --out holds something else: the old content is moved aside "
+        "(renamed NAME.replaced-TIMESTAMP), never deleted.",
+    ),
+]
+
+
+def _moved_aside(old: Path, new: Path | None) -> None:
+    if new is not None:
+        err_console.print(f"--force: the old {old} was moved to {new}", highlight=False)
+
+
 @app.callback()
 def _root(
     debug: Annotated[
@@ -213,6 +190,7 @@ def run(
         str | None, typer.Option(help="Dask scheduler address (with --executor dask).")
     ] = None,
     quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No progress bar.")] = False,
+    force: ForceOption = False,
 ) -> None:
     """Run a scenario and write a scored result folder."""
     from fittsbench.config.scenario import SHIPPED_DIR, load_scenario
@@ -243,6 +221,17 @@ def run(
             if seed is not None:
                 sc = sc.model_copy(update={"seed": seed})
             out_dir = out if out is not None else default_out_dir(sc)
+            from fittsbench.core.outputs import RUN, prepare_folder
+
+            _moved_aside(
+                out_dir,
+                prepare_folder(
+                    out_dir,
+                    RUN,
+                    force=force,
+                    hint=f", continue it with: fittsbench run --resume {out_dir}",
+                ),
+            )
         options = ExecutorOptions(
             jobs=jobs or default_jobs(), executor=executor, scheduler=scheduler
         )
@@ -287,6 +276,7 @@ def score(
         ),
     ],
     out: Annotated[Path, typer.Option("--out", "-o", help="Folder for the scoring outputs.")],
+    force: ForceOption = False,
     measure: Annotated[
         list[str] | None, typer.Option("--measure", "-m", help="Column to analyse (repeatable).")
     ] = None,
@@ -294,9 +284,10 @@ def score(
         str,
         typer.Option(help="exclude | include: drop the first movement of each trial or keep it."),
     ] = "exclude",
-    column: ColumnOption = None,
-    units: UnitsOption = None,
-    mapping: MappingOption = None,
+    column: Annotated[
+        list[str] | None,
+        typer.Option("--column", "-c", help="Map a column: OURS=THEIRS (repeatable)."),
+    ] = None,
 ) -> None:
     """Score a reaches table: adapted Fitts' law, Fitts lines, RM-ANOVA, post-hoc tests, report."""
     from fittsbench.core.errors import DataError
@@ -307,14 +298,21 @@ def score(
             raise DataError(
                 f"--first-movement: {first_movement!r} is not valid; valid: exclude, include"
             )
-        columns, declared = _reading(column, units, mapping)
+        mapping: dict[str, str] = {}
+        for item in column or []:
+            ours, sep, theirs = item.partition("=")
+            if not sep or not ours or not theirs:
+                raise DataError(f"--column: {item!r} is not OURS=THEIRS")
+            mapping[ours.strip()] = theirs.strip()
+        from fittsbench.core.outputs import SCORE, prepare_folder
+
+        _moved_aside(out, prepare_folder(out, SCORE, force=force, inputs=(data,)))
         summary = score_file(
             data,
             out,
             measures=tuple(measure or ()),
             first_movement=first_movement,
-            column_map=columns,
-            units=declared,
+            column_map=mapping,
         )
         from fittsbench.report.html_report import write_html_report
 
@@ -443,11 +441,15 @@ def baseline(
         Path,
         typer.Option("--out", "-o", help="Baseline folder to write (e.g. results/baseline-quick)."),
     ],
+    force: ForceOption = False,
 ) -> None:
     """Store a run's manifest and coefficients as the baseline of `compare --baseline`."""
     from fittsbench.runner.manifest import write_baseline
 
     try:
+        from fittsbench.core.outputs import BASELINE, prepare_folder
+
+        _moved_aside(out, prepare_folder(out, BASELINE, force=force, inputs=(run_dir,)))
         write_baseline(run_dir, out)
     except FittsbenchError as err:
         _fail(err)
@@ -466,6 +468,7 @@ def calibrate(
         str, typer.Option("--model", "-m", help="Registered human model to calibrate.")
     ],
     out: Annotated[Path, typer.Option("--out", "-o", help="Population YAML to write.")],
+    force: ForceOption = False,
     design: Annotated[
         int, typer.Option(min=8, help="Simulated participants per population evaluation.")
     ] = 48,
@@ -477,15 +480,17 @@ def calibrate(
     first_movement: Annotated[
         str, typer.Option(help="exclude | include (reaches tables that flag first movements).")
     ] = "exclude",
-    column: ColumnOption = None,
-    units: UnitsOption = None,
-    mapping: MappingOption = None,
 ) -> None:
     """Fit a human model's population to the real gamma = 0 movements only."""
     from fittsbench.analysis.calibration import CalibrationOptions, write_population
     from fittsbench.analysis.calibration import calibrate as run_calibration
 
     try:
+        from fittsbench.core.outputs import is_population_file, prepare_file
+
+        replaced = prepare_file(
+            out, (".yaml", ".yml"), force=force, same_kind=is_population_file(out)
+        )
         options = CalibrationOptions(
             design=design,
             iterations=iterations,
@@ -493,8 +498,8 @@ def calibrate(
             trials=trials,
             first_movement=first_movement,
         )
-        columns, declared = _reading(column, units, mapping)
-        result = run_calibration(data, model, options, column_map=columns, units=declared)
+        result = run_calibration(data, model, options)
+        _moved_aside(out, replaced)
         path = write_population(result, out)
     except FittsbenchError as err:
         _fail(err)
@@ -552,9 +557,7 @@ def validate(
             help="Run N seeds (from --seed, default 0) and report each figure's distribution.",
         ),
     ] = None,
-    column: ColumnOption = None,
-    units: UnitsOption = None,
-    mapping: MappingOption = None,
+    force: ForceOption = False,
 ) -> None:
     """Compare a simulated population with real data per (ring, gamma) cell; gamma > 0 is held out."""
     import json
@@ -562,10 +565,12 @@ def validate(
     from fittsbench.analysis.validation import validate_seeds
     from fittsbench.pipelines import validate as run_validation
 
-    options: dict = {"params": params, "participants": participants, "engine": engine, "jobs": jobs}
+    options = {"params": params, "participants": participants, "engine": engine, "jobs": jobs}
     try:
-        columns, declared = _reading(column, units, mapping)
-        options.update(column_map=columns, units=declared)
+        if out is not None:
+            from fittsbench.core.outputs import VALIDATION, prepare_folder
+
+            _moved_aside(out, prepare_folder(out, VALIDATION, force=force, inputs=(data,)))
         if seeds is not None:
             first = seed or 0
             summary = validate_seeds(
@@ -612,12 +617,15 @@ def render(
     fps: Annotated[float, typer.Option(help="Frames per second [Hz].")] = 20.0,
     width: Annotated[int, typer.Option(help="Image width [px].")] = 640,
     height: Annotated[int, typer.Option(help="Image height [px].")] = 480,
+    force: ForceOption = False,
 ) -> None:
     """Render a trial: the arm from the front, the ring of targets, the human's, robot's and
     blended commands (needs offscreen OpenGL, e.g. MUJOCO_GL=egl)."""
     try:
+        from fittsbench.core.outputs import prepare_file
         from fittsbench.report.render import render_trial
 
+        _moved_aside(out, prepare_file(out, (".gif", ".mp4", ".png"), force=force))
         summary = render_trial(
             result_dir, trial, out, frame=frame, time_s=time_s, fps=fps, width=width, height=height
         )
@@ -638,11 +646,15 @@ def plot_trial(
         int, typer.Option("--trial", "-t", help="Trial number (the `trial` column of trials.csv).")
     ],
     out: Annotated[Path, typer.Option("--out", "-o", help="Output PNG file.")],
+    force: ForceOption = False,
 ) -> None:
     """Plot a trial's u_h, u_r, u and TCP in the ring plane and their speeds over time (PNG)."""
     from fittsbench.report.trajectory_plots import plot_trial as write_plot
 
     try:
+        from fittsbench.core.outputs import prepare_file
+
+        _moved_aside(out, prepare_file(out, (".png",), force=force))
         path = write_plot(result_dir, trial, out)
     except FittsbenchError as err:
         _fail(err)

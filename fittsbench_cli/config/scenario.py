@@ -14,7 +14,8 @@ from pathlib import Path
 from typing import Any, Literal
 
 import yaml
-from fittsbench.core.errors import ScenarioError
+from fittsbench.core.errors import ScenarioError, shorten
+from fittsbench.core.yamlsafe import MAX_BYTES, load_yaml
 from fittsbench.plugin.kinematics import IKSettings
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
@@ -292,15 +293,18 @@ def _format_loc(loc: tuple[Any, ...]) -> str:
 
 def format_validation_error(err: ValidationError, source: str) -> str:
     """One readable message per problem: field path, bad value, what is valid."""
-    lines = [f"{source}: invalid scenario"]
-    for e in err.errors():
-        loc = _format_loc(tuple(e["loc"]))
-        msg = e["msg"]
+    lines = [f"{shorten(source, 300)}: invalid scenario"]
+    errors = err.errors()
+    for e in errors[:20]:
+        loc = shorten(_format_loc(tuple(e["loc"])), 200)
+        msg = shorten(e["msg"], 300)
         if e["type"] == "extra_forbidden":
             msg = "unknown key"
         value = e.get("input")
-        shown = "" if isinstance(value, dict) else f" (got {value!r})"
+        shown = "" if isinstance(value, dict) else f" (got {shorten(repr(value))})"
         lines.append(f"  {loc or '<root>'}: {msg}{shown}")
+    if len(errors) > 20:
+        lines.append(f"  ... and {len(errors) - 20} more")
     return "\n".join(lines)
 
 
@@ -331,7 +335,11 @@ def load_scenario(path: str | Path) -> Scenario:
         shipped = ", ".join(sorted(s.stem for s in SHIPPED_DIR.glob("*.yaml")))
         raise ScenarioError(f"scenario file not found: {path} (shipped scenarios: {shipped})")
     try:
-        data = yaml.safe_load(p.read_text(encoding="utf-8"))
+        if p.stat().st_size > MAX_BYTES:
+            raise ScenarioError(
+                f"{p}: {p.stat().st_size:,} bytes; valid: a scenario file of at most {MAX_BYTES:,}"
+            )
+        data = load_yaml(p.read_text(encoding="utf-8"), str(p))
     except yaml.YAMLError as err:
         mark = getattr(err, "problem_mark", None)
         where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""

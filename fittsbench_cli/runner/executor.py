@@ -30,6 +30,7 @@ from fittsbench.core.errors import (
     ScenarioError,
     shorten,
 )
+from fittsbench.core.yamlsafe import load_yaml
 from fittsbench.human_models import HUMAN_MODELS
 from fittsbench.sim.trial import (
     TrialEnvironment,
@@ -88,9 +89,11 @@ def population(scenario: Scenario) -> list[dict[str, float]]:
     if scenario.human.population:
         path = population_path(scenario)
         try:
-            loaded = yaml.safe_load(path.read_text(encoding="utf-8")) or {}
-        except (OSError, yaml.YAMLError) as err:
-            raise ScenarioError(f"human.population: cannot read {path}: {err}") from None
+            loaded = load_yaml(path.read_text(encoding="utf-8"), str(path)) or {}
+        except (OSError, UnicodeDecodeError, yaml.YAMLError) as err:
+            raise ScenarioError(
+                f"human.population: cannot read {path}: {shorten(err, 400)}"
+            ) from None
         if not isinstance(loaded, dict) or not isinstance(loaded.get("parameters", {}), dict):
             raise ScenarioError(f"human.population: {path} must map 'parameters' to a mapping")
         overrides.update(loaded.get("parameters", {}))
