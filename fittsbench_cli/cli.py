@@ -34,6 +34,44 @@ app = typer.Typer(
 err_console = Console(stderr=True)
 out_console = Console(soft_wrap=True)
 
+#: The options every data-reading command (score, calibrate, validate) shares.
+ColumnOption = Annotated[
+    list[str] | None,
+    typer.Option(
+        "--column",
+        "-c",
+        help="Map a column: OURS=THEIRS, fittsbench's name first (repeatable).",
+    ),
+]
+UnitsOption = Annotated[
+    list[str] | None,
+    typer.Option(
+        "--units",
+        "-u",
+        help="The table's units, e.g. mt=ms,radius=cm,width=cm,gamma=percent "
+        "(default: s, m, bits, gamma as a fraction).",
+    ),
+]
+MappingOption = Annotated[
+    Path | None,
+    typer.Option(
+        "--mapping", help="YAML file with 'columns' (OURS: THEIRS) and 'units', declared once."
+    ),
+]
+
+
+def _reading(
+    column: list[str] | None, units: list[str] | None, mapping: Path | None
+) -> tuple[dict[str, str], dict[str, str]]:
+    """The column mapping and units of a data-reading command (options override the file)."""
+    from fittsbench.analysis.scoring.study_data import parse_column_map, read_mapping_file
+    from fittsbench.analysis.scoring.units import parse_units
+
+    columns, declared = read_mapping_file(mapping) if mapping is not None else ({}, {})
+    columns.update(parse_column_map(column or []))
+    declared.update(parse_units(units or []))
+    return columns, declared
+
 EXIT_DRIFT = 1
 EXIT_USER = 2
 EXIT_ENVIRONMENT = 4
@@ -284,10 +322,9 @@ def score(
         str,
         typer.Option(help="exclude | include: drop the first movement of each trial or keep it."),
     ] = "exclude",
-    column: Annotated[
-        list[str] | None,
-        typer.Option("--column", "-c", help="Map a column: OURS=THEIRS (repeatable)."),
-    ] = None,
+    column: ColumnOption = None,
+    units: UnitsOption = None,
+    mapping: MappingOption = None,
 ) -> None:
     """Score a reaches table: adapted Fitts' law, Fitts lines, RM-ANOVA, post-hoc tests, report."""
     from fittsbench.core.errors import DataError
@@ -298,12 +335,7 @@ def score(
             raise DataError(
                 f"--first-movement: {first_movement!r} is not valid; valid: exclude, include"
             )
-        mapping: dict[str, str] = {}
-        for item in column or []:
-            ours, sep, theirs = item.partition("=")
-            if not sep or not ours or not theirs:
-                raise DataError(f"--column: {item!r} is not OURS=THEIRS")
-            mapping[ours.strip()] = theirs.strip()
+        columns, declared = _reading(column, units, mapping)
         from fittsbench.core.outputs import SCORE, prepare_folder
 
         _moved_aside(out, prepare_folder(out, SCORE, force=force, inputs=(data,)))
@@ -312,7 +344,8 @@ def score(
             out,
             measures=tuple(measure or ()),
             first_movement=first_movement,
-            column_map=mapping,
+            column_map=columns,
+            units=declared,
         )
         from fittsbench.report.html_report import write_html_report
 
@@ -480,6 +513,9 @@ def calibrate(
     first_movement: Annotated[
         str, typer.Option(help="exclude | include (reaches tables that flag first movements).")
     ] = "exclude",
+    column: ColumnOption = None,
+    units: UnitsOption = None,
+    mapping: MappingOption = None,
 ) -> None:
     """Fit a human model's population to the real gamma = 0 movements only."""
     from fittsbench.analysis.calibration import CalibrationOptions, write_population
@@ -498,7 +534,8 @@ def calibrate(
             trials=trials,
             first_movement=first_movement,
         )
-        result = run_calibration(data, model, options)
+        columns, declared = _reading(column, units, mapping)
+        result = run_calibration(data, model, options, column_map=columns, units=declared)
         _moved_aside(out, replaced)
         path = write_population(result, out)
     except FittsbenchError as err:
@@ -558,6 +595,9 @@ def validate(
         ),
     ] = None,
     force: ForceOption = False,
+    column: ColumnOption = None,
+    units: UnitsOption = None,
+    mapping: MappingOption = None,
 ) -> None:
     """Compare a simulated population with real data per (ring, gamma) cell; gamma > 0 is held out."""
     import json
@@ -565,12 +605,14 @@ def validate(
     from fittsbench.analysis.validation import validate_seeds
     from fittsbench.pipelines import validate as run_validation
 
-    options = {"params": params, "participants": participants, "engine": engine, "jobs": jobs}
+    options: dict = {"params": params, "participants": participants, "engine": engine, "jobs": jobs}
     try:
         if out is not None:
             from fittsbench.core.outputs import VALIDATION, prepare_folder
 
             _moved_aside(out, prepare_folder(out, VALIDATION, force=force, inputs=(data,)))
+        columns, declared = _reading(column, units, mapping)
+        options.update(column_map=columns, units=declared)
         if seeds is not None:
             first = seed or 0
             summary = validate_seeds(
