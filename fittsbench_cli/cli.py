@@ -72,6 +72,7 @@ def _reading(
     declared.update(parse_units(units or []))
     return columns, declared
 
+
 EXIT_DRIFT = 1
 EXIT_USER = 2
 EXIT_ENVIRONMENT = 4
