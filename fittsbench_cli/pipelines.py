@@ -238,7 +238,7 @@ def score_tables(
             value is invalid.
     """
     out_dir = Path(out_dir)
-    measures = list(dict.fromkeys(measures)) or [MT_COLUMN]
+    measures = list(dict.fromkeys([MT_COLUMN, *measures]))  # measures add to MT, never replace it
     if trajectories is not None and len(trajectories):
         reaches = effort_from_trajectories(reaches, trajectories)
     effort_cols = [c for c in EFFORT_MEASURES if c in reaches.columns and c not in measures]
@@ -252,6 +252,7 @@ def score_tables(
     warnings_list: list[str] = []
     arbiters: dict[str, Any] = {}
     anova_parts, posthoc_parts, normality_parts = [], [], []
+    not_computed: list[str] = []
     lines = fitts_lines(means, MT_COLUMN)
     for group in result.groups:
         block = means[means["group"] == group]
@@ -273,6 +274,13 @@ def score_tables(
             fit, lines[lines["arbiter"] == group], block, iso, effort_summary(means, group)
         )
         for measure in measures:
+            empty = _empty_measure(block, measure)
+            if empty:
+                warnings_list.append(
+                    f"{group}, {measure}: {empty}; no ANOVA, post-hoc tests or normality checks"
+                )
+                not_computed.append(f"{group}, {measure}: {empty}")
+                continue
             anova = rm_anova_ring_gamma(block, measure, group)
             n_complete = (
                 block.dropna(subset=[measure])
@@ -303,6 +311,8 @@ def score_tables(
         "measure": MT_COLUMN,
         "reach_rule": reach_rule,
         "source": source_note,
+        "measures": measures,
+        "not_computed": not_computed,
         "data": dict(data_info or {"units": describe_units({})}),
         "arbiters": arbiters,
     }
@@ -325,6 +335,8 @@ def score_tables(
     plots["mt_vs_id"] = f"{PLOTS_DIR}/mt_vs_id.png"
     for group in result.groups:
         for measure in measures:
+            if _empty_measure(means[means["group"] == group], measure):
+                continue
             name = f"box_{slug(group)}_{slug(measure)}.png"
             plot_box(means, group, measure, plot_dir / name)
             plots[f"box:{measure} — {group}"] = f"{PLOTS_DIR}/{name}"
@@ -343,6 +355,7 @@ def score_tables(
         posthoc=posthoc_all,
         normality=normality_all,
         plots=plots,
+        not_computed=not_computed,
         counts={
             "n_rows_in": result.n_rows_in,
             "n_rows_used": result.n_rows_used,
@@ -360,6 +373,17 @@ def score_tables(
         first_movement=result.first_movement,
         warnings=tuple(warnings_list),
     )
+
+
+def _empty_measure(block: pd.DataFrame, measure: str) -> str:
+    """Why a measure cannot be analysed in a group ("" when it can): all missing, or constant."""
+    values = pd.to_numeric(block[measure], errors="coerce").astype(float)
+    values = values[np.isfinite(values)]
+    if values.empty:
+        return "every value is missing"
+    if values.nunique() == 1:
+        return f"the measure is constant (every value is {float(values.iloc[0]):g})"
+    return ""
 
 
 def _concat(parts: list[pd.DataFrame], columns: list[str]) -> pd.DataFrame:

@@ -181,6 +181,7 @@ def build_report(
     first_movement_note: str,
     coefficients: Mapping[str, Any],
     data_notes: Sequence[str] = (),
+    not_computed: Sequence[str] = (),
     fitts: pd.DataFrame,
     anova: pd.DataFrame,
     posthoc: pd.DataFrame,
@@ -314,6 +315,8 @@ def build_report(
         ),
         "",
     ]
+    if not_computed:
+        out += ["Not analysed:", ""] + [f"- {line}" for line in not_computed] + [""]
     if anova.empty:
         out += [
             (

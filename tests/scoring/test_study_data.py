@@ -100,7 +100,8 @@ def test_score_all_data_writes_every_file(scored_study) -> None:
     anova = pd.read_csv(out / "anova.csv")
     assert list(anova.columns) == ANOVA_COLUMNS
     assert set(anova["effect"]) == {"ring", "gamma", "ring:gamma"}
-    assert set(anova["measure"]) == {"average_mt", "tlx_ave", "mdmt_ave", "per_auto"}
+    # measures are added to movement time, never replace it
+    assert set(anova["measure"]) == {"mt_s", "average_mt", "tlx_ave", "mdmt_ave", "per_auto"}
     report = (out / "report.md").read_text()
     assert "all movements included" in report
     assert "](plots/mt_vs_id.png)" in report
@@ -173,5 +174,5 @@ def test_study_posthoc_holm_within_levels(scored_study) -> None:
     assert len(mt) == 4 * 3 + 3 * 6
     assert (mt["p_holm"] >= mt["p_unc"] - 1e-15).all()
     normality = pd.read_csv(out / "normality.csv")
-    assert len(normality) == 4 * 12
+    assert len(normality) == 5 * 12  # mt_s and the four measures asked for
     assert normality["n"].eq(24).all()
