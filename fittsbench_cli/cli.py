@@ -290,6 +290,8 @@ def run(
         f"{summary.wall_s:.1f} s -> {summary.out_dir}",
         highlight=False,
     )
+    for note in getattr(summary, "notes", ()):
+        err_console.print(f"note: {note}", highlight=False)
     if summary.n_failed:
         for line in summary.failures[:10]:
             err_console.print(f"  failed: {line}", highlight=False)

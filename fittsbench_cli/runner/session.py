@@ -7,6 +7,8 @@ scoring there).
 
 from __future__ import annotations
 
+import json
+import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -16,10 +18,12 @@ from typing import Any
 
 import pandas as pd
 from fittsbench.config.scenario import Scenario, parse_scenario
-from fittsbench.core.errors import ResultsError, RunError
+from fittsbench.core.errors import ResultsError, RunError, ScenarioError, shorten
 from fittsbench.core.schema import TrialResult, TrialStatus
 from fittsbench.runner import results
 from fittsbench.runner.executor import ExecutorOptions, expand_trials, preflight, run_trials
+from fittsbench.runner.inputs import input_pins
+from fittsbench.runner.resume import check_resume
 from rich.progress import (
     BarColumn,
     MofNCompleteColumn,
@@ -64,6 +68,7 @@ class RunSummary:
     n_run: int
     wall_s: float
     failures: tuple[str, ...]
+    notes: tuple[str, ...] = ()
 
 
 def default_out_dir(scenario: Scenario) -> Path:
@@ -78,6 +83,65 @@ def scenario_from_manifest(folder: Path) -> Scenario:
     return parse_scenario(
         data, source=f"{folder / results.MANIFEST}", base_dir=manifest.get("base_dir", ".")
     )
+
+
+def _non_finite(value: Any, path: str = "") -> str | None:
+    if isinstance(value, float) and not math.isfinite(value):
+        return path or "<value>"
+    if isinstance(value, dict):
+        for k, v in value.items():
+            found = _non_finite(v, f"{path}.{k}" if path else str(k))
+            if found:
+                return found
+    if isinstance(value, list | tuple):
+        for i, v in enumerate(value):
+            found = _non_finite(v, f"{path}[{i}]")
+            if found:
+                return found
+    return None
+
+
+def check_round_trip(scenario: Scenario) -> None:
+    """Refuse a scenario that the manifest could not store exactly (so could not resume).
+
+    Raises:
+        ScenarioError: naming a non-finite value, or a scenario that parses differently once
+            stored.
+    """
+    plain = scenario.model_dump()  # Python values (the JSON dump writes NaN as null)
+    where = _non_finite(plain)
+    if where:
+        raise ScenarioError(
+            f"{where}: {shorten(repr(_lookup(plain, where)), 40)} is not a finite number; valid: "
+            "finite numbers (a result folder stores every value exactly)"
+        )
+    data = scenario.canonical()
+    again = parse_scenario(json.loads(json.dumps(data)), base_dir=scenario.base_dir)
+    if again.sha256() != scenario.sha256() or _lists(again.model_dump()) != _lists(plain):
+        raise ScenarioError(
+            "the scenario does not read back the same once stored in the manifest; "
+            "check plug-in parameters for values JSON cannot hold"
+        )
+
+
+def _lists(value: Any) -> Any:
+    if isinstance(value, dict):
+        return {k: _lists(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [_lists(v) for v in value]
+    return value
+
+
+def _lookup(data: Any, path: str) -> Any:
+    import re
+
+    cur = data
+    for key, index in re.findall(r"([^.\[\]]+)|\[(\d+)\]", path):
+        try:
+            cur = cur[int(index)] if index else cur[key]
+        except (KeyError, IndexError, TypeError):
+            return None
+    return cur
 
 
 def run_scenario(
@@ -107,22 +171,28 @@ def run_scenario(
     """
     t0 = time.perf_counter()
     env = preflight(scenario)
+    if not resume:
+        check_round_trip(scenario)
     specs = expand_trials(scenario)
+    pins = input_pins(scenario)
     manifest_path = out_dir / results.MANIFEST
+    notes: list[str] = []
     if resume:
         manifest = results.read_manifest(out_dir)
         if manifest["scenario_sha256"] != scenario.sha256():
             raise ResultsError(
                 f"{out_dir}: was run with another scenario; cannot resume it with this one"
             )
+        notes = check_resume(out_dir, manifest, pins, scenario, specs, env.rings)
     else:
-        if out_dir.exists() and any(out_dir.iterdir()):
+        if out_dir.exists() and (not out_dir.is_dir() or any(out_dir.iterdir())):
             raise ResultsError(
                 f"output folder {out_dir} exists and is not empty; choose another --out, or "
                 f"continue it with: fittsbench run --resume {out_dir}"
             )
         manifest = results.new_manifest(scenario, len(specs))
         manifest["base_dir"] = scenario.base_dir
+        manifest["inputs"] = pins
     done = results.finished_trials(out_dir)
     todo = [s for s in specs if s.trial not in done]
 
@@ -170,5 +240,11 @@ def run_scenario(
     manifest["n_failed"] = n_failed
     results.write_json(manifest_path, manifest)
     return RunSummary(
-        out_dir, len(specs), n_failed, len(todo), time.perf_counter() - t0, all_failures
+        out_dir,
+        len(specs),
+        n_failed,
+        len(todo),
+        time.perf_counter() - t0,
+        all_failures,
+        tuple(notes),
     )
