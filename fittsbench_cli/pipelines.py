@@ -35,6 +35,7 @@ from fittsbench.analysis.scoring.effort import (
 )
 from fittsbench.analysis.scoring.fitts_line import effective_id, fitts_lines
 from fittsbench.analysis.scoring.iso import iso_throughput
+from fittsbench.analysis.scoring.learning import LEARNING_COLUMNS, learning_effects
 from fittsbench.analysis.scoring.means import condition_means, gamma_key, group_labels
 from fittsbench.analysis.scoring.study_data import TableInfo, load_table
 from fittsbench.analysis.scoring.units import describe_units
@@ -281,7 +282,7 @@ def score_tables(
                 )
                 not_computed.append(f"{group}, {measure}: {empty}")
                 continue
-            anova = rm_anova_ring_gamma(block, measure, group)
+            anova = rm_anova_ring_gamma(block, measure, group, not_computed)
             n_complete = (
                 block.dropna(subset=[measure])
                 .groupby("participant")
@@ -299,11 +300,26 @@ def score_tables(
             posthoc_parts.append(posthoc_tests(block, measure, group))
             normality_parts.append(normality(block, measure, group))
 
+    if data_notes is None:
+        data_notes = [f"Units: {describe_units({})}."]
+    learning_parts = []
+    if "block" in movements.columns and movements["block"].notna().any():
+        for group in result.groups:
+            learning = learning_effects(movements[movements["group"] == group], group)
+            arbiters[group]["learning"] = learning.as_dict()
+            learning_parts.append(learning.blocks)
+    learning_all = _concat(learning_parts, LEARNING_COLUMNS)
+    n_rows = means["n_rows"]
+    if n_rows.nunique() > 1:
+        data_notes = [
+            *(data_notes or []),
+            f"Rows per participant x condition: {int(n_rows.min())} to {int(n_rows.max())} "
+            "(unbalanced cells are averaged; the mixed model uses every cell, the ANOVA the "
+            "participants with every cell).",
+        ]
     anova_all = _concat(anova_parts, ANOVA_COLUMNS)
     posthoc_all = _concat(posthoc_parts, POSTHOC_COLUMNS)
     normality_all = _concat(normality_parts, NORMALITY_COLUMNS)
-    if data_notes is None:
-        data_notes = [f"Units: {describe_units({})}."]
     coefficients = {
         "schema_version": COEFFICIENTS_SCHEMA_VERSION,
         "first_movement": result.first_movement,
@@ -328,6 +344,9 @@ def score_tables(
     write_csv_atomic(out_dir / "posthoc.csv", posthoc_all)
     write_csv_atomic(out_dir / "normality.csv", normality_all)
     written += ["fitts.csv", "means.csv", "anova.csv", "posthoc.csv", "normality.csv"]
+    if not learning_all.empty:
+        write_csv_atomic(out_dir / "learning.csv", learning_all)
+        written.append("learning.csv")
 
     plots: dict[str, str] = {}
     plot_dir = out_dir / PLOTS_DIR
@@ -356,6 +375,7 @@ def score_tables(
         normality=normality_all,
         plots=plots,
         not_computed=not_computed,
+        learning=learning_all,
         counts={
             "n_rows_in": result.n_rows_in,
             "n_rows_used": result.n_rows_used,

@@ -146,6 +146,13 @@ def plot_box(means: pd.DataFrame, group: str, measure: str, path: Path) -> Path:
     return save_figure_atomic(path, figure)
 
 
+def _note(value: Any) -> str:
+    """A table cell for a free-text note (empty for none)."""
+    if value is None or (isinstance(value, float) and not math.isfinite(value)):
+        return ""
+    return str(value).replace("|", "/")
+
+
 def _coef_rows(group: str, entry: Mapping[str, Any]) -> list[list[str]]:
     rows = []
     for key, meaning in (
@@ -182,6 +189,7 @@ def build_report(
     coefficients: Mapping[str, Any],
     data_notes: Sequence[str] = (),
     not_computed: Sequence[str] = (),
+    learning: pd.DataFrame | None = None,
     fitts: pd.DataFrame,
     anova: pd.DataFrame,
     posthoc: pd.DataFrame,
@@ -328,18 +336,7 @@ def build_report(
     else:
         out += [
             md_table(
-                [
-                    "arbiter",
-                    "measure",
-                    "effect",
-                    "df",
-                    "F",
-                    "p",
-                    "ges",
-                    "ε (GG)",
-                    "Mauchly p",
-                    "GG corrected",
-                ],
+                ["arbiter", "measure", "effect", "df", "F", "p", "ges", "GG corrected", "note"],
                 [
                     [
                         r.arbiter,
@@ -349,9 +346,51 @@ def build_report(
                         fmt(r.F, 2),
                         fmt_p(r.p),
                         fmt(r.ges),
-                        fmt(r.epsilon),
-                        fmt_p(r.sphericity_p),
                         fmt(bool(r.corrected)),
+                        _note(getattr(r, "note", "")),
+                    ]
+                    for r in anova.itertuples()
+                ],
+            ),
+            "",
+            (
+                "Sums of squares, sphericity and both corrections (`anova.csv`; column names as "
+                "pingouin's, their rstatix names in docs/scoring.md):"
+            ),
+            "",
+            md_table(
+                [
+                    "arbiter",
+                    "measure",
+                    "effect",
+                    "SS",
+                    "SS error",
+                    "MS",
+                    "df (unc.)",
+                    "p (unc.)",
+                    "Mauchly W",
+                    "Mauchly p",
+                    "ε GG",
+                    "p GG",
+                    "ε HF",
+                    "p HF",
+                ],
+                [
+                    [
+                        r.arbiter,
+                        r.measure,
+                        r.effect,
+                        fmt(r.SS, 4),
+                        fmt(r.SS_error, 4),
+                        fmt(r.MS, 4),
+                        f"{fmt(r.ddof1)}, {fmt(r.ddof2)}",
+                        fmt_p(r.p_unc),
+                        fmt(r.W_spher),
+                        fmt_p(r.sphericity_p),
+                        fmt(r.epsilon),
+                        fmt_p(r.p_GG_corr),
+                        fmt(r.eps_HF),
+                        fmt_p(r.p_HF_corr),
                     ]
                     for r in anova.itertuples()
                 ],
@@ -370,16 +409,75 @@ def build_report(
     if not posthoc.empty:
         significant = posthoc[posthoc["p_holm"] < 0.05]
         out += [
+            "### Post-hoc tests",
+            "",
             (
-                f"Post-hoc paired t-tests, Holm-corrected within each level of the other factor: "
-                f"{len(significant)} of {len(posthoc)} comparisons significant at .05 "
-                "(`posthoc.csv`)."
+                f"Paired t-tests of each factor's levels within each level of the other, "
+                f"Holm-corrected within that level: {len(significant)} of {len(posthoc)} "
+                "comparisons significant at .05 (`posthoc.csv`); d_z = mean difference / SD of "
+                "the differences."
+            ),
+            "",
+            md_table(
+                ["arbiter", "measure", "pair", "within", "n", "mean diff", "t (df)", "p", "p Holm"]
+                + ["d_z", "note"],
+                [
+                    [
+                        r.arbiter,
+                        r.measure,
+                        f"{r.factor} {r.a} vs {r.b}",
+                        f"{r.within} {r.level}",
+                        r.n,
+                        fmt(r.mean_diff, 4),
+                        f"{fmt(r.t, 2)} ({r.df})",
+                        fmt_p(r.p_unc),
+                        fmt_p(r.p_holm),
+                        fmt(r.cohen_dz, 2),
+                        _note(getattr(r, "note", "")),
+                    ]
+                    for r in posthoc.itertuples()
+                ],
             ),
             "",
         ]
     box_links = [(k, v) for k, v in plots.items() if k.startswith("box:")]
     for key, link in box_links:
         out += [f"![{key[4:]}]({link})", ""]
+
+    if learning is not None and not learning.empty:
+        out += [
+            "## Learning across blocks",
+            "",
+            (
+                "Movement time per block, each taken relative to its ring × γ cell (conditions "
+                "need not be spread evenly over blocks), mean ± SE over participants; the trend "
+                "is the mean of each participant's slope over block positions (t-test against 0; "
+                "negative: faster with practice). `learning.csv`."
+            ),
+            "",
+            md_table(
+                ["arbiter", "block", "participants", "rows", "MT [s]", "SE [s]"],
+                [
+                    [r.arbiter, r.block, r.n_participants, r.n_rows, fmt(r.mean_mt_s), fmt(r.se_s)]
+                    for r in learning.itertuples()
+                ],
+            ),
+            "",
+        ]
+        for group, entry in coefficients.items():
+            trend = entry.get("learning")
+            if not trend:
+                continue
+            if trend.get("note"):
+                out += [f"- {group}: no trend tested — {trend['note']}."]
+            else:
+                out += [
+                    f"- {group}: {fmt(trend['slope_s_per_block'], 4)} s per block "
+                    f"(SE {fmt(trend['se'], 4)}), t({fmt(trend['df'], 0)}) = "
+                    f"{fmt(trend['t'], 2)}, p = {fmt_p(trend['p'])}, "
+                    f"{trend['n_participants']} participants."
+                ]
+        out += [""]
 
     out += ["## ISO 9241-411 throughput", ""]
     for group, entry in coefficients.items():

@@ -22,6 +22,19 @@ ANOVA_COLUMNS = [
     "epsilon",
     "sphericity_p",
     "corrected",
+    "SS",
+    "SS_error",
+    "MS",
+    "MS_error",
+    "ddof1",
+    "ddof2",
+    "p_unc",
+    "p_GG_corr",
+    "p_HF_corr",
+    "eps_HF",
+    "W_spher",
+    "sphericity",
+    "note",
 ]
 
 
