@@ -513,7 +513,10 @@ def score_file(
 
 def _data_notes(info: TableInfo) -> list[str]:
     """The report's lines on what was read and how."""
-    lines = []
+    lines = [f"File: `{info.path.name}`, sha256 `{info.sha256}`." if info.sha256 else ""]
+    lines = [line for line in lines if line]
+    if info.read_as:
+        lines.append(f"Read as: {info.read_as}.")
     if info.column_map:
         mapped = ", ".join(f"{ours} = `{theirs}`" for ours, theirs in info.column_map.items())
         lines.append(f"Columns mapped: {mapped}.")
@@ -526,6 +529,8 @@ def _data_info(info: TableInfo) -> dict[str, Any]:
     return {
         "file": info.path.name,
         "kind": info.kind,
+        "sha256": info.sha256,
+        "read_as": info.read_as,
         "units": info.units_text,
         "units_declared": dict(info.units),
         "column_map": dict(info.column_map),

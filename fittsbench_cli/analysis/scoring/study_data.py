@@ -121,6 +121,8 @@ class TableInfo:
         column_map: The column mapping applied (``{ours: theirs}``).
     """
 
+        read_as: How the file was read (format, detected delimiter and decimal mark).
+        sha256: The file's (or folder's) sha256.
     path: Path
     kind: str
     rows_are: str
@@ -132,6 +134,8 @@ class TableInfo:
     column_map: dict[str, str] = field(default_factory=dict)
 
     @property
+    read_as: str = ""
+    sha256: str = ""
     def units_text(self) -> str:
         """The units the table was read in, for the report."""
         return describe_units(self.units)
@@ -143,15 +147,9 @@ def amplitude_m(radius_m: float | np.ndarray) -> float | np.ndarray:
 
 
 def _read_any(path: Path) -> pd.DataFrame:
-    """Read a CSV or parquet file, naming the file in any error."""
-    try:
-        if path.suffix.lower() in (".parquet", ".pq"):
-            return pd.read_parquet(path)
-        return pd.read_csv(path)
-    except FileNotFoundError as exc:
-        raise DataError(f"{path}: file not found") from exc
-    except (OSError, ValueError, pd.errors.ParserError) as exc:
-        raise DataError(f"{path}: cannot read as a table ({exc})") from exc
+    """Read a CSV (any delimiter and decimal mark), Excel or parquet file, naming the file in
+    any error (see :mod:`.readers`)."""
+    return read_table_file(path)[0]
 
 
 def _numeric_columns(table: pd.DataFrame) -> tuple[str, ...]:
@@ -516,6 +514,22 @@ def load_table(
     units: Mapping[str, str] | Sequence[str] | str | None = None,
 ) -> tuple[pd.DataFrame, TableInfo]:
     """Read any supported table and return it in the reaches schema with what was recognised.
+) -> tuple[pd.DataFrame, TableInfo]:
+    """Read any supported table (CSV of any delimiter and decimal mark, ``.xlsx``, parquet, or a
+    folder), with how it was read and its sha256 in the :class:`TableInfo`; see
+    :func:`_load_table` for the formats and arguments."""
+    table, info = _load_table(path, column_map, units=units)
+    if not info.sha256:
+        source = Path(path)
+        info = replace(info, read_as=describe_source(source), sha256=data_sha256(source))
+    return table, info
+
+
+def _load_table(
+    path: Path | str,
+    column_map: Mapping[str, str] | Sequence[str] | None = None,
+    *,
+    units: Mapping[str, str] | Sequence[str] | str | None = None,
 
     The same reader, column mapping, units and checks serve ``score``, ``calibrate`` and
     ``validate``.
