@@ -25,6 +25,7 @@ from typing import Any
 
 import numpy as np
 import pandas as pd
+from fittsbench.analysis.scoring.readers import data_sha256, describe_source, read_table_file
 from fittsbench.analysis.scoring.units import (
     check_plausible,
     convert_units,
@@ -119,10 +120,10 @@ class TableInfo:
         units: The units declared for the table (``{quantity: unit}``; empty: fittsbench's
             own, s, m, bits, gamma as a fraction).
         column_map: The column mapping applied (``{ours: theirs}``).
-    """
-
         read_as: How the file was read (format, detected delimiter and decimal mark).
         sha256: The file's (or folder's) sha256.
+    """
+
     path: Path
     kind: str
     rows_are: str
@@ -132,10 +133,10 @@ class TableInfo:
     trials_path: Path | None = None
     units: dict[str, str] = field(default_factory=dict)
     column_map: dict[str, str] = field(default_factory=dict)
-
-    @property
     read_as: str = ""
     sha256: str = ""
+
+    @property
     def units_text(self) -> str:
         """The units the table was read in, for the report."""
         return describe_units(self.units)
@@ -513,8 +514,6 @@ def load_table(
     *,
     units: Mapping[str, str] | Sequence[str] | str | None = None,
 ) -> tuple[pd.DataFrame, TableInfo]:
-    """Read any supported table and return it in the reaches schema with what was recognised.
-) -> tuple[pd.DataFrame, TableInfo]:
     """Read any supported table (CSV of any delimiter and decimal mark, ``.xlsx``, parquet, or a
     folder), with how it was read and its sha256 in the :class:`TableInfo`; see
     :func:`_load_table` for the formats and arguments."""
@@ -530,6 +529,8 @@ def _load_table(
     column_map: Mapping[str, str] | Sequence[str] | None = None,
     *,
     units: Mapping[str, str] | Sequence[str] | str | None = None,
+) -> tuple[pd.DataFrame, TableInfo]:
+    """Read any supported table and return it in the reaches schema with what was recognised.
 
     The same reader, column mapping, units and checks serve ``score``, ``calibrate`` and
     ``validate``.
