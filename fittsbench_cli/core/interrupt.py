@@ -42,6 +42,8 @@ class _State:
 
 
 _STATE = _State()
+#: The flag the trial loop reads every control step (``FLAG.signum``: 0 or the signal).
+FLAG = _STATE
 
 
 def exit_code(exc: BaseException) -> int:

@@ -12,6 +12,9 @@ from __future__ import annotations
 import json
 import os
 import signal
+import sys
+import threading
+import time
 from collections.abc import Callable, Iterator
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
@@ -23,6 +26,7 @@ from typing import Any
 import numpy as np
 import yaml
 from fittsbench.config.scenario import Scenario
+from fittsbench.core import interrupt
 from fittsbench.core.errors import (
     EnvironmentProblem,
     PluginError,
@@ -244,37 +248,93 @@ def _results(
         return
     if options.jobs <= 1 or len(specs) == 1:
         for spec in specs:
+            interrupt.check()
             yield execute(payload, spec)
         return
-    pool = ProcessPoolExecutor(max_workers=min(options.jobs, len(specs)), initializer=_worker_init)
-    try:
-        pending: set[Future[TrialResult]] = set()
-        window = 4 * options.jobs  # bounded in-flight work keeps memory flat
-        for spec in specs:
-            pending.add(pool.submit(execute, payload, spec))
-            if len(pending) >= window:
-                done, pending = wait(pending, return_when=FIRST_COMPLETED)
+    yield from _pool_results(payload, specs, options.jobs)
+
+
+#: How often the main process looks at the interrupt flag while it waits for workers [s].
+POLL_S = 0.2
+
+
+def _pool_results(payload: str, specs: list[TrialSpec], jobs: int) -> Iterator[TrialResult]:
+    pool = ProcessPoolExecutor(
+        max_workers=min(jobs, len(specs)), initializer=_worker_init, initargs=(os.getpid(),)
+    )
+
+    def kill_workers() -> None:
+        for proc in list((getattr(pool, "_processes", None) or {}).values()):
+            try:
+                proc.kill()
+            except (OSError, ValueError, AttributeError):
+                pass
+
+    with interrupt.on_hard_exit(kill_workers):
+        try:
+            pending: set[Future[TrialResult]] = set()
+            window = 4 * jobs  # bounded in-flight work keeps memory flat
+            for spec in specs:
+                interrupt.check()
+                pending.add(pool.submit(execute, payload, spec))
+                while len(pending) >= window:
+                    done, pending = wait(pending, timeout=POLL_S, return_when=FIRST_COMPLETED)
+                    for f in done:
+                        yield _result(f)
+                    interrupt.check()
+            while pending:
+                done, pending = wait(pending, timeout=POLL_S, return_when=FIRST_COMPLETED)
                 for f in done:
                     yield _result(f)
-        while pending:
-            done, pending = wait(pending, return_when=FIRST_COMPLETED)
-            for f in done:
-                yield _result(f)
-    finally:
-        # On an interrupt, queued trials are dropped at once (resume runs them); the running
-        # ones finish in well under a second.
-        pool.shutdown(wait=True, cancel_futures=True)
+                interrupt.check()
+        except BaseException:
+            # An interrupt or an error: the running trials are dropped at once (a resume runs
+            # them again), the queued ones cancelled.
+            kill_workers()
+            pool.shutdown(wait=True, cancel_futures=True)
+            raise
+        pool.shutdown(wait=True)
 
 
-def _worker_init() -> None:
-    """Workers leave Ctrl-C to the main process, which saves what finished and exits."""
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
+def _worker_init(parent_pid: int) -> None:
+    """Workers leave Ctrl-C to the main process, which saves what finished and exits; they die
+    with it (never outlive it, even after kill -9)."""
+    interrupt.in_worker()
+    _die_with_parent(parent_pid)
+
+
+_PR_SET_PDEATHSIG = 1
+
+
+def _die_with_parent(parent_pid: int) -> None:
+    if sys.platform.startswith("linux"):
+        try:
+            import ctypes
+
+            libc = ctypes.CDLL(None, use_errno=True)
+            libc.prctl(_PR_SET_PDEATHSIG, int(signal.SIGKILL), 0, 0, 0)
+        except (OSError, AttributeError):
+            pass
+    if os.getppid() != parent_pid:  # the parent died before the line above
+        os._exit(1)
+    threading.Thread(target=_watch_parent, args=(parent_pid,), daemon=True).start()
+
+
+def _watch_parent(parent_pid: int, period_s: float = 1.0) -> None:
+    """The fallback where the kernel cannot tie a worker to its parent."""
+    while True:
+        time.sleep(period_s)
+        if os.getppid() != parent_pid:
+            os._exit(1)
 
 
 def _result(future: Future[TrialResult]) -> TrialResult:
     try:
         return future.result()
     except BrokenProcessPool:
+        # SIGTERM to the whole process group kills the workers too: an interrupt, not a death.
+        time.sleep(POLL_S)
+        interrupt.check()
         raise RunError(
             "a worker process died (killed, or out of memory); the finished trials are saved: "
             "continue with `fittsbench run --resume DIR`"
@@ -303,6 +363,7 @@ def _dask_results(
     try:
         futures = client.map(execute, [payload] * len(specs), specs, pure=False)
         for fut in as_completed(futures):
+            interrupt.check()
             yield fut.result()
     finally:
         client.close()

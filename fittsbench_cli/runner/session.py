@@ -18,7 +18,15 @@ from typing import Any
 
 import pandas as pd
 from fittsbench.config.scenario import Scenario, parse_scenario
-from fittsbench.core.errors import ResultsError, RunError, ScenarioError, shorten
+from fittsbench.core import interrupt
+from fittsbench.core.errors import (
+    EnvironmentProblem,
+    FittsbenchError,
+    ResultsError,
+    RunError,
+    ScenarioError,
+    shorten,
+)
 from fittsbench.core.schema import TrialResult, TrialStatus
 from fittsbench.runner import results
 from fittsbench.runner.executor import ExecutorOptions, expand_trials, preflight, run_trials
@@ -199,42 +207,61 @@ def run_scenario(
     def on_result(res: TrialResult) -> None:
         results.write_part(out_dir, scenario, env.rings, res)
 
+    def mark_interrupted() -> None:
+        manifest["status"] = "interrupted"
+        try:
+            results.write_json(manifest_path, manifest)
+        except FittsbenchError:
+            pass  # a full disk: the old manifest (status "running") still resumes
+
     manifest["status"] = "running"
     results.write_json(manifest_path, manifest)
+    # Signals only set a flag while trials run: the trial loop checks it between control steps,
+    # the runner between trials; a second signal exits at once (mark_interrupted runs first).
+    with interrupt.deferred(), interrupt.on_hard_exit(mark_interrupted):
+        try:
+            if progress and todo:
+                with Progress(
+                    TextColumn("[bold]{task.description}"),
+                    BarColumn(),
+                    MofNCompleteColumn(),
+                    TimeElapsedColumn(),
+                    TimeRemainingColumn(),
+                    transient=False,
+                ) as bar:
+                    task = bar.add_task(f"{scenario.name}: trials", total=len(todo))
+
+                    def tick(res: TrialResult) -> None:
+                        on_result(res)
+                        bar.advance(task)
+
+                    run_trials(scenario, todo, options, tick)
+            else:
+                run_trials(scenario, todo, options, on_result)
+            interrupt.check()
+        except BaseException as err:
+            mark_interrupted()
+            if isinstance(err, RunError):
+                raise RunError(str(err).replace("DIR", str(out_dir))) from None
+            if isinstance(err, EnvironmentProblem):
+                raise EnvironmentProblem(
+                    f"{str(err).replace('DIR', str(out_dir))}; the finished trials are saved: "
+                    f"once fixed, continue with: fittsbench run --resume {out_dir}"
+                ) from None
+            raise
     try:
-        if progress and todo:
-            with Progress(
-                TextColumn("[bold]{task.description}"),
-                BarColumn(),
-                MofNCompleteColumn(),
-                TimeElapsedColumn(),
-                TimeRemainingColumn(),
-                transient=False,
-            ) as bar:
-                task = bar.add_task(f"{scenario.name}: trials", total=len(todo))
-
-                def tick(res: TrialResult) -> None:
-                    on_result(res)
-                    bar.advance(task)
-
-                run_trials(scenario, todo, options, tick)
-        else:
-            run_trials(scenario, todo, options, on_result)
-    except (KeyboardInterrupt, RunError) as err:
-        manifest["status"] = "interrupted"
-        results.write_json(manifest_path, manifest)
-        if isinstance(err, RunError):
-            raise RunError(str(err).replace("DIR", str(out_dir))) from None
+        reaches, trials = results.assemble(out_dir, [s.trial for s in specs])
+        n_failed = int((trials["status"] != TrialStatus.OK.value).sum())
+        all_failures = tuple(
+            f"trial {r.trial} ({r.arbiter}, participant {r.participant}, {r.ring}, gamma {r.gamma:g}): {r.reason}"
+            for r in trials.itertuples()
+            if r.status != TrialStatus.OK.value
+        )
+        if finish is not None:
+            finish(RunTables(out_dir, scenario, reaches, trials, manifest, all_failures))
+    except BaseException:
+        mark_interrupted()  # every trial is saved: a resume assembles and scores again
         raise
-    reaches, trials = results.assemble(out_dir, [s.trial for s in specs])
-    n_failed = int((trials["status"] != TrialStatus.OK.value).sum())
-    all_failures = tuple(
-        f"trial {r.trial} ({r.arbiter}, participant {r.participant}, {r.ring}, gamma {r.gamma:g}): {r.reason}"
-        for r in trials.itertuples()
-        if r.status != TrialStatus.OK.value
-    )
-    if finish is not None:
-        finish(RunTables(out_dir, scenario, reaches, trials, manifest, all_failures))
     manifest["status"] = "complete"
     manifest["finished"] = datetime.now(timezone.utc).isoformat(timespec="seconds")
     manifest["n_failed"] = n_failed

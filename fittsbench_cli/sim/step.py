@@ -24,6 +24,7 @@ import math
 from typing import NamedTuple, Protocol
 
 import numpy as np
+from fittsbench.core import interrupt
 from fittsbench.plugin import (
     AutonomousReference,
     HumanContext,
@@ -185,12 +186,15 @@ def run_steps(step: TrialStep, mix: Mix) -> bool:
     human_step, device_command = step._human_step, step._device_command
     reference_command = step._reference_command
     goal = step.goal_2d
+    stop = interrupt.FLAG  # set by Ctrl-C / SIGTERM during a run: checked between steps
     i = 0
     try:
         while True:
             t = i * dt
             if t > timeout:
                 return False
+            if stop.signum:
+                raise interrupt.Interrupt(stop.signum)
             # 1. The operator sees the display and moves the stick (TrialStep.operate, inline).
             obs.t_s = t
             obs.activated = step.activated
