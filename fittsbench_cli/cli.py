@@ -299,6 +299,90 @@ def run(
 
 
 @_command()
+def live(
+    scenario: Annotated[
+        Path | None,
+        typer.Argument(
+            help="Scenario YAML (default: the study folder's, else the study replica pan2025)."
+        ),
+    ] = None,
+    participant: Annotated[
+        int, typer.Option("--participant", "-p", min=1, help="Participant number (1, 2, ...).")
+    ] = ...,  # type: ignore[assignment]
+    out: Annotated[
+        Path, typer.Option("--out", "-o", help="Study folder (participants append to it).")
+    ] = ...,  # type: ignore[assignment]
+    device: Annotated[str, typer.Option(help="mouse | gamepad | spacemouse")] = "mouse",
+    stick: Annotated[
+        str | None,
+        typer.Option(
+            help="position | rate: how a gamepad or 3-D mouse deflection moves the stick."
+        ),
+    ] = None,
+    gain: Annotated[
+        float | None,
+        typer.Option(
+            help="mouse: mm of stick per count (0.05); position: workspace fraction at full "
+            "deflection (1); rate: workspace half-widths per second (2)."
+        ),
+    ] = None,
+    host: Annotated[str, typer.Option(help="Address to listen on.")] = "127.0.0.1",
+    port: Annotated[int, typer.Option(min=0, max=65535, help="Port (0: a free one).")] = 8765,
+    practice: Annotated[
+        int, typer.Option(min=0, max=99, help="Practice trials before each condition.")
+    ] = 1,
+    resume: Annotated[
+        bool, typer.Option("--resume", help="Continue this participant where they stopped.")
+    ] = False,
+    max_latency_ms: Annotated[
+        float,
+        typer.Option(help="Timing bound: p95 of input sample age and input-to-display latency."),
+    ] = 100.0,
+) -> None:
+    """Run the scenario with a person at a mouse, gamepad or 3-D mouse, in the browser."""
+    from fittsbench.config.scenario import load_scenario
+    from fittsbench.live.server import DeviceSetup, LiveOptions, run_live
+
+    def say(line: str) -> None:
+        out_console.print(line, highlight=False, markup=False)
+
+    try:
+        options = LiveOptions(
+            participant=participant,
+            device=DeviceSetup.make(device, stick, gain),
+            host=host,
+            port=port,
+            practice=practice,
+            resume=resume,
+            max_latency_ms=max_latency_ms,
+        )
+        sc = load_scenario(scenario) if scenario is not None else None
+        summary = run_live(sc, out, options, say=say)
+    except FittsbenchError as err:
+        _fail(err)
+    except KeyboardInterrupt as exc:
+        if (out / "manifest.json").is_file():
+            text = (
+                "finished trials are saved; continue with: fittsbench live --resume "
+                f"--participant {participant} --out {out}"
+            )
+        else:
+            text = "before the session started; nothing was written"
+        err_console.print(f"interrupted: {text}", highlight=False, soft_wrap=True)
+        raise typer.Exit(interrupt.exit_code(exc)) from None
+    done = summary.finished
+    say(
+        f"participant {participant} complete: {done.n_trials} measured trials in the study "
+        f"({len(done.participants)} participant(s), {done.n_failed} failed, {done.n_marked} "
+        f"outside the timing bound) -> {out} (report.md)"
+    )
+    if not done.scored:
+        err_console.print(f"not scored: {done.note}", highlight=False, soft_wrap=True)
+    if done.n_failed:
+        raise typer.Exit(3)
+
+
+@_command()
 def scenarios() -> None:
     """List the scenarios shipped with fittsbench."""
     from fittsbench.config.scenario import load_scenario, shipped_scenarios

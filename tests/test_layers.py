@@ -11,7 +11,7 @@ Layers, lowest first (a module may import its own subpackage and any lower layer
     analysis      scoring statistics, compare, calibration, validation
     report        markdown and HTML reports, figures, rendering, trajectory plots, docgen
     pipelines     compositions that compute and write (scoring pipeline, run then score)
-    api           the Python API
+    api, live     the Python API; live sessions (a web server driving the trial loop)
     cli           the command line
     (package)     fittsbench/__init__.py
 
@@ -40,6 +40,7 @@ LAYERS: dict[str, int] = {
     "report": 7,
     "pipelines": 8,
     "api": 9,
+    "live": 9,
     "cli": 10,
     "": 11,  # fittsbench/__init__.py
 }

@@ -120,20 +120,27 @@ def make_human(scenario: Scenario) -> HumanModel:
     return cls(**scenario.human.params)
 
 
-def run_trial(env: TrialEnvironment, spec: TrialSpec, rng: np.random.Generator) -> TrialResult:
+def run_trial(
+    env: TrialEnvironment,
+    spec: TrialSpec,
+    rng: np.random.Generator,
+    human: HumanModel | None = None,
+) -> TrialResult:
     """Simulate one trial. Faults are caught and returned as a failed result.
 
     Args:
         env: the process's robot, kinematics, IK and rings for the scenario.
         spec: which trial.
         rng: the trial's random generator.
+        human: the operator (default: a new instance of the scenario's human model); a live
+            session passes one that returns a person's stick position.
     """
     sc = env.scenario
     ring = env.rings[spec.ring_index]
     gamma = sc.autonomy.levels[spec.gamma_index]
     wall0 = time.perf_counter()
     log = _TrajectoryLog(sc.task.trial_timeout_s, sc.rates.log_hz)
-    arm = _ArmMix(env, spec, ring, gamma, rng, log)
+    arm = _ArmMix(env, spec, ring, gamma, rng, log, human)
     status, reason = TrialStatus.OK, ""
     try:
         arm.run()
@@ -188,9 +195,11 @@ class _ArmMix:
         gamma: float,
         rng: np.random.Generator,
         log: _TrajectoryLog,
+        human: HumanModel | None = None,
     ) -> None:
         self.env, self.spec, self.ring, self.gamma, self.rng = env, spec, ring, gamma, rng
         self.log = log
+        self.human = human
         self.reaches: list[ReachRecord] = []
         self.checked_steps = 0  # steps at the last stability check
         self.max_ik_error = 0.0
@@ -235,7 +244,7 @@ class _ArmMix:
         sc = self.env.scenario
         device = InputDevice(sc.human.input_scale, sc.human.workspace_m)
         return TrialStep(
-            make_human(sc),
+            self.human if self.human is not None else make_human(sc),
             dict(self.spec.params),
             device,
             self.ring,

@@ -25,6 +25,7 @@ from typing import Any
 
 import numpy as np
 import pandas as pd
+from fittsbench.analysis.scoring.conditions import with_condition_tables
 from fittsbench.analysis.scoring.readers import data_sha256, describe_source, read_table_file
 from fittsbench.analysis.scoring.units import (
     check_plausible,
@@ -562,7 +563,13 @@ def _load_table(
             if (path / name).is_file():
                 table, info = load_table(path / name, mapping or None, units=declared)
                 trials = path / "trials.parquet"
-                return table, replace(info, trials_path=trials if trials.is_file() else None)
+                # per-condition tables (a live study's questionnaires) join as measures
+                table, added = with_condition_tables(table, path)
+                return table, replace(
+                    info,
+                    trials_path=trials if trials.is_file() else None,
+                    measures=(*info.measures, *added),
+                )
         declared = _study_units(declared, path, "all_times")
         table = _load_all_times_folder(path)
         table = _checked_study(table, declared, path)

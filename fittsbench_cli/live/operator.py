@@ -1,0 +1,197 @@
+"""The live operator: a :class:`~fittsbench.plugin.HumanModel` whose stick is a person's.
+
+The page sends timestamped input samples (the stick position the device gives, in metres of
+the scenario's stick workspace); the web server's thread puts each into the
+:class:`InputChannel`, which keeps only the latest. Every control step the trial's thread calls
+:meth:`LiveOperator.step` (step 1 of :mod:`fittsbench.sim.step`): it waits for the step's
+wall-clock deadline, records how late it is and how old the latest sample is, publishes what
+the display shows (``Observation.seen_2d``, the blended command or the TCP per the scenario)
+at the display rate, and returns the stick position. Everything after it -- the autonomous
+reference, the arbiter, IK, physics and reach rule -- is the simulated run's.
+
+The stick follows the latest sample at most :data:`MAX_SPEED_MPS` in the ring plane: a browser
+delivers input at 60 to 1000 Hz, so consecutive samples can be far apart (a gamepad's stick
+let go, a fast mouse flick, the first sample of a trial), and a jump of a few centimetres in one
+2 ms step is more than the arm's IK follows. The limit lies far above what people do (the
+study's participants peaked at about 0.3 m/s); the steps it acted on are counted.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from fittsbench.live.timing import STALL_S, StepLog
+from fittsbench.plugin import HumanContext, HumanModel, Observation
+
+#: Fastest the stick's command moves in the ring plane [m/s] (see the module's text).
+MAX_SPEED_MPS = 1.0
+
+
+class TrialAborted(Exception):
+    """The trial in progress was abandoned (page closed, server stopped); it is not recorded."""
+
+
+@dataclass(slots=True)
+class Sample:
+    """One input sample: the page's trial and sample numbers, its page time [ms], when the
+    server received it (``time.perf_counter``) and the stick position [m]."""
+
+    trial: int
+    seq: int
+    t_page_ms: float
+    t_recv: float
+    x: float
+    y: float
+
+
+class InputChannel:
+    """What the web server's thread and the trial's thread share.
+
+    The server thread calls :meth:`put_sample` and :meth:`put_latency`; the trial's thread
+    reads :attr:`latest` and calls ``publish`` with each display frame (a JSON text). A plain
+    attribute swap hands the latest sample over (no lock on the step path).
+
+    Args:
+        publish: sends one frame (JSON text) to the page; called from the trial's thread.
+    """
+
+    def __init__(self, publish: Callable[[str], None]) -> None:
+        self.publish = publish
+        self.trial = -1
+        self.latest: Sample | None = None
+        self.latencies_ms: list[float] = []
+        self.samples = 0
+        self.abort_reason: str | None = None
+
+    def start(self, trial: int) -> None:
+        """A new trial: samples and latencies of earlier trials no longer count."""
+        self.latest = None
+        self.latencies_ms = []
+        self.samples = 0
+        self.abort_reason = None
+        self.trial = trial
+
+    def stop(self) -> None:
+        """No trial running: samples are dropped."""
+        self.trial = -1
+
+    def abort(self, reason: str) -> None:
+        """Ask the running trial to stop at its next step."""
+        self.abort_reason = reason
+
+    def put_sample(self, trial: int, seq: int, t_page_ms: float, x: float, y: float) -> None:
+        if trial != self.trial or not (math.isfinite(x) and math.isfinite(y)):
+            return
+        latest = self.latest
+        if latest is not None and seq <= latest.seq:
+            return  # out of order: keep the newer one
+        self.latest = Sample(trial, seq, t_page_ms, time.perf_counter(), x, y)
+        self.samples += 1
+
+    def put_latency(self, trial: int, ms: float) -> None:
+        if trial == self.trial and math.isfinite(ms) and 0.0 <= ms < 60_000.0:
+            self.latencies_ms.append(ms)
+
+
+class LiveOperator(HumanModel):
+    """A person at the stick, through an :class:`InputChannel`, locked to wall-clock time.
+
+    Args:
+        channel: the channel the page's samples arrive on.
+        trial: the running trial's number (frames carry it; samples of others are ignored).
+        capacity: control steps to preallocate timing for (time-out x control rate + 2).
+        frame_hz: rate of the frames published to the page [Hz].
+        max_speed_mps: fastest the command follows the samples in the ring plane [m/s].
+    """
+
+    def __init__(
+        self,
+        channel: InputChannel,
+        trial: int,
+        capacity: int,
+        frame_hz: float = 120.0,
+        max_speed_mps: float = MAX_SPEED_MPS,
+    ) -> None:
+        super().__init__()
+        self.channel = channel
+        self.trial = trial
+        self.log = StepLog(capacity)
+        self.frame_hz = frame_hz
+        self.max_speed_mps = max_speed_mps
+        self._hand = np.zeros(2)
+        self._start = np.zeros(2)
+
+    def reset(self, ctx: HumanContext) -> None:
+        super().reset(ctx)
+        self._start = np.array(ctx.hand_start_2d, dtype=float)
+        self._hand[:] = self._start
+        self._dt = ctx.dt_s
+        self._max_step = self.max_speed_mps * ctx.dt_s / ctx.device.scale  # of the stick [m]
+        self._every = max(1, int(round(1.0 / (ctx.dt_s * self.frame_hz))))
+        self._i = 0
+        self._t0 = 0.0
+        self._shown = -1  # the sample behind what the display shows (last step's)
+
+    def step(self, obs: Observation) -> np.ndarray:
+        ch, log, i = self.channel, self.log, self._i
+        if ch.abort_reason is not None:
+            raise TrialAborted(ch.abort_reason)
+        now = time.perf_counter()
+        if i == 0:
+            self._t0 = now
+        deadline = self._t0 + i * self._dt
+        wait = deadline - now
+        if wait > 0.0:
+            time.sleep(wait)
+            now = time.perf_counter()
+        late = now - deadline
+        if late > STALL_S:  # cannot catch up: the trial clock pauses here
+            self._t0 += late
+            log.stalls += 1
+            log.stalled_s += late
+        sample = ch.latest
+        seq = -1
+        hand = self._hand
+        if sample is not None:
+            seq = sample.seq
+            dx, dy = sample.x - hand[0], sample.y - hand[1]
+            d = math.hypot(dx, dy)
+            if d > self._max_step:
+                k = self._max_step / d
+                dx, dy = dx * k, dy * k
+                log.limited += 1
+            hand[0] += dx
+            hand[1] += dy
+        if i < len(log.late_s):
+            log.late_s[i] = late
+            log.age_s[i] = now - sample.t_recv if sample is not None else math.nan
+            log.seq[i] = seq
+            log.n = i + 1
+        if i % self._every == 0:
+            seen = obs.seen_2d
+            ch.publish(
+                json.dumps(
+                    {
+                        "k": "f",
+                        "tr": self.trial,
+                        "t": round(obs.t_s, 4),
+                        "x": float(seen[0]),
+                        "y": float(seen[1]),
+                        "a": int(obs.active),
+                        "s": self._shown,
+                    }
+                )
+            )
+        self._shown = seq
+        self._i = i + 1
+        return hand
+
+    def info(self) -> dict[str, Any]:
+        """What the session records about the input of this trial."""
+        return {"samples": self.channel.samples}

@@ -1,0 +1,394 @@
+"""Live-session test helpers: a real server in a subprocess, headless Chromium, and a crude
+scripted participant (pointer or gamepad) that heads for each active target."""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import re
+import shutil
+import signal
+import subprocess
+import sys
+import threading
+import time
+from collections.abc import Iterator
+from pathlib import Path
+from typing import Any
+
+import pytest
+import yaml
+
+URL_RE = re.compile(r"open (http://\S+)")
+
+
+def tiny_scenario(**task: Any) -> dict[str, Any]:
+    """One ring of five targets (four movements), two autonomy levels: seconds per trial."""
+    data: dict[str, Any] = {
+        "name": "live-tiny",
+        "seed": 5,
+        "task": {
+            "n_targets": 5,
+            "step": 2,
+            "rings": [{"radius_m": 0.06, "width_m": 0.02, "reference_duration_s": 0.8}],
+            "trial_timeout_s": 20,
+            **task,
+        },
+        "autonomy": {"levels": [0.0, 0.8]},
+        "arbiters": [{"name": "linear_blend"}],
+        "human": {"name": "min_jerk", "population": "min_jerk", "participants": 2},
+    }
+    return data
+
+
+def write_yaml(path: Path, data: dict[str, Any]) -> Path:
+    path.write_text(yaml.safe_dump(data), encoding="utf-8")
+    return path
+
+
+def chromium_path() -> str | None:
+    for name in ("chromium", "chromium-browser", "google-chrome", "google-chrome-stable"):
+        found = shutil.which(name)
+        if found:
+            return found
+    return None
+
+
+@contextlib.contextmanager
+def browser() -> Iterator[Any]:
+    """Headless Chromium through Playwright, with the system's browser (nothing downloaded)."""
+    exe = chromium_path()
+    if exe is None:
+        pytest.skip("chromium is not installed (apt-get install chromium; .ci/run installs it)")
+    try:
+        from playwright.sync_api import sync_playwright
+    except ImportError:
+        pytest.skip("playwright is not installed (pip install '.[test]')")
+    with sync_playwright() as p:
+        b = p.chromium.launch(
+            executable_path=exe,
+            headless=True,
+            args=[
+                "--no-sandbox",
+                "--disable-background-timer-throttling",
+                "--disable-renderer-backgrounding",
+                "--disable-backgrounding-occluded-windows",
+            ],
+        )
+        try:
+            yield b
+        finally:
+            b.close()
+
+
+class LiveServer:
+    """``fittsbench live ...`` in a subprocess; its printed URL and output."""
+
+    def __init__(self, args: list[str], cwd: Path) -> None:
+        env = {**os.environ, "PYTHONUNBUFFERED": "1"}
+        self.proc = subprocess.Popen(
+            [sys.executable, "-m", "fittsbench.cli", "live", *args],
+            cwd=cwd,
+            stdout=subprocess.PIPE,
+            stderr=subprocess.STDOUT,
+            text=True,
+            env=env,
+        )
+        self.lines: list[str] = []
+        self._url = threading.Event()
+        self.url = ""
+        self._reader = threading.Thread(target=self._read, daemon=True)
+        self._reader.start()
+
+    def _read(self) -> None:
+        assert self.proc.stdout is not None
+        for line in self.proc.stdout:
+            self.lines.append(line.rstrip("\n"))
+            match = URL_RE.search(line)
+            if match and not self.url:
+                self.url = match.group(1)
+                self._url.set()
+        self._url.set()
+
+    @property
+    def output(self) -> str:
+        return "\n".join(self.lines)
+
+    def wait_url(self, timeout: float = 120.0) -> str:
+        self._url.wait(timeout)
+        if not self.url:
+            self.kill()
+            raise AssertionError(f"the server printed no URL:\n{self.output}")
+        return self.url
+
+    def wait(self, timeout: float = 120.0) -> int:
+        try:
+            rc = self.proc.wait(timeout)
+        except subprocess.TimeoutExpired:
+            self.kill()
+            raise AssertionError(f"the server did not stop:\n{self.output}") from None
+        self._reader.join(5)
+        return rc
+
+    def kill(self) -> None:
+        if self.proc.poll() is None:
+            self.proc.send_signal(signal.SIGKILL)
+            self.proc.wait(10)
+
+
+def view(page: Any) -> dict[str, Any]:
+    return page.evaluate("fittsLive.view()")
+
+
+def wait_screen(page: Any, screens: tuple[str, ...], timeout_ms: float = 60_000) -> str:
+    page.wait_for_function(
+        "(s) => s.includes(fittsLive.view().screen)", arg=list(screens), timeout=timeout_ms
+    )
+    return view(page)["screen"]
+
+
+class Pointer:
+    """A crude operator with a mouse: every few milliseconds it moves the mouse by the counts
+    that bring its stick toward the active target's stick position (speed-limited)."""
+
+    def __init__(self, page: Any, max_counts: float = 40.0) -> None:
+        self.page = page
+        self.x, self.y = 640.0, 400.0
+        self.max_counts = max_counts
+
+    def trial(self, shot: Path | None = None, shot_after: int = 2) -> int:
+        """Drive until the trial ends; returns the movements seen. ``shot``: a screenshot once
+        ``shot_after`` targets were reached."""
+        page = self.page
+        moves, last_active = 0, None
+        while True:
+            v = view(page)
+            if v["screen"] != "trial":
+                return moves
+            if v["target"] is None:
+                page.wait_for_timeout(5)
+                continue
+            if v["active"] != last_active:
+                moves += last_active is not None
+                last_active = v["active"]
+                if shot is not None and moves == shot_after:
+                    page.screenshot(path=str(shot))
+                    shot = None
+            k = v["input_scale"]
+            gain_m = v["gain"] * 1e-3
+            dx = (v["target"][0] / k - v["hand"][0]) / gain_m
+            dy = (v["target"][1] / k - v["hand"][1]) / gain_m
+            norm = max(abs(dx), abs(dy), 1e-9)
+            scale = min(1.0, self.max_counts / norm)
+            self.x += dx * scale
+            self.y -= dy * scale
+            page.mouse.move(self.x, self.y)
+            page.wait_for_timeout(8)
+
+
+GAMEPAD_INIT = """
+(() => {
+  const buttons = () => Array.from({length: 17}, (_, i) =>
+    ({pressed: i === 0 && window.__padA, touched: false, value: i === 0 && window.__padA ? 1 : 0}));
+  window.__padAxes = [0, 0, 0, 0];
+  window.__padA = false;
+  navigator.getGamepads = () => [{
+    id: "Scripted gamepad (test)", index: 0, connected: true, mapping: "standard",
+    timestamp: performance.now(), axes: window.__padAxes.slice(), buttons: buttons(),
+  }];
+})();
+"""
+
+
+class Gamepad:
+    """A crude operator with a gamepad in position mode: the stick points at the target."""
+
+    def __init__(self, page: Any) -> None:
+        self.page = page
+
+    def press_a(self) -> None:
+        self.page.evaluate("window.__padA = true")
+        self.page.wait_for_timeout(120)
+        self.page.evaluate("window.__padA = false")
+
+    def trial(self, shot: Path | None = None, shot_after: int = 3) -> int:
+        page = self.page
+        moves, last_active = 0, None
+        axes = [0.0, 0.0]
+        while True:
+            v = view(page)
+            if v["screen"] != "trial":
+                return moves
+            if v["target"] is None:
+                page.wait_for_timeout(5)
+                continue
+            if v["active"] != last_active:
+                moves += last_active is not None
+                last_active = v["active"]
+                if shot is not None and moves == shot_after:
+                    page.screenshot(path=str(shot))
+                    shot = None
+            reach = v["input_scale"] * v["workspace_m"]
+            goal = [v["target"][0] / reach, v["target"][1] / reach]
+            for j in range(2):
+                axes[j] += max(-0.06, min(0.06, goal[j] - axes[j]))
+            page.evaluate(f"window.__padAxes = [{axes[0]}, {-axes[1]}, 0, 0]")
+            page.wait_for_timeout(10)
+
+
+def answer(page: Any, offset: int = 0) -> dict[str, int]:
+    """Fill the questionnaire (every slider moved) and submit it; returns the answers."""
+    values = page.evaluate(
+        """(offset) => {
+          const out = {};
+          document.querySelectorAll('#qform input[type=range]').forEach((el, i) => {
+            const lo = Number(el.min), hi = Number(el.max);
+            const v = lo + ((i + offset) % (hi - lo + 1));
+            el.value = String(v);
+            el.dispatchEvent(new Event('input', {bubbles: true}));
+            out[el.name] = v;
+          });
+          return out;
+        }""",
+        offset,
+    )
+    page.click("#submit")
+    return values
+
+
+def run_protocol(page: Any, operator: Any, stop_after: int | None = None, **trial: Any) -> int:
+    """Go through pause screens, trials and questionnaires until the done screen; returns
+    the trials driven. ``stop_after``: return once that many trials have started (mid-trial)."""
+    trials = 0
+    answered = 0
+    while True:
+        screen = wait_screen(page, ("pause", "questionnaire", "done"))
+        if screen == "done":
+            return trials
+        if screen == "questionnaire":
+            answer(page, answered)
+            answered += 1
+            page.wait_for_function("() => fittsLive.view().screen !== 'questionnaire'")
+            continue
+        if isinstance(operator, Gamepad):
+            operator.press_a()
+        else:
+            page.keyboard.press("Space")
+        wait_screen(page, ("trial",))
+        trials += 1
+        if stop_after is not None and trials >= stop_after:
+            page.wait_for_timeout(400)
+            return trials
+        operator.trial(**trial)
+        trial = {}
+
+
+def wait_for(predicate: Any, timeout: float = 30.0) -> None:
+    t0 = time.time()
+    while time.time() - t0 < timeout:
+        if predicate():
+            return
+        time.sleep(0.1)
+    raise AssertionError("timed out")
+
+
+def socket_participant(
+    url: str,
+    *,
+    drop_mid_trial: bool = False,
+    bad_answers_first: bool = False,
+    latency_ms: float = 5.0,
+    timeout_s: float = 120.0,
+) -> dict[str, list[Any]]:
+    """A participant without a browser: the page's protocol spoken over the WebSocket by a
+    script that steers its stick to each active target. ``drop_mid_trial`` closes the socket
+    during the first trial and reconnects; ``bad_answers_first`` submits an incomplete
+    questionnaire once. Returns what the server said (``screens``, ``ends``, ``errors``)."""
+    import asyncio
+    import json
+
+    import websockets
+    from fittsbench.live.questionnaires import ITEMS
+
+    ws_url = url.replace("http://", "ws://").replace("/?token=", "/ws?token=")
+    log: dict[str, list[Any]] = {"screens": [], "ends": [], "errors": [], "trials": []}
+
+    async def session() -> None:
+        dropped = not drop_mid_trial
+        bad = bad_answers_first
+        answered = 0
+        while True:
+            async with websockets.connect(ws_url) as ws:
+                cfg: dict[str, Any] = {}
+                trial: dict[str, Any] | None = None
+                hand = [0.0, 0.0]
+                active = 0
+                seq = 0
+                steps_in_trial = 0
+                while True:
+                    try:
+                        m = json.loads(await asyncio.wait_for(ws.recv(), timeout=0.004))
+                    except asyncio.TimeoutError:
+                        m = None
+                    if m is not None:
+                        kind = m["k"]
+                        if kind == "config":
+                            cfg = m
+                        elif kind == "screen":
+                            log["screens"].append(m["screen"])
+                            if m["screen"] == "pause":
+                                await ws.send(json.dumps({"k": "ready"}))
+                            elif m["screen"] == "questionnaire":
+                                values = {i.column: i.low + (answered % 3) for i in ITEMS}
+                                if bad:
+                                    values.pop("tlx_mental")
+                                    bad = False
+                                else:
+                                    answered += 1
+                                await ws.send(json.dumps({"k": "answers", "values": values}))
+                            elif m["screen"] == "done":
+                                return
+                        elif kind == "error":
+                            log["errors"].append(m["text"])
+                            values = {i.column: i.low for i in ITEMS}
+                            answered += 1
+                            await ws.send(json.dumps({"k": "answers", "values": values}))
+                        elif kind == "trial":
+                            trial, hand, active = m, list(m["start_hand"]), m["order"][1]
+                            steps_in_trial = 0
+                            log["trials"].append(m["tr"])
+                        elif kind == "f" and trial is not None and m["tr"] == trial["tr"]:
+                            active = m["a"]
+                            if m["s"] >= 0:
+                                await ws.send(
+                                    json.dumps(
+                                        {"k": "lat", "tr": m["tr"], "s": m["s"], "ms": latency_ms}
+                                    )
+                                )
+                        elif kind == "end":
+                            log["ends"].append(m)
+                            trial = None
+                    if trial is not None:
+                        steps_in_trial += 1
+                        if not dropped and steps_in_trial > 40:
+                            dropped = True
+                            break  # close the socket mid-trial, then reconnect
+                        target = trial["targets"][active]
+                        k = cfg["input_scale"]
+                        for j in range(2):
+                            d = target[j] / k - hand[j]
+                            hand[j] += max(-0.0006, min(0.0006, d))
+                        seq += 1
+                        sample = {
+                            "k": "s",
+                            "tr": trial["tr"],
+                            "s": seq,
+                            "t": 0.0,
+                            "x": hand[0],
+                            "y": hand[1],
+                        }
+                        await ws.send(json.dumps(sample))
+            await asyncio.sleep(0.3)
+
+    asyncio.run(asyncio.wait_for(session(), timeout_s))
+    return log
