@@ -60,16 +60,30 @@ class GoalInference:
     def reset(self, ctx: ArbiterContext) -> None:
         """Start a trial: the candidates are ``ctx.targets_world``."""
         self.ctx = ctx
-        self._targets_np = np.asarray(ctx.targets_world, dtype=float)
+        self.reset_targets(
+            ctx.targets_world,
+            ctx.ring.amplitude_m,
+            ctx.autonomy_profile,
+            ctx.ring.reference_duration_s,
+        )
+
+    def reset_targets(
+        self, targets: np.ndarray, amplitude_m: float, profile: str, duration_s: float
+    ) -> None:
+        """Start a trial with the candidates ``targets`` (n x 3 points [m]), the movement
+        amplitude [m] and the robot's reference profile and duration [s] (what :meth:`reset`
+        reads from the arbiter's context; the trial loop uses it for the robot's inferred
+        goal, so every arbiter meets the same inference)."""
+        self._targets_np = np.asarray(targets, dtype=float)
         self._targets = [tuple(map(float, t)) for t in self._targets_np]
         n = len(self._targets)
         self.n = n
-        self.beta_per_m = self.rationality / max(ctx.ring.amplitude_m, 1e-9)
-        self.reference = AutonomousReference(ctx.autonomy_profile, ctx.ring.reference_duration_s)
+        self.beta_per_m = self.rationality / max(amplitude_m, 1e-9)
+        self.reference = AutonomousReference(profile, duration_s)
         # Only its time profile is used: fraction(t - t0), so it is activated once at t = 0.
         zero = np.zeros(2)
         self.reference.activate(0.0, zero, zero, zero)
-        self._linear = ctx.autonomy_profile == "linear"
+        self._linear = profile == "linear"
         self._start = (0.0, 0.0, 0.0)  # S: blended command at activation [m]
         self._uh0 = (0.0, 0.0, 0.0)  # human's command at activation [m]
         self._ref_start: tuple[float, ...] = (
@@ -140,6 +154,12 @@ class GoalInference:
             p[k] *= inv
         self.predicted = arg
         self.confidence = inv  # the most likely target's weight is exp(0) = 1
+
+    def restart(self, t_s: float, start: np.ndarray) -> None:
+        """Start the robot's reference afresh at ``t_s`` from ``start`` [m] (the posterior is
+        kept): after the robot was led astray, it heads for its goal from where it is."""
+        self.t0 = t_s
+        self._ref_start = (float(start[0]), float(start[1]), float(start[2]))
 
     def robot_command(self, t_s: float, goal: int | None = None) -> np.ndarray:
         """The robot's reference toward ``goal`` (default: the predicted goal) at ``t_s``, base

@@ -790,6 +790,119 @@ def plot_trial(
     out_console.print(f"trial {trial} -> {path}", highlight=False)
 
 
+@_command()
+def power(
+    scenario: Annotated[Path, typer.Argument(help="Scenario YAML (or a shipped name).")],
+    arbiters: Annotated[
+        str,
+        typer.Option(
+            help="Two arbiters, REFERENCE,OTHER: labels of the scenario's arbiters or registered "
+            "names."
+        ),
+    ],
+    effect: Annotated[
+        str | None,
+        typer.Option(
+            help="The difference to detect, VALUE=X with VALUE one of a, b1, b2, b3 [s/bit for "
+            "b1, b3; s otherwise] or mean_mt [s] (default: the simulated difference in b3)."
+        ),
+    ] = None,
+    participants: Annotated[
+        str, typer.Option(help="Candidate numbers of participants, comma-separated.")
+    ] = "4,8,12,16,24,32",
+    pool: Annotated[
+        int | None,
+        typer.Option(
+            min=2, help="Synthetic participants simulated (default: the largest candidate)."
+        ),
+    ] = None,
+    draws: Annotated[int, typer.Option(min=1, help="Subsets of participants per candidate.")] = 40,
+    target: Annotated[float, typer.Option(min=0.5, max=0.99, help="Power aimed at.")] = 0.8,
+    random_effects: Annotated[
+        str, typer.Option(help="Random effects of the verdict model (see `compare`).")
+    ] = "intercept",
+    seed: Annotated[
+        int | None, typer.Option(min=0, help="Seed of the simulation (default: the scenario's).")
+    ] = None,
+    out: Annotated[
+        Path | None,
+        typer.Option(
+            "--out", "-o", help="Result folder of the pool's run (default: runs/power-NAME-TIME)."
+        ),
+    ] = None,
+    jobs: Annotated[
+        int | None,
+        typer.Option("--jobs", "-j", min=1, help="Worker processes (default: all cores)."),
+    ] = None,
+) -> None:
+    """How many synthetic participants a comparison of two arbiters needs, by simulation."""
+    from fittsbench.analysis.power import VALUES, power_from_means
+    from fittsbench.analysis.verdicts import run_means
+    from fittsbench.config.scenario import PluginSpec, load_scenario
+    from fittsbench.core.errors import ScenarioError
+    from fittsbench.pipelines import run_scenario
+    from fittsbench.runner.executor import ExecutorOptions, default_jobs
+    from fittsbench.runner.session import default_out_dir
+
+    try:
+        names = [a.strip() for a in arbiters.split(",") if a.strip()]
+        if len(names) != 2:
+            raise ScenarioError(f"--arbiters: {arbiters!r} must name two arbiters, REFERENCE,OTHER")
+        value, size = "b3", None
+        if effect is not None:
+            key, sep, number = effect.partition("=")
+            try:
+                size = float(number)
+            except ValueError:
+                size = None
+            if not sep or key not in VALUES or size is None:
+                raise ScenarioError(
+                    f"--effect: {effect!r} is not VALUE=X with VALUE one of {', '.join(VALUES)}"
+                )
+            value = key
+        try:
+            grid = sorted({int(n) for n in participants.split(",") if n.strip()})
+        except ValueError:
+            raise ScenarioError(
+                f"--participants: {participants!r} is not a list of integers"
+            ) from None
+        sc = load_scenario(scenario)
+        by_label = {a.display: a for a in sc.arbiters}
+        specs = [by_label.get(n) or PluginSpec(name=n) for n in names]
+        size_pool = pool or max(grid)
+        sc = sc.model_copy(
+            update={
+                "arbiters": specs,
+                "human": sc.human.model_copy(update={"participants": size_pool}),
+                "seed": sc.seed if seed is None else seed,
+            }
+        )
+        sc = type(sc).model_validate(sc.model_dump() | {"base_dir": sc.base_dir})
+        out_dir = (
+            out
+            if out is not None
+            else default_out_dir(sc).with_name("power-" + default_out_dir(sc).name)
+        )
+        run_scenario(sc, out_dir, ExecutorOptions(jobs=jobs or default_jobs()), progress=True)
+        means, _ = run_means(out_dir)
+        labels = [a.display for a in specs]
+        result = power_from_means(
+            means,
+            (labels[0], labels[1]),
+            value=value,
+            effect=size,
+            participants=grid,
+            draws=draws,
+            seed=sc.seed,
+            target=target,
+            random_effects=random_effects,
+        )
+    except FittsbenchError as err:
+        _fail(err)
+    out_console.print(result.to_text(), highlight=False, markup=False)
+    out_console.print(f"pool run -> {out_dir}", highlight=False)
+
+
 def main() -> None:
     """Console-script entry point: Ctrl-C and SIGTERM handled, a file-size limit reported as an
     error (not a crash), and whatever escapes a command mapped to its exit code."""

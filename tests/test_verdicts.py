@@ -188,3 +188,28 @@ def test_combine_means_dedupes_identical_and_labels_conflicts(three_arbiters) ->
     merged, order, notes = combine_means([("run1", lb), ("run2", changed)])
     assert order == ["linear_blend (run1)", "linear_blend (run2)"]
     assert set(merged["arbiter"]) == set(order)
+
+
+def test_power_by_simulation_finds_the_participants_needed(three_arbiters) -> None:
+    from fittsbench.analysis.power import power_from_means
+
+    result = power_from_means(
+        three_arbiters,
+        ("linear_blend", "slow"),
+        value="mean_mt",
+        effect=SLOWER_S / 10,
+        participants=(2, 4, 10),
+        draws=4,
+        random_effects="intercept+cell",
+    )
+    table = result.table.set_index("n")
+    assert list(table["draws"]) == [4, 4, 1]  # the whole pool is one subset
+    assert table["se"].is_monotonic_decreasing and table["power"].is_monotonic_increasing
+    assert table.loc[10, "mdd"] == pytest.approx(MDD_FACTOR * table.loc[10, "se"])
+    assert result.needed in (2, 4, 10) and "participants needed" in result.to_text()
+    empirical = power_from_means(
+        three_arbiters, ("linear_blend", "slow"), value="b1", participants=(4, 10), draws=3
+    )
+    assert empirical.effect is None and (empirical.table["power"] <= 1).all()
+    with pytest.raises(DataError, match="pool holds 10"):
+        power_from_means(three_arbiters, ("linear_blend", "slow"), participants=(12,))

@@ -132,6 +132,54 @@ class TaskSpec(_Strict):
         return [(k * self.step) % self.n_targets for k in range(self.n_targets)]
 
 
+class AutonomyErrors(_Strict):
+    """Imperfect autonomy: the robot's autonomous command goes astray (drawn per trial from the
+    seed, participant and condition, so every arbiter meets the same errors)."""
+
+    wrong_goal_probability: float = Field(
+        0.0,
+        ge=0.0,
+        le=1.0,
+        description="Probability, per movement, that the robot first heads for a wrong target "
+        "(a random one other than the active and the previous target).",
+    )
+    wrong_goal_duration_s: float = Field(
+        0.4,
+        gt=0.0,
+        le=10.0,
+        description="How long it heads for the wrong target before it turns to its goal, its "
+        "reference starting afresh from where it is [s].",
+    )
+    bias_m: tuple[float, float] = Field(
+        (0.0, 0.0),
+        description="Constant offset of the robot's command in the ring plane (horizontal, "
+        "vertical) [m].",
+    )
+    noise_m: float = Field(
+        0.0,
+        ge=0.0,
+        le=0.1,
+        description="Standard deviation of a smooth random offset of the robot's command, per "
+        "ring-plane axis [m] (first-order low-pass noise).",
+    )
+    noise_time_constant_s: float = Field(
+        0.2,
+        gt=0.0,
+        le=10.0,
+        description="Time constant of that noise [s].",
+    )
+
+    @property
+    def active(self) -> bool:
+        """Whether any error is switched on."""
+        return (
+            self.wrong_goal_probability > 0.0
+            or self.noise_m > 0.0
+            or self.bias_m[0] != 0.0
+            or self.bias_m[1] != 0.0
+        )
+
+
 class AutonomySpec(_Strict):
     """The robot's autonomous reference toward the active target."""
 
@@ -145,6 +193,20 @@ class AutonomySpec(_Strict):
     levels: list[float] = Field(
         [0.0, 0.4, 0.8], min_length=1, description="Autonomy levels gamma, each in [0, 1]."
     )
+    goal: Literal["oracle", "inferred"] = Field(
+        "oracle",
+        description="What the robot knows of the goal: `oracle`, the active target (the "
+        "study); `inferred`, the target it infers from the operator's command (the inference "
+        "of `policy_blend`, arbiters/goal_inference.py), the same for every arbiter.",
+    )
+    rationality: float = Field(
+        12.0,
+        ge=0.0,
+        le=1e6,
+        description="For `goal: inferred`: the inference's rationality per movement amplitude "
+        "(as `policy_blend`'s parameter).",
+    )
+    errors: AutonomyErrors = Field(default_factory=AutonomyErrors)
 
     @field_validator("levels")
     @classmethod
@@ -189,6 +251,49 @@ class HumanSpec(PluginSpec):
         description="What the operator sees as the arm's point: the blended command or the TCP "
         "(defaults to the task's reach rule).",
     )
+
+
+class TeleoperationSpec(_Strict):
+    """Teleoperation delays, in whole control steps (rounded)."""
+
+    view_delay_s: float = Field(
+        0.0,
+        ge=0.0,
+        le=2.0,
+        description="The operator sees the arm's point this late [s].",
+    )
+    command_delay_s: float = Field(
+        0.0,
+        ge=0.0,
+        le=2.0,
+        description="The operator's command reaches the robot (the arbiter and the goal "
+        "inference) this late [s].",
+    )
+
+
+class LimitsSpec(_Strict):
+    """Joint limits that bind near the ring, enforced on every arbiter's joint targets when set
+    (off by default): each step's change clipped to the speed limit and the position to the
+    range, the command point the TCP of the clipped targets; arbiters read the same limits
+    (`qp_arbitration` plans within them)."""
+
+    joint_speed_scale: float = Field(
+        1.0,
+        gt=0.0,
+        le=1.0,
+        description="Fraction of the arm's joint speed limits allowed.",
+    )
+    joint_margin_rad: float = Field(
+        0.0,
+        ge=0.0,
+        le=1.5,
+        description="Each joint's position range shrunk by this margin at both ends [rad].",
+    )
+
+    @property
+    def active(self) -> bool:
+        """Whether the limits are enforced."""
+        return self.joint_speed_scale < 1.0 or self.joint_margin_rad > 0.0
 
 
 class RatesSpec(_Strict):
@@ -253,6 +358,8 @@ class Scenario(_Strict):
     human: HumanSpec = Field(default_factory=HumanSpec)
     rates: RatesSpec = Field(default_factory=RatesSpec)
     ik: IKSpec = Field(default_factory=IKSpec)
+    teleoperation: TeleoperationSpec = Field(default_factory=TeleoperationSpec)
+    limits: LimitsSpec = Field(default_factory=LimitsSpec)
     counterbalance: Literal["latin_square", "none"] = Field(
         "latin_square",
         description="Order of the conditions per participant: a balanced Latin square "
@@ -275,13 +382,46 @@ class Scenario(_Strict):
         return p if p.is_absolute() else Path(self.base_dir) / p
 
     def canonical(self) -> dict[str, Any]:
-        """The scenario as plain data, without loader-only fields."""
-        return self.model_dump(mode="json")
+        """The scenario as plain data, without loader-only fields. The conditions where
+        arbiters can differ (goal knowledge, autonomy errors, delays, limits) appear only when
+        set off their defaults, so the scenarios of earlier versions keep their hash."""
+        data = self.model_dump(mode="json")
+        autonomy = data["autonomy"]
+        for key, default in _CONDITION_DEFAULTS["autonomy"].items():
+            if autonomy.get(key) == default:
+                autonomy.pop(key)
+        for key in ("teleoperation", "limits"):
+            if data.get(key) == _CONDITION_DEFAULTS[key]:
+                data.pop(key)
+        return data
+
+    @property
+    def conditions_active(self) -> bool:
+        """Whether any condition is off its default (the trial loop's extra work)."""
+        return (
+            self.autonomy.goal != "oracle"
+            or self.autonomy.errors.active
+            or self.teleoperation.view_delay_s > 0.0
+            or self.teleoperation.command_delay_s > 0.0
+            or self.limits.active
+        )
 
     def sha256(self) -> str:
         """Hash of the canonical scenario (seed included)."""
         blob = json.dumps(self.canonical(), sort_keys=True).encode()
         return hashlib.sha256(blob).hexdigest()
+
+
+#: Defaults of the condition keys, as canonical() dumps them (dropped when unchanged).
+_CONDITION_DEFAULTS: dict[str, dict[str, Any]] = {
+    "autonomy": {
+        "goal": "oracle",
+        "rationality": 12.0,
+        "errors": AutonomyErrors().model_dump(mode="json"),
+    },
+    "teleoperation": TeleoperationSpec().model_dump(mode="json"),
+    "limits": LimitsSpec().model_dump(mode="json"),
+}
 
 
 def _format_loc(loc: tuple[Any, ...]) -> str:

@@ -21,7 +21,8 @@ All positions here are ring-plane offsets from the ring origin [m].
 from __future__ import annotations
 
 import math
-from typing import NamedTuple, Protocol
+from collections.abc import Callable
+from typing import Any, NamedTuple, Protocol
 
 import numpy as np
 from fittsbench.core import interrupt
@@ -73,6 +74,11 @@ class TrialStep:
         dt_s: control period [s].
         timeout_s: the trial stops after this time [s].
         rng: the trial's random generator.
+        reference: makes the robot's reference from this step (default: the study's
+            :class:`AutonomousReference` toward the active target; see
+            :mod:`fittsbench.sim.conditions`).
+        view_delay_steps: the operator sees the display this many control steps late.
+        command_delay_steps: the operator's command reaches the robot this many steps late.
     """
 
     def __init__(
@@ -85,6 +91,9 @@ class TrialStep:
         dt_s: float,
         timeout_s: float,
         rng: np.random.Generator,
+        reference: Callable[[TrialStep], Any] | None = None,
+        view_delay_steps: int = 0,
+        command_delay_steps: int = 0,
     ) -> None:
         self.human = human
         self.device = device
@@ -108,7 +117,11 @@ class TrialStep:
                 hand_start_2d=self.start_2d / device.scale,
             )
         )
-        self.reference = AutonomousReference(profile, ring.reference_duration_s)
+        self.reference = (
+            AutonomousReference(profile, ring.reference_duration_s)
+            if reference is None
+            else reference(self)
+        )
         self.obs = Observation()
         self.uh_2d = np.zeros(2)  # the human's command [m]
         self.seen_2d = self.start_2d.copy()  # what the operator sees [m]
@@ -127,6 +140,36 @@ class TrialStep:
         self._human_step = human.step
         self._device_command = device.command
         self._reference_command = self.reference.command
+        if view_delay_steps > 0 or command_delay_steps > 0:
+            self._delay(view_delay_steps, command_delay_steps)
+
+    def _delay(self, view_steps: int, command_steps: int) -> None:
+        """Replay the display to the operator, and the operator's command to the robot, late:
+        the loop's operator and device calls are wrapped (the default path has no wrapper)."""
+        from fittsbench.sim.conditions import DelayLine
+
+        if view_steps > 0:
+            live = self.seen_2d  # the mix writes the display here every step
+            seen = DelayLine(view_steps, self.start_2d)
+            self.obs.seen_2d = delayed = self.start_2d.copy()
+            step_human = self._human_step
+
+            def human_step(obs: Observation) -> np.ndarray:
+                seen.push(live, delayed)
+                return step_human(obs)
+
+            self._human_step = human_step
+        if command_steps > 0:
+            device = self.device
+            first = device.command(self.start_2d / device.scale, np.zeros(2))
+            line = DelayLine(command_steps, first)
+            fresh = np.zeros(2)
+
+            def device_command(hand: np.ndarray, out: np.ndarray) -> np.ndarray:
+                device.command(hand, fresh)
+                return line.push(fresh, out)
+
+            self._device_command = device_command
 
     def _see_target(self) -> None:
         """The operator sees the active target (set at activation: it holds until the next)."""

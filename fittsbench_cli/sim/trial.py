@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import math
 import time
+from typing import Any
 
 import mujoco
 import numpy as np
@@ -203,6 +204,7 @@ class _ArmMix:
         self.reaches: list[ReachRecord] = []
         self.checked_steps = 0  # steps at the last stability check
         self.max_ik_error = 0.0
+        self.limiter: Any = None  # a conditions.JointLimiter when the scenario's limits bind
 
     @property
     def steps(self) -> int:
@@ -252,7 +254,37 @@ class _ArmMix:
             1.0 / sc.rates.control_hz,
             sc.task.trial_timeout_s,
             self.rng,
+            **self._condition_options(),
         )
+
+    def _condition_options(self) -> dict:
+        """The robot's reference, the delays and the limits of a scenario whose conditions are
+        off their defaults (:mod:`fittsbench.sim.conditions`); nothing otherwise."""
+        sc, spec = self.env.scenario, self.spec
+        self.limiter = None
+        if not sc.conditions_active:
+            return {}
+        from fittsbench.sim.conditions import ConditionedReference, JointLimiter, errors_rng
+
+        dt = 1.0 / sc.rates.control_hz
+        robot = self.env.robot
+        if sc.limits.active:
+            self.limiter = JointLimiter(
+                robot.q_lower,
+                robot.q_upper,
+                robot.v_max,
+                sc.limits.joint_speed_scale,
+                sc.limits.joint_margin_rad,
+                dt,
+            )
+        options: dict = {
+            "view_delay_steps": int(round(sc.teleoperation.view_delay_s / dt)),
+            "command_delay_steps": int(round(sc.teleoperation.command_delay_s / dt)),
+        }
+        if sc.autonomy.goal != "oracle" or sc.autonomy.errors.active:
+            rng = errors_rng(sc, spec.participant, spec.ring_index, spec.gamma_index)
+            options["reference"] = lambda step: ConditionedReference(sc, self.ring, step, rng, dt)
+        return options
 
     def _reset_arbiter(self) -> None:
         env, ring, sc, robot = self.env, self.ring, self.env.scenario, self.env.robot
@@ -265,9 +297,9 @@ class _ArmMix:
                 targets_world=self.targets_world,
                 kinematics=env.kin,
                 dt_s=self.step.dt_s,
-                q_lower=robot.q_lower,
-                q_upper=robot.q_upper,
-                v_max=robot.v_max,
+                q_lower=robot.q_lower if self.limiter is None else self.limiter.lower,
+                q_upper=robot.q_upper if self.limiter is None else self.limiter.upper,
+                v_max=robot.v_max if self.limiter is None else self.limiter.v_max,
                 rng=self.rng,
                 q_start=self.q0.copy(),
                 # For arbiters that plan their own reference (policy_blend) or solve IK themselves
@@ -348,6 +380,7 @@ class _ArmMix:
         origin, h, v = self.origin, self.h_axis, self.v_axis
         substeps, inv_dt, fail_err = self.substeps, self.inv_dt, self.fail_err
         joints_out, need_tcp2 = self.joints_out, self.need_tcp_2d
+        limiter = self.limiter
         reach_on_command = self.reach_on_command
         seen_src = u2 if self.observe_command else tcp2
         reach_pt = u2 if reach_on_command else tcp2
@@ -404,6 +437,13 @@ class _ArmMix:
                     residual != residual and i > 0
                 ):  # nan: diverged (no residual at the first step)
                     raise TrialFault("ik", f"IK diverged (non-finite solution) at t = {t:.3f} s")
+            if limiter is not None:  # limits that bind: the targets clipped, the point their TCP
+                clipped = limiter.clip(q_ref, q_ref_prev)
+                if clipped is not None:
+                    q_ref = clipped
+                    u_world = kin.tcp(q_ref)
+                    if joints_out:
+                        ik.q = q_ref
             u2[0] = u_world[h] - origin[h]
             u2[1] = u_world[v] - origin[v]
             # The physics: servo targets with velocity feed-forward, one mj_step call.
