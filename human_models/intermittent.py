@@ -57,6 +57,7 @@ class Intermittent(HumanModel):
         reaction_tail_s: mean of the exponential part of that reaction time [s].
         interval_s: median open-loop interval between two decisions [s].
         interval_sigma: log-SD of that interval [-].
+        interval_tail_s: mean of an exponential part added to each interval [s] (0: none).
         overlap_from: a correction may start once the last stroke is this far through [-].
         undershoot: the primary stroke aims short by this fraction of the distance [-].
         across_ratio: end-point SD across a stroke over the SD along it [-].
@@ -68,19 +69,20 @@ class Intermittent(HumanModel):
     """
 
     population_defaults = {
-        "primary_time_s": (0.85, 0.10, 0.2, 2.5),
+        "primary_time_s": (0.64, 0.126, 0.2, 2.5),
         "endpoint_cv": (0.163, 0.0, 0.0, 0.6),
-        "reaction_s": (0.112, 0.0, 0.0, 1.0),
-        "reaction_tail_s": (0.242, 0.0, 0.0, 2.0),
+        "reaction_s": (0.05, 0.0, 0.0, 1.0),
+        "reaction_tail_s": (0.231, 0.0, 0.0, 2.0),
         "interval_s": (0.30, 0.0, 0.02, 2.0),
-        "interval_sigma": (0.20, 0.0, 0.0, 2.0),
-        "overlap_from": (0.862, 0.0, 0.0, 1.0),
-        "undershoot": (0.25, 0.0, 0.0, 0.9),
+        "interval_sigma": (0.061, 0.0, 0.0, 2.0),
+        "interval_tail_s": (0.08, 0.0, 0.0, 2.0),
+        "overlap_from": (0.835, 0.0, 0.0, 1.0),
+        "undershoot": (0.323, 0.0, 0.0, 0.9),
         "across_ratio": (0.80, 0.0, 0.0, 5.0),
-        "noise_floor_m": (0.0097, 0.0025, 0.0, 0.05),
-        "amp_exponent": (0.50, 0.0, 0.0, 1.5),
-        "min_duration_s": (0.17, 0.0, 0.02, 2.0),
-        "curvature": (0.044, 0.0, 0.0, 1.0),
+        "noise_floor_m": (0.0105, 0.0, 0.0, 0.05),
+        "amp_exponent": (0.65, 0.0, 0.0, 1.5),
+        "min_duration_s": (0.209, 0.0, 0.02, 2.0),
+        "curvature": (0.032, 0.0, 0.0, 1.0),
         "visual_delay_s": (0.10, 0.0, 0.0, 0.5),
     }
     #: The two parameters ``fittsbench calibrate`` fits: the strokes' speed (mostly the
@@ -96,6 +98,7 @@ class Intermittent(HumanModel):
         self.reaction_tail = p["reaction_tail_s"]
         self.interval = p["interval_s"]
         self.interval_sigma = p["interval_sigma"]
+        self.interval_tail = p["interval_tail_s"]
         self.overlap = p["overlap_from"]
         self.undershoot = p["undershoot"]
         self.across = p["across_ratio"]
@@ -162,6 +165,13 @@ class Intermittent(HumanModel):
         )
         self.primary = False
 
+    def _interval(self) -> float:
+        """The next open-loop interval: log-normal, plus an exponential tail when set [s]."""
+        dt = self.interval * math.exp(self.interval_sigma * self.rng.standard_normal())
+        if self.interval_tail > 0.0:
+            dt += self.interval_tail * self.rng.standard_exponential()
+        return dt
+
     def _ready(self, t: float) -> bool:
         """A decision may add a stroke once every live stroke is far enough through."""
         if self.primary:
@@ -188,9 +198,7 @@ class Intermittent(HumanModel):
             )
         if t >= self.decide_at and self._ready(t):
             self._decide(obs)
-            self.decide_at = t + self.interval * math.exp(
-                self.interval_sigma * self.rng.standard_normal()
-            )
+            self.decide_at = t + self._interval()
         hx, hy = self.base_x, self.base_y
         ix, iy = self.ibase_x, self.ibase_y
         if self.strokes:

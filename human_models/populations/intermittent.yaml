@@ -3,11 +3,11 @@
 model: intermittent
 calibration:
   method: 'method of moments: ring means and the spread of participant means, gamma = 0 only'
-  command: fittsbench calibrate all_times --model intermittent --design 48 --iterations 3 --seed 0 --trials
+  command: fittsbench calibrate all_times --model intermittent --design 96 --iterations 4 --seed 0 --trials
     1 --first-movement exclude
   options:
-    design: 48
-    iterations: 3
+    design: 96
+    iterations: 4
     seed: 0
     trials: 1
     first_movement: exclude
@@ -28,16 +28,16 @@ calibration:
   - 2.15987
   - 1.70013
   ring_means_sim_s:
-  - 1.64538
-  - 1.28025
-  - 2.0567
-  - 1.74802
+  - 1.68855
+  - 1.19513
+  - 2.13048
+  - 1.71808
   spread_real_s: 0.21731
-  spread_sim_s: 0.2156
+  spread_sim_s: 0.212848
 parameters:
   primary_time_s:
-    mean: 0.685233
-    sd: 0.126298
+    mean: 0.663709
+    sd: 0.152924
     lower: 0.2
     upper: 2.5
   endpoint_cv:
@@ -46,12 +46,12 @@ parameters:
     lower: 0.0
     upper: 0.6
   reaction_s:
-    mean: 0.112
+    mean: 0.05
     sd: 0.0
     lower: 0.0
     upper: 1.0
   reaction_tail_s:
-    mean: 0.242
+    mean: 0.231
     sd: 0.0
     lower: 0.0
     upper: 2.0
@@ -61,17 +61,22 @@ parameters:
     lower: 0.02
     upper: 2.0
   interval_sigma:
-    mean: 0.2
+    mean: 0.061
+    sd: 0.0
+    lower: 0.0
+    upper: 2.0
+  interval_tail_s:
+    mean: 0.08
     sd: 0.0
     lower: 0.0
     upper: 2.0
   overlap_from:
-    mean: 0.862
+    mean: 0.835
     sd: 0.0
     lower: 0.0
     upper: 1.0
   undershoot:
-    mean: 0.25
+    mean: 0.323
     sd: 0.0
     lower: 0.0
     upper: 0.9
@@ -81,22 +86,22 @@ parameters:
     lower: 0.0
     upper: 5.0
   noise_floor_m:
-    mean: 0.00734934
+    mean: 0.0082929
     sd: 0.0
     lower: 0.0
     upper: 0.05
   amp_exponent:
-    mean: 0.5
+    mean: 0.65
     sd: 0.0
     lower: 0.0
     upper: 1.5
   min_duration_s:
-    mean: 0.17
+    mean: 0.209
     sd: 0.0
     lower: 0.02
     upper: 2.0
   curvature:
-    mean: 0.044
+    mean: 0.032
     sd: 0.0
     lower: 0.0
     upper: 1.0
