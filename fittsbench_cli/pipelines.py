@@ -143,7 +143,16 @@ def _coefficients_entry(
                 {"structure": a.structure, "problem": a.problem} for a in fit.attempts
             ],
             "random_effects_cov": fit.random_effects_cov,
+            "random_effects_sd": fit.random_effects_sd,
+            "random_effects_corr": fit.random_effects_corr,
             "residual_variance": fit.residual_variance,
+            "df_method": fit.df_method,
+            "loglik": fit.loglik,
+            "aic": fit.aic,
+            "bic": fit.bic,
+            "loglik_ml": fit.loglik_ml,
+            "aic_ml": fit.aic_ml,
+            "bic_ml": fit.bic_ml,
             "r2_ols": fit.r2_ols,
             "r2_marginal": fit.r2_marginal,
             "r2_conditional": fit.r2_conditional,
@@ -343,7 +352,10 @@ def score_tables(
     write_csv_atomic(out_dir / "anova.csv", anova_all)
     write_csv_atomic(out_dir / "posthoc.csv", posthoc_all)
     write_csv_atomic(out_dir / "normality.csv", normality_all)
+    write_csv_atomic(out_dir / "fixed_effects.csv", _fixed_effects_table(arbiters))
+    write_csv_atomic(out_dir / "random_effects.csv", _random_effects_table(arbiters))
     written += ["fitts.csv", "means.csv", "anova.csv", "posthoc.csv", "normality.csv"]
+    written += ["fixed_effects.csv", "random_effects.csv"]
     if not learning_all.empty:
         write_csv_atomic(out_dir / "learning.csv", learning_all)
         written.append("learning.csv")
@@ -393,6 +405,90 @@ def score_tables(
         first_movement=result.first_movement,
         warnings=tuple(warnings_list),
     )
+
+
+#: Columns of ``fixed_effects.csv`` and ``random_effects.csv``.
+FIXED_EFFECTS_COLUMNS = [
+    "arbiter",
+    "term",
+    "name",
+    "estimate",
+    "se",
+    "t",
+    "df",
+    "p",
+    "df_method",
+    "wald_p",
+    "wald_ci_low",
+    "wald_ci_high",
+]
+RANDOM_EFFECTS_COLUMNS = ["arbiter", "structure", "term", "with", "covariance", "sd", "correlation"]
+_TERM_NAMES = {"a": "Intercept", "b1": "id_bits", "b2": "gamma", "b3": "id_bits:gamma"}
+
+
+def _fixed_effects_table(arbiters: Mapping[str, Any]) -> pd.DataFrame:
+    """One row per arbiter and term: estimate, SE, t with its df and p, and the Wald ones."""
+    rows = []
+    for group, entry in arbiters.items():
+        for key, name in _TERM_NAMES.items():
+            coef = entry.get(key)
+            if coef is None:
+                continue
+            rows.append(
+                {
+                    "arbiter": group,
+                    "term": key,
+                    "name": name,
+                    "estimate": coef["estimate"],
+                    "se": coef["se"],
+                    "t": coef["t"],
+                    "df": coef["df"],
+                    "p": coef["p_t"],
+                    "df_method": entry["df_method"],
+                    "wald_p": coef["p"],
+                    "wald_ci_low": coef["ci_low"],
+                    "wald_ci_high": coef["ci_high"],
+                }
+            )
+    return pd.DataFrame(rows, columns=FIXED_EFFECTS_COLUMNS)
+
+
+def _random_effects_table(arbiters: Mapping[str, Any]) -> pd.DataFrame:
+    """Variances, SDs and correlations of the random effects, and the residual variance."""
+    rows = []
+    for group, entry in arbiters.items():
+        cov = entry.get("random_effects_cov") or {}
+        sd = entry.get("random_effects_sd") or {}
+        corr = entry.get("random_effects_corr") or {}
+        names = list(cov)
+        for i, a in enumerate(names):
+            for b in names[: i + 1]:
+                rows.append(
+                    {
+                        "arbiter": group,
+                        "structure": entry["random_effects"],
+                        "term": a,
+                        "with": b,
+                        "covariance": cov[a][b],
+                        "sd": sd[a] if a == b else np.nan,
+                        "correlation": np.nan if a == b else corr[a][b],
+                    }
+                )
+        residual = entry.get("residual_variance")
+        rows.append(
+            {
+                "arbiter": group,
+                "structure": entry["random_effects"],
+                "term": "residual",
+                "with": "residual",
+                "covariance": residual,
+                "sd": float(np.sqrt(residual))
+                if residual is not None and residual >= 0
+                else np.nan,
+                "correlation": np.nan,
+            }
+        )
+    return pd.DataFrame(rows, columns=RANDOM_EFFECTS_COLUMNS)
 
 
 def _empty_measure(block: pd.DataFrame, measure: str) -> str:

@@ -163,7 +163,7 @@ def _coef_rows(group: str, entry: Mapping[str, Any]) -> list[list[str]]:
     ):
         coef = entry.get(key)
         if coef is None:
-            rows.append([group, key, meaning, "—", "—", "—", "—"])
+            rows.append([group, key, meaning, "—", "—", "—", "—", "—", "—"])
         else:
             rows.append(
                 [
@@ -172,8 +172,10 @@ def _coef_rows(group: str, entry: Mapping[str, Any]) -> list[list[str]]:
                     meaning,
                     fmt(coef["estimate"]),
                     fmt(coef["se"]),
+                    fmt(coef.get("t"), 2),
+                    fmt(coef.get("df"), 1),
+                    fmt_p(coef.get("p_t")),
                     f"[{fmt(coef['ci_low'])}, {fmt(coef['ci_high'])}]",
-                    fmt_p(coef["p"]),
                 ]
             )
     return rows
@@ -228,14 +230,68 @@ def build_report(
         "",
         (
             "MT = a + b1·ID + b2·γ + b3·γ·ID, linear mixed model "
-            "(REML), random effects per participant as listed; Wald 95 % intervals."
+            "(REML), random effects per participant as listed; t tests with Satterthwaite's "
+            "degrees of freedom (as R's lmerTest; Kenward-Roger's are not computed), Wald 95 % "
+            "intervals (`fixed_effects.csv`)."
         ),
         "",
     ]
     rows = []
     for group, entry in coefficients.items():
         rows += _coef_rows(group, entry)
-    out += [md_table(["arbiter", "term", "meaning", "estimate", "SE", "95 % CI", "p"], rows), ""]
+    out += [
+        md_table(
+            ["arbiter", "term", "meaning", "estimate", "SE", "t", "df", "p", "95 % CI (Wald)"],
+            rows,
+        ),
+        "",
+    ]
+    out += [
+        md_table(
+            ["arbiter", "logLik (REML)", "AIC", "BIC", "logLik (ML)", "AIC (ML)", "BIC (ML)", "df"],
+            [
+                [
+                    group,
+                    fmt(entry.get("loglik"), 2),
+                    fmt(entry.get("aic"), 2),
+                    fmt(entry.get("bic"), 2),
+                    fmt(entry.get("loglik_ml"), 2),
+                    fmt(entry.get("aic_ml"), 2),
+                    fmt(entry.get("bic_ml"), 2),
+                    entry.get("df_method", ""),
+                ]
+                for group, entry in coefficients.items()
+            ],
+        ),
+        "",
+        (
+            "AIC = −2 logLik + 2k, BIC = −2 logLik + k ln(n) with k fixed effects + covariance "
+            "parameters + residual variance (lme4's convention); compare models that differ in "
+            "their fixed effects on the ML columns."
+        ),
+        "",
+    ]
+    re_rows = []
+    for group, entry in coefficients.items():
+        cov = entry.get("random_effects_cov") or {}
+        sd = entry.get("random_effects_sd") or {}
+        corr = entry.get("random_effects_corr") or {}
+        names = list(cov)
+        for a in names:
+            others = ", ".join(f"{b} {fmt(corr[a][b], 2)}" for b in names if b != a)
+            re_rows.append([group, a, fmt(cov[a][a], 5), fmt(sd.get(a), 4), others or "—"])
+        residual = entry.get("residual_variance")
+        if residual is not None:
+            re_rows.append(
+                [group, "residual", fmt(residual, 5), fmt(math.sqrt(max(residual, 0.0)), 4), "—"]
+            )
+    if re_rows:
+        out += [
+            "Random effects per participant (`random_effects.csv`):",
+            "",
+            md_table(["arbiter", "term", "variance", "SD", "correlations"], re_rows),
+            "",
+        ]
     fit_rows = []
     for group, entry in coefficients.items():
         tried = "; ".join(

@@ -50,7 +50,7 @@ def test_coefficients_layout_and_recovery(reaches, tmp_path) -> None:
     assert coefficients["first_movement"] == "exclude"
     entry = coefficients["arbiters"]["linear_blend"]
     for key in ("a", "b1", "b2", "b3"):
-        assert set(entry[key]) == {"estimate", "se", "ci_low", "ci_high", "p"}
+        assert set(entry[key]) == {"estimate", "se", "ci_low", "ci_high", "p", "t", "df", "p_t"}
         assert entry[key]["ci_low"] < entry[key]["estimate"] < entry[key]["ci_high"]
     truth = {"a": -0.28, "b1": 0.54, "b2": 0.10, "b3": -0.18}
     for key, value in truth.items():

@@ -12,7 +12,10 @@ the residual, lme4's "boundary (singular) fit"), simpler structures are tried in
 6. ``none``: ordinary least squares (one participant, or nothing else converged).
 
 The structure used and why each richer one was rejected are reported. Standard errors and 95 %
-intervals of the fixed effects are Wald (normal) ones, as statsmodels reports them.
+intervals of the fixed effects are Wald (normal) ones, as statsmodels reports them; beside them,
+a t test per term with Satterthwaite's degrees of freedom (:mod:`.satterthwaite`, lmerTest's
+method; Kenward-Roger's is not computed), and the fit's REML log-likelihood, AIC and BIC (and
+those of a maximum-likelihood refit).
 
 R^2 is named precisely: ``r2_ols`` is the OLS R^2 of the same fixed-effects formula;
 ``r2_marginal`` and ``r2_conditional`` are Nakagawa & Schielzeth's (2013) R^2 for the mixed
@@ -22,11 +25,14 @@ model, with Johnson's (2014) random-slope variance ``mean_i(z_i' Sigma z_i)``.
 from __future__ import annotations
 
 import warnings
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 
 import numpy as np
 import pandas as pd
 import statsmodels.formula.api as smf
+from fittsbench.analysis.scoring.satterthwaite import satterthwaite_df
+from scipy import stats
 from statsmodels.regression.mixed_linear_model import MixedLM
 
 #: Relative Cholesky-factor threshold below which a random-effects fit counts as singular
@@ -41,13 +47,21 @@ COEFFICIENT_TERMS = {"a": "Intercept", "b1": "id_bits", "b2": "gamma", "b3": "id
 
 @dataclass(frozen=True)
 class Coefficient:
-    """A fixed-effect estimate with its standard error, 95 % interval and p-value."""
+    """A fixed-effect estimate with its standard error, 95 % interval and p-value.
+
+    ``ci_low``, ``ci_high`` and ``p`` are the Wald (normal) ones statsmodels reports; ``t``,
+    ``df`` and ``p_t`` the t test with Satterthwaite's degrees of freedom (lmerTest's; for an
+    OLS fit, the residual df), NaN where the df cannot be formed.
+    """
 
     estimate: float
     se: float
     ci_low: float
     ci_high: float
     p: float
+    t: float = float("nan")
+    df: float = float("nan")
+    p_t: float = float("nan")
 
     def as_dict(self) -> dict[str, float]:
         """JSON form."""
@@ -57,6 +71,9 @@ class Coefficient:
             "ci_low": self.ci_low,
             "ci_high": self.ci_high,
             "p": self.p,
+            "t": self.t,
+            "df": self.df,
+            "p_t": self.p_t,
         }
 
 
@@ -88,6 +105,12 @@ class AdaptedFitts:
         n_observations: Rows (participant x condition means) in the fit.
         random_effects_cov: Random-effects covariance by term name.
         residual_variance: Residual variance [s^2].
+        df_method: How the t tests' degrees of freedom were formed.
+        loglik: REML log-likelihood of the fit (the log-likelihood for OLS).
+        aic, bic: ``-2 loglik + 2 k`` and ``-2 loglik + k ln(n)``, ``k`` = fixed effects +
+            covariance parameters + residual variance (lme4's convention for a REML fit).
+        loglik_ml, aic_ml, bic_ml: The same for a maximum-likelihood refit of the structure
+            used (what models with other fixed effects are compared on); NaN if it fails.
     """
 
     model: str
@@ -103,6 +126,30 @@ class AdaptedFitts:
     n_observations: int
     random_effects_cov: dict[str, dict[str, float]] = field(default_factory=dict)
     residual_variance: float = float("nan")
+    df_method: str = ""
+    loglik: float = float("nan")
+    aic: float = float("nan")
+    bic: float = float("nan")
+    loglik_ml: float = float("nan")
+    aic_ml: float = float("nan")
+    bic_ml: float = float("nan")
+
+    @property
+    def random_effects_sd(self) -> dict[str, float]:
+        """Standard deviation of each random effect."""
+        return {k: float(np.sqrt(max(v[k], 0.0))) for k, v in self.random_effects_cov.items()}
+
+    @property
+    def random_effects_corr(self) -> dict[str, dict[str, float]]:
+        """Correlations between the random effects (0 for an uncorrelated structure)."""
+        sd = self.random_effects_sd
+        return {
+            a: {
+                b: (cov / (sd[a] * sd[b]) if sd[a] * sd[b] > 0 else float("nan"))
+                for b, cov in row.items()
+            }
+            for a, row in self.random_effects_cov.items()
+        }
 
 
 @dataclass(frozen=True)
@@ -150,20 +197,60 @@ def _fixed_formula(vary_id: bool, vary_gamma: bool) -> tuple[str, str, str]:
     )
 
 
-def _coefficients(params: pd.Series, bse: pd.Series, ci: pd.DataFrame, pvalues: pd.Series) -> dict:
+def _coefficients(
+    params: pd.Series,
+    bse: pd.Series,
+    ci: pd.DataFrame,
+    pvalues: pd.Series,
+    df: Mapping[str, float] | None = None,
+) -> dict:
     out: dict[str, Coefficient | None] = {}
     for key, term in COEFFICIENT_TERMS.items():
         if term in params.index:
+            estimate, se = float(params[term]), float(bse[term])
+            dof = float((df or {}).get(term, float("nan")))
+            t = estimate / se if se > 0 else float("nan")
+            p_t = (
+                float(2 * stats.t.sf(abs(t), dof))
+                if np.isfinite(dof) and np.isfinite(t)
+                else float("nan")
+            )
             out[key] = Coefficient(
-                estimate=float(params[term]),
-                se=float(bse[term]),
+                estimate=estimate,
+                se=se,
                 ci_low=float(ci.loc[term].iloc[0]),
                 ci_high=float(ci.loc[term].iloc[1]),
                 p=float(pvalues[term]),
+                t=t,
+                df=dof,
+                p_t=p_t,
             )
         else:
             out[key] = None
     return out
+
+
+def _information(loglik: float, k: int, n: int) -> tuple[float, float]:
+    """``(AIC, BIC)`` of a log-likelihood with ``k`` parameters and ``n`` observations."""
+    if not np.isfinite(loglik):
+        return float("nan"), float("nan")
+    return -2.0 * loglik + 2.0 * k, -2.0 * loglik + k * float(np.log(n))
+
+
+def _ml_refit(result) -> float:
+    """Log-likelihood of a maximum-likelihood refit of a REML result's model, started from the
+    REML estimates; the highest of the optimizers that converge (NaN if none does)."""
+    best = float("nan")
+    for method in OPTIMIZERS:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            try:
+                fit = result.model.fit(reml=False, method=method, start_params=result.params)
+            except (np.linalg.LinAlgError, ValueError):
+                continue
+        if fit.converged and not float(fit.llf) <= best:
+            best = float(fit.llf)
+    return best
 
 
 def _is_singular(cov_rel: np.ndarray) -> bool:
@@ -309,6 +396,25 @@ def fit_adapted_fitts(
                 row: {col: float(cov[i, j]) for j, col in enumerate(names)}
                 for i, row in enumerate(names)
             }
+            exog_names = list(result.model.exog_names)
+            dfs = satterthwaite_df(
+                np.asarray(result.model.endog, dtype=float),
+                np.asarray(result.model.exog, dtype=float),
+                design,
+                data["participant"].to_numpy(),
+                cov,
+                float(result.scale),
+                structure.correlated,
+            )
+            df_by_term = dict(zip(exog_names, dfs, strict=True))
+            k = (
+                len(exog_names)
+                + (len(names) * (len(names) + 1) // 2 if structure.correlated else len(names))
+                + 1
+            )
+            aic, bic = _information(float(result.llf), k, len(data))
+            llf_ml = _ml_refit(result)
+            aic_ml, bic_ml = _information(llf_ml, k, len(data))
             return AdaptedFitts(
                 model=model_name,
                 note=note,
@@ -317,6 +423,7 @@ def fit_adapted_fitts(
                     result.bse_fe,
                     result.conf_int().loc[result.fe_params.index],
                     result.pvalues.loc[result.fe_params.index],
+                    df_by_term,
                 ),
                 random_effects=structure.name,
                 converged=True,
@@ -328,6 +435,17 @@ def fit_adapted_fitts(
                 n_observations=len(data),
                 random_effects_cov=cov_dict,
                 residual_variance=float(result.scale),
+                df_method=(
+                    "Satterthwaite"
+                    if np.isfinite(dfs).all()
+                    else "Satterthwaite (not formed for every term: no t test where missing)"
+                ),
+                loglik=float(result.llf),
+                aic=aic,
+                bic=bic,
+                loglik_ml=llf_ml,
+                aic_ml=aic_ml,
+                bic_ml=bic_ml,
             )
     else:
         attempts.append(Attempt("intercept", "fewer than 2 participants with repeated rows"))
@@ -335,10 +453,14 @@ def fit_adapted_fitts(
     attempts.append(Attempt("none", ""))
     with np.errstate(all="ignore"):
         ci = ols.conf_int()
+    resid_df = float(ols.df_resid)
+    ols_df = {term: resid_df for term in ols.params.index} if resid_df > 0 else {}
+    k = len(ols.params) + 1
+    aic, bic = _information(float(ols.llf), k, len(data))
     return AdaptedFitts(
         model=model_name,
         note=note,
-        coefficients=_coefficients(ols.params, ols.bse, ci, ols.pvalues),
+        coefficients=_coefficients(ols.params, ols.bse, ci, ols.pvalues, ols_df),
         random_effects="none",
         converged=not mixed_possible,
         attempts=tuple(attempts),
@@ -348,4 +470,11 @@ def fit_adapted_fitts(
         n_participants=n_participants,
         n_observations=len(data),
         residual_variance=float(ols.scale) if len(data) > len(ols.params) else float("nan"),
+        df_method="OLS residual df",
+        loglik=float(ols.llf),
+        aic=aic,
+        bic=bic,
+        loglik_ml=float(ols.llf),
+        aic_ml=aic,
+        bic_ml=bic,
     )
