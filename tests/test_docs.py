@@ -38,7 +38,7 @@ def test_validator_rules_name_real_keys() -> None:
 
 def test_ranges_come_from_the_schema() -> None:
     keys = {k.path: k for _, _, ks in docgen.collect(Scenario) for k in ks}
-    assert keys["robot.timestep_s"].valid == "(0, 0.01]"
+    assert keys["robot.timestep_s"].valid == "[1e-05, 0.01]"
     assert keys["robot.timestep_s"].unit == "s"
     assert keys["task.n_targets"].valid == "[3, 99]"
     assert keys["task.rings"].default == "required"

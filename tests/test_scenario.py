@@ -24,11 +24,11 @@ def test_every_shipped_scenario_loads(path) -> None:
     [
         (
             {"task": {"rings": [{"radius_m": -0.06, "width_m": 0.02}]}},
-            ["task.rings[0].radius_m", "-0.06", "greater than 0"],
+            ["task.rings[0].radius_m", "-0.06", "greater than or equal to 0.0001"],
         ),
         (
             {"task": {"rings": [{"radius_m": 0.06, "width_m": 0}]}},
-            ["task.rings[0].width_m", "greater than 0"],
+            ["task.rings[0].width_m", "greater than or equal to 0.0001"],
         ),
         ({"autonomy": {"levels": [0.0, 1.4]}}, ["autonomy.levels", "1.4", "[0, 1]"]),
         (

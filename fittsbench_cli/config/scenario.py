@@ -24,7 +24,9 @@ SHIPPED_DIR = Path(str(resources.files("fittsbench.scenarios")))
 
 
 class _Strict(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True)
+    # Infinity and NaN have no meaning in any scenario number (and a manifest could not store
+    # them): refused everywhere.
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
 
 
 class RobotSpec(_Strict):
@@ -42,7 +44,7 @@ class RobotSpec(_Strict):
         le=0.5,
         description="For `fr3`: distance of the TCP from the hand flange along its z axis [m].",
     )
-    timestep_s: float = Field(0.002, gt=0.0, le=0.01, description="MuJoCo integration step [s].")
+    timestep_s: float = Field(0.002, ge=1e-5, le=0.01, description="MuJoCo integration step [s].")
     gravity_compensation: bool = Field(True, description="Compensate gravity on the arm links.")
 
 
@@ -62,14 +64,18 @@ class RingPlacement(_Strict):
 class Ring(_Strict):
     """One ring of targets: by (radius, width), or by width and index of difficulty."""
 
-    radius_m: float | None = Field(None, gt=0.0, description="Ring radius R [m].")
-    width_m: float = Field(..., gt=0.0, description="Target diameter W [m].")
+    radius_m: float | None = Field(None, ge=1e-4, le=10.0, description="Ring radius R [m].")
+    width_m: float = Field(..., ge=1e-4, le=10.0, description="Target diameter W [m].")
     id_bits: float | None = Field(
-        None, gt=0.0, description="Index of difficulty; with `width_m`, sets the radius."
+        None,
+        gt=0.0,
+        le=20.0,
+        description="Index of difficulty; with `width_m`, sets the radius.",
     )
     reference_duration_s: float | None = Field(
         None,
         gt=0.0,
+        le=600.0,
         description="Duration of the robot's autonomous reference for this ring [s]; "
         "defaults to `autonomy.duration_s`.",
     )
@@ -100,7 +106,9 @@ class TaskSpec(_Strict):
         description="`command`: the blended command point must enter the target (the study); "
         "`end_effector`: the simulated TCP must.",
     )
-    trial_timeout_s: float = Field(60.0, gt=0.0, description="A trial longer than this fails.")
+    trial_timeout_s: float = Field(
+        60.0, gt=0.0, le=3600.0, description="A trial longer than this fails [s]."
+    )
     first_movement: Literal["exclude", "include"] = Field(
         "exclude",
         description="Whether scoring drops the first movement of each trial (the study's text) or "
@@ -112,6 +120,8 @@ class TaskSpec(_Strict):
     def _order_starts_at_zero(cls, v: list[int] | None) -> list[int] | None:
         if v is not None and (len(v) < 2 or v[0] != 0 or len(set(v)) != len(v)):
             raise ValueError("must list distinct target indices starting with 0")
+        if v is not None and min(v) < 0:
+            raise ValueError(f"order holds a negative index ({min(v)}); valid: 0 .. n_targets - 1")
         return v
 
     @model_validator(mode="after")
@@ -189,7 +199,7 @@ class AutonomySpec(_Strict):
         "the study's software ran; `linear`: constant velocity from the previous target's centre, "
         "as the paper's text describes.",
     )
-    duration_s: float = Field(1.0, gt=0.0, description="Default reference duration [s].")
+    duration_s: float = Field(1.0, gt=0.0, le=600.0, description="Default reference duration [s].")
     levels: list[float] = Field(
         [0.0, 0.4, 0.8], min_length=1, description="Autonomy levels gamma, each in [0, 1]."
     )
@@ -299,7 +309,7 @@ class LimitsSpec(_Strict):
 class RatesSpec(_Strict):
     """Control and logging rates."""
 
-    control_hz: float = Field(500.0, gt=0.0, le=10000.0, description="Control and IK rate [Hz].")
+    control_hz: float = Field(500.0, ge=50.0, le=10000.0, description="Control and IK rate [Hz].")
     log_hz: float = Field(40.0, gt=0.0, description="Trajectory logging rate [Hz].")
 
     @model_validator(mode="after")

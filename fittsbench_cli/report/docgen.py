@@ -30,7 +30,7 @@ DOC_PATH = Path(__file__).resolve().parents[2] / "docs" / "scenario.md"
 #: Rules enforced by model validators (not visible in the field metadata), by key path.
 VALIDATOR_RULES: dict[str, str] = {
     "task.step": "coprime with `n_targets`",
-    "task.order": "distinct indices, starts with 0, each < `n_targets`",
+    "task.order": "distinct indices, starts with 0, each in [0, `n_targets`)",
     "task.rings[].radius_m": "exactly one of `radius_m`, `id_bits`",
     "task.rings[].id_bits": "exactly one of `radius_m`, `id_bits`",
     "autonomy.levels": "each in [0, 1], no repeats",
@@ -219,8 +219,14 @@ def render_markdown() -> str:
         "each item of the list `a`.",
         "",
         "Ranges: `[a, b]` includes both ends, `(a, b]` excludes `a`; `> a` and `≥ a` are open "
-        "above. Arbiter and human-model names and their `params` are described in "
-        "[arbiters.md](arbiters.md) and [human_models.md](human_models.md).",
+        "above. Every number must be finite (`.inf` and `.nan` are refused, `params` included), "
+        "and the ranges keep every trial finite in time and memory; `fittsbench run` also "
+        "checks the scenario's cost (conditions, trials, control and physics steps per trial, "
+        "memory) against stated limits before it allocates anything, and that the rings are "
+        "distinct conditions whose consecutive targets do not overlap. Arbiter and human-model "
+        "names and their `params` are described in [arbiters.md](arbiters.md) and "
+        "[human_models.md](human_models.md). A scenario that names a plug-in "
+        "(`module:Class` or an installed entry point) runs that plug-in's code.",
         "",
     ]
     for path, model, keys in collect():

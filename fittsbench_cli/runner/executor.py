@@ -36,6 +36,8 @@ from fittsbench.core.errors import (
 )
 from fittsbench.core.yamlsafe import load_yaml
 from fittsbench.human_models import HUMAN_MODELS
+from fittsbench.plugin.geometry import RingGeometry
+from fittsbench.runner.limits import check_costs
 from fittsbench.sim.trial import (
     TrialEnvironment,
     TrialResult,
@@ -111,7 +113,12 @@ def population(scenario: Scenario) -> list[dict[str, float]]:
 
 
 def expand_trials(scenario: Scenario) -> list[TrialSpec]:
-    """Every trial of the run, numbered 0..n-1 (arbiter-major, then participant, then order)."""
+    """Every trial of the run, numbered 0..n-1 (arbiter-major, then participant, then order).
+
+    Raises:
+        ScenarioError: past a cost limit (:mod:`fittsbench.runner.limits`), before allocating.
+    """
+    check_costs(scenario)
     people = population(scenario)
     n_rings = len(scenario.task.rings)
     n_gamma = len(scenario.autonomy.levels)
@@ -164,11 +171,37 @@ def validate_plugins(scenario: Scenario) -> None:
         raise ScenarioError(f"human.params ({scenario.human.name}): {err}") from None
 
 
+def check_rings(rings: list[RingGeometry]) -> None:
+    """Each ring a distinct condition, and movements that start outside their target.
+
+    Raises:
+        ScenarioError: two rings sharing a label (their trials would merge into one cell), or
+            consecutive targets closer than a target's width.
+    """
+    seen: dict[str, int] = {}
+    for r, ring in enumerate(rings):
+        if ring.label in seen:
+            raise ScenarioError(
+                f"task.rings[{seen[ring.label]}] and task.rings[{r}] are the same condition "
+                f"{ring.label} (radius and width equal to 4 significant digits): their trials would "
+                "be scored as one cell; valid: rings that differ in radius or width"
+            )
+        seen[ring.label] = r
+        if ring.amplitude_m < ring.width_m:
+            raise ScenarioError(
+                f"task.rings[{r}] ({ring.label}): consecutive targets are {ring.amplitude_m:.4g} m "
+                f"apart, less than the target width {ring.width_m:.4g} m, so a movement would start "
+                "inside its target; valid: an amplitude of at least the width (ID >= 1 bit)"
+            )
+
+
 def preflight(scenario: Scenario) -> TrialEnvironment:
     """Check everything that can be checked before the first trial: plugins, the robot model,
     and that the arm reaches every target of every ring."""
+    check_costs(scenario)
     validate_plugins(scenario)
     env = TrialEnvironment(scenario)
+    check_rings(env.rings)
     reach = scenario.human.input_scale * scenario.human.workspace_m
     for r, ring in enumerate(env.rings):
         if ring.radius_m + 0.5 * ring.width_m > reach * 1.0000001:
