@@ -56,7 +56,7 @@ def _tlx(
 
 
 def _mdmt(column: str, word: str) -> Item:
-    return Item(column, word, f"How {word.lower()} was the robot?", 1, 9, "Not at all", "Very")
+    return Item(column, word, "", 1, 9, "Not at all", "Very")
 
 
 SECTIONS: tuple[Section, ...] = (

@@ -223,7 +223,7 @@ class Session:
         self.scenario = study.scenario
         self.channel = InputChannel(self._publish)
         self.bound = Bound(max_latency_ms=options.max_latency_ms)
-        self.state = "pause" if todo else "done"
+        self.state = _screen_for(todo)
         self.ws: Any = None
         self.loop: asyncio.AbstractEventLoop | None = None
         self.server: Any = None  # the uvicorn server (set by run_live)
@@ -385,7 +385,7 @@ class Session:
             self.say(f"participant {self.options.participant}: protocol complete")
             self._spawn(self._stop_soon())
             return
-        self.state = "questionnaire" if self.steps[0].kind == "questionnaire" else "pause"
+        self.state = _screen_for(self.steps)
         await self.show()
 
     async def _stop_soon(self) -> None:
@@ -534,6 +534,13 @@ class Session:
             sessions.append({"ended": _now(), "status": status})
         record["sessions"] = sessions
         self.study.write_participant(p, record)
+
+
+def _screen_for(todo: list[Step]) -> str:
+    """The screen the next step starts on: a pause before a trial, or the questions."""
+    if not todo:
+        return "done"
+    return "questionnaire" if todo[0].kind == "questionnaire" else "pause"
 
 
 def _realtime_priority() -> str:
@@ -707,20 +714,20 @@ def run_live(
         session.server = server
         previous = sys.getswitchinterval()
         sys.setswitchinterval(0.0005)  # the trial thread gets the interpreter back quickly
-        interrupted = False
+        interrupted: KeyboardInterrupt | None = None
         try:
             server.run(sockets=[sock])
-        except KeyboardInterrupt:
-            interrupted = True
+        except KeyboardInterrupt as exc:  # uvicorn stopped on Ctrl-C / SIGTERM and re-raised it
+            interrupted = exc
         finally:
             sys.setswitchinterval(previous)
             session.channel.abort("the server stopped")
             session.pool.shutdown(wait=True)
-        complete = session.complete and not interrupted
+        complete = session.complete and interrupted is None
         session._record_participant("complete" if complete else "interrupted")
         finished = study.finalize("complete" if complete else "interrupted", planned)
-        if interrupted or not complete:
-            raise KeyboardInterrupt
+        if not complete:
+            raise interrupted or KeyboardInterrupt()
         return LiveSummary(out_dir, options.participant, complete, finished, url)
     finally:
         sock.close()

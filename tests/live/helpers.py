@@ -4,6 +4,7 @@ scripted participant (pointer or gamepad) that heads for each active target."""
 from __future__ import annotations
 
 import contextlib
+import math
 import os
 import re
 import shutil
@@ -161,6 +162,7 @@ class Pointer:
         ``shot_after`` targets were reached."""
         page = self.page
         moves, last_active = 0, None
+        shoot_at = math.inf
         while True:
             v = view(page)
             if v["screen"] != "trial":
@@ -172,8 +174,10 @@ class Pointer:
                 moves += last_active is not None
                 last_active = v["active"]
                 if shot is not None and moves == shot_after:
-                    page.screenshot(path=str(shot))
-                    shot = None
+                    shoot_at = time.monotonic() + 0.15  # mid-movement
+            if shot is not None and time.monotonic() >= shoot_at:
+                page.screenshot(path=str(shot))
+                shot = None
             k = v["input_scale"]
             gain_m = v["gain"] * 1e-3
             dx = (v["target"][0] / k - v["hand"][0]) / gain_m
@@ -214,6 +218,7 @@ class Gamepad:
     def trial(self, shot: Path | None = None, shot_after: int = 3) -> int:
         page = self.page
         moves, last_active = 0, None
+        shoot_at = math.inf
         axes = [0.0, 0.0]
         while True:
             v = view(page)
@@ -226,8 +231,10 @@ class Gamepad:
                 moves += last_active is not None
                 last_active = v["active"]
                 if shot is not None and moves == shot_after:
-                    page.screenshot(path=str(shot))
-                    shot = None
+                    shoot_at = time.monotonic() + 0.15  # mid-movement
+            if shot is not None and time.monotonic() >= shoot_at:
+                page.screenshot(path=str(shot))
+                shot = None
             reach = v["input_scale"] * v["workspace_m"]
             goal = [v["target"][0] / reach, v["target"][1] / reach]
             for j in range(2):
@@ -256,13 +263,24 @@ def answer(page: Any, offset: int = 0) -> dict[str, int]:
     return values
 
 
-def run_protocol(page: Any, operator: Any, stop_after: int | None = None, **trial: Any) -> int:
+def run_protocol(
+    page: Any,
+    operator: Any,
+    stop_after: int | None = None,
+    screens: dict[str, Path] | None = None,
+    **trial: Any,
+) -> int:
     """Go through pause screens, trials and questionnaires until the done screen; returns
-    the trials driven. ``stop_after``: return once that many trials have started (mid-trial)."""
+    the trials driven. ``stop_after``: return once that many trials have started (mid-trial);
+    ``screens``: screen name -> PNG to take the first time it shows."""
     trials = 0
     answered = 0
+    shots = dict(screens or {})
     while True:
         screen = wait_screen(page, ("pause", "questionnaire", "done"))
+        if screen in shots:
+            page.wait_for_timeout(100)
+            page.screenshot(path=str(shots.pop(screen)))
         if screen == "done":
             return trials
         if screen == "questionnaire":

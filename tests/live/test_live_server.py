@@ -92,6 +92,17 @@ def test_token_assets_and_a_scripted_participant(one_condition: Path, tmp_path: 
     other = runner.invoke(app, ["live", "-p", "9", "--out", str(out), "--port", "0", "--resume"])
     assert other.exit_code == 2 and "nothing to resume" in other.output
 
+    # killed before the questions were answered: resuming starts at the questions
+    (out / "questionnaires" / "trial-000003.json").unlink()
+    server = LiveServer(["-p", "4", "--out", str(out), "--resume", *OPTIONS], tmp_path)
+    try:
+        log = socket_participant(server.wait_url())
+        assert server.wait() == 0, server.output
+    finally:
+        server.kill()
+    assert log["screens"] == ["questionnaire", "done"] and not log["trials"]
+    assert len(pd.read_csv(out / "questionnaires.csv")) == 1
+
     # a second participant appends to the folder (its scenario from the folder)
     server = LiveServer(["-p", "5", "--out", str(out), "--port", "0", "--practice", "0"], tmp_path)
     try:

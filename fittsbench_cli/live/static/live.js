@@ -405,7 +405,7 @@
       html += `<h2>${esc(s.title)}</h2>` + (s.note ? `<p class="muted">${esc(s.note)}</p>` : "");
       for (const it of s.items) {
         const mid = Math.round((it.low + it.high) / 2);
-        html += `<div class="item untouched" data-col="${esc(it.column)}"><div class="q"><b>${esc(it.title)}.</b> ${esc(it.question)}</div>` +
+        html += `<div class="item untouched" data-col="${esc(it.column)}"><div class="q"><b>${esc(it.title)}${it.question ? "." : ""}</b> ${esc(it.question)}</div>` +
           `<div class="scale"><span>${esc(it.low_anchor)}</span><input type="range" name="${esc(it.column)}" min="${it.low}" max="${it.high}" step="1" value="${mid}">` +
           `<span class="hi">${esc(it.high_anchor)}</span><output>–</output></div></div>`;
       }
