@@ -135,11 +135,21 @@ def test_a_scripted_gamepad_does_a_trial(tmp_path: Path) -> None:
             page.wait_for_function("() => document.body.innerText.includes('Scripted gamepad')")
             trials = run_protocol(page, Gamepad(page), shot=shot)
             _only_own(requests, url)
+            # the 3-D mouse's HID reports: translation (report 1), buttons (report 3)
+            parsed = page.evaluate(
+                """() => {
+                  const t = new DataView(new Int16Array([175, -350, 35]).buffer);
+                  const b = new DataView(new Uint8Array([1]).buffer);
+                  return [fittsLive.parseSpaceMouse(1, t), fittsLive.parseSpaceMouse(3, b),
+                          fittsLive.parseSpaceMouse(2, t)];
+                }"""
+            )
         rc = server.wait()
     finally:
         server.kill()
     assert rc == 0, server.output
     assert trials == 1 and shot.is_file()
+    assert parsed == [{"x": 0.5, "y": 1.0, "z": 0.1}, {"buttons": 1}, None]  # away = up
     reaches = pd.read_csv(out / "reaches.csv")
     assert len(reaches) == 8 and reaches["gamma"].eq(0.4).all()
     people = pd.read_csv(out / "participants.csv")
