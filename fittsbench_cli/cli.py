@@ -412,6 +412,17 @@ def score(
     column: ColumnOption = None,
     units: UnitsOption = None,
     mapping: MappingOption = None,
+    figure_format: Annotated[
+        list[str] | None,
+        typer.Option(
+            "--figure-format",
+            help="Also write every plot as pdf and/or svg beside the PNG (e.g. pdf,svg).",
+        ),
+    ] = None,
+    error_bars: Annotated[
+        str,
+        typer.Option(help="se | ci95: error bars of one SE or a 95 % CI over participants."),
+    ] = "se",
 ) -> None:
     """Score a reaches table: adapted Fitts' law, Fitts lines, RM-ANOVA, post-hoc tests, report."""
     from fittsbench.core.errors import DataError
@@ -433,6 +444,8 @@ def score(
             first_movement=first_movement,
             column_map=columns,
             units=declared,
+            figure_formats=tuple(figure_format or ()),
+            error_bars=error_bars,
         )
         from fittsbench.report.html_report import write_html_report
 

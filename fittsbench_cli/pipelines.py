@@ -42,6 +42,7 @@ from fittsbench.analysis.scoring.units import describe_units
 from fittsbench.core.errors import DataError
 from fittsbench.core.io import write_csv_atomic, write_json_atomic, write_text_atomic
 from fittsbench.core.schema import COEFFICIENTS_SCHEMA_VERSION
+from fittsbench.report.figures import check_error_bars, error_label, parse_figure_formats
 from fittsbench.report.html_report import write_html_report
 from fittsbench.report.markdown import (
     PLOTS_DIR,
@@ -217,6 +218,8 @@ def score_tables(
     first_movement_note: str = "",
     data_notes: Sequence[str] | None = None,
     data_info: Mapping[str, Any] | None = None,
+    figure_formats: Sequence[str] = ("png",),
+    error_bars: str = "se",
 ) -> ScoreSummary:
     """Score a reaches table and write the result files into ``out_dir``.
 
@@ -239,6 +242,8 @@ def score_tables(
         data_notes: Lines for the report's data section (file hash, how it was read, units);
             default: the units of a fittsbench table.
         data_info: What was read, for ``coefficients.json`` (``data``).
+        figure_formats: Formats of every plot besides PNG (``"pdf"``, ``"svg"``).
+        error_bars: ``"se"`` (one SE over participants) or ``"ci95"`` (95 % t interval).
 
     Returns:
         A :class:`ScoreSummary`.
@@ -247,6 +252,8 @@ def score_tables(
         DataError: The table lacks required columns, a measure is not numeric, or an option
             value is invalid.
     """
+    figure_formats = parse_figure_formats(figure_formats)
+    error_bars = check_error_bars(error_bars)
     out_dir = Path(out_dir)
     measures = list(dict.fromkeys([MT_COLUMN, *measures]))  # measures add to MT, never replace it
     if trajectories is not None and len(trajectories):
@@ -362,16 +369,29 @@ def score_tables(
 
     plots: dict[str, str] = {}
     plot_dir = out_dir / PLOTS_DIR
-    plot_mt_vs_id(means, lines, plot_dir / "mt_vs_id.png", MT_COLUMN)
+    plot_mt_vs_id(
+        means,
+        lines,
+        plot_dir / "mt_vs_id.png",
+        MT_COLUMN,
+        error_bars=error_bars,
+        formats=figure_formats,
+    )
     plots["mt_vs_id"] = f"{PLOTS_DIR}/mt_vs_id.png"
     for group in result.groups:
         for measure in measures:
             if _empty_measure(means[means["group"] == group], measure):
                 continue
             name = f"box_{slug(group)}_{slug(measure)}.png"
-            plot_box(means, group, measure, plot_dir / name)
+            plot_box(means, group, measure, plot_dir / name, formats=figure_formats)
             plots[f"box:{measure} — {group}"] = f"{PLOTS_DIR}/{name}"
     written += list(dict.fromkeys(plots.values()))
+    written += [
+        str(Path(link).with_suffix(f".{fmt}"))
+        for link in dict.fromkeys(plots.values())
+        for fmt in figure_formats
+        if fmt != "png"
+    ]
 
     report = build_report(
         title=title,
@@ -388,6 +408,16 @@ def score_tables(
         plots=plots,
         not_computed=not_computed,
         learning=learning_all,
+        figure_note=(
+            f"Plots: {error_label(error_bars)}; one colour per γ in every plot"
+            + (
+                f"; also as {', '.join(f for f in figure_formats if f != 'png').upper()} "
+                "beside each PNG"
+                if len(figure_formats) > 1
+                else ""
+            )
+            + "."
+        ),
         counts={
             "n_rows_in": result.n_rows_in,
             "n_rows_used": result.n_rows_used,
@@ -547,6 +577,8 @@ def score_file(
     column_map: Mapping[str, str] | Sequence[str] | None = None,
     *,
     units: Mapping[str, str] | Sequence[str] | str | None = None,
+    figure_formats: Sequence[str] = ("png",),
+    error_bars: str = "se",
     reach_rule: str | None = None,
     title: str = "",
     preamble: str = "",
@@ -564,6 +596,8 @@ def score_file(
         column_map: ``{our_column: their_column}`` or ``["ours=theirs", ...]``.
         units: The table's units, e.g. ``"mt=ms,radius=cm"`` (see
             :mod:`fittsbench.analysis.scoring.units`); default s, m, bits, gamma as a fraction.
+        figure_formats: Formats of every plot besides PNG (``"pdf"``, ``"svg"``).
+        error_bars: ``"se"`` or ``"ci95"``.
         reach_rule: Override the reach rule (default: ``"command"`` for the study's data, the
             manifest's ``reach_rule`` for a result folder, else ``"command"``).
         title: Report title (default: the file name).
@@ -604,6 +638,8 @@ def score_file(
         first_movement_note=note,
         data_notes=_data_notes(info),
         data_info=_data_info(info),
+        figure_formats=figure_formats,
+        error_bars=error_bars,
     )
 
 

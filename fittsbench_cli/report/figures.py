@@ -1,21 +1,119 @@
-"""Figures written atomically (the one place that saves matplotlib figures)."""
+"""Figures written atomically (the one place that saves matplotlib figures), and the styles
+every plot shares: one colour per autonomy level, one marker per ring, labelled error bars.
+
+A figure is saved as PNG (linked from the reports) and, on request, also as PDF and SVG beside
+it (vector formats for a paper).
+"""
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+from fittsbench.core.errors import DataError
 from fittsbench.core.io import write_with_atomic
+from scipy import stats
+
+#: Formats a figure can be written in; PNG is always written (the reports link it).
+FIGURE_FORMATS = ("png", "pdf", "svg")
+#: Error bars a plot can draw.
+ERROR_BARS = ("se", "ci95")
+#: Markers of the rings, in order of (ID, R).
+RING_MARKERS = "osD^v<>PX*"
 
 
-def save_figure_atomic(path: Path, figure: Any, dpi: int = 110) -> Path:
-    """Save a matplotlib figure as PNG atomically.
+def save_figure_atomic(
+    path: Path, figure: Any, dpi: int = 110, formats: Sequence[str] = ("png",)
+) -> Path:
+    """Save a matplotlib figure as PNG atomically, and in every other of ``formats`` beside it.
 
     Args:
-        path: destination file.
+        path: destination file (``.png``); other formats get the same stem.
         figure: a matplotlib ``Figure``.
-        dpi: resolution [dots per inch].
+        dpi: resolution of the PNG [dots per inch].
+        formats: among :data:`FIGURE_FORMATS`.
     """
+    for fmt in dict.fromkeys(formats):
+        if fmt == "png":
+            continue
+        write_with_atomic(
+            path.with_suffix(f".{fmt}"),
+            lambda handle, fmt=fmt: figure.savefig(handle, format=fmt, bbox_inches="tight"),
+        )
     return write_with_atomic(
         path, lambda handle: figure.savefig(handle, format="png", dpi=dpi, bbox_inches="tight")
     )
+
+
+def parse_figure_formats(items: Sequence[str] | str | None) -> tuple[str, ...]:
+    """``("png", ...)`` from ``"pdf,svg"`` or a list of such strings (PNG always included).
+
+    Raises:
+        DataError: an unknown format.
+    """
+    if items is None:
+        return ("png",)
+    values = [items] if isinstance(items, str) else list(items)
+    out = ["png"]
+    for item in values:
+        for part in str(item).split(","):
+            fmt = part.strip().lower().lstrip(".")
+            if not fmt:
+                continue
+            if fmt not in FIGURE_FORMATS:
+                raise DataError(
+                    f"--figure-format: {fmt!r} is not valid; valid: {', '.join(FIGURE_FORMATS)}"
+                )
+            out.append(fmt)
+    return tuple(dict.fromkeys(out))
+
+
+def check_error_bars(kind: str) -> str:
+    """``kind`` if it is one of :data:`ERROR_BARS`."""
+    if kind not in ERROR_BARS:
+        raise DataError(f"--error-bars: {kind!r} is not valid; valid: {', '.join(ERROR_BARS)}")
+    return kind
+
+
+def gamma_color(gamma: float) -> tuple[float, float, float, float]:
+    """The colour of an autonomy level, the same in every plot (viridis at 0.9 gamma)."""
+    from matplotlib import colormaps
+
+    return colormaps["viridis"](0.9 * float(np.clip(gamma, 0.0, 1.0)))
+
+
+def error_half_width(values: np.ndarray, kind: str) -> float:
+    """Half-width of an error bar over participants: one SE, or the 95 % t interval."""
+    values = np.asarray(values, dtype=float)
+    values = values[np.isfinite(values)]
+    n = len(values)
+    if n < 2:
+        return 0.0
+    se = float(np.std(values, ddof=1) / np.sqrt(n))
+    return se if kind == "se" else se * float(stats.t.ppf(0.975, n - 1))
+
+
+def error_label(kind: str) -> str:
+    """What an error bar shows, for a legend or caption."""
+    return (
+        "error bars: ±1 SE over participants"
+        if kind == "se"
+        else "error bars: 95 % CI over participants (t)"
+    )
+
+
+#: Units of the measures fittsbench knows, by column name or suffix.
+_UNITS = {"mt_s": "movement time [s]", "average_mt": "movement time [s]"}
+_SUFFIX_UNITS = (("_mps", "m/s"), ("_s", "s"), ("_m", "m"), ("_bits", "bits"), ("_bps", "bits/s"))
+
+
+def measure_label(measure: str) -> str:
+    """Axis label of a measure with its unit where the name states it."""
+    if measure in _UNITS:
+        return _UNITS[measure]
+    for suffix, unit in _SUFFIX_UNITS:
+        if measure.endswith(suffix):
+            return f"{measure} [{unit}]"
+    return f"{measure} (units of the data)"

@@ -17,8 +17,16 @@ import numpy as np
 import pandas as pd
 from fittsbench.core.errors import ResultsError
 from fittsbench.core.io import write_text_atomic
-from fittsbench.report.figures import save_figure_atomic
+from fittsbench.report.figures import (
+    RING_MARKERS,
+    error_half_width,
+    error_label,
+    gamma_color,
+    measure_label,
+    save_figure_atomic,
+)
 from matplotlib.figure import Figure
+from matplotlib.lines import Line2D
 
 PLOTS_DIR = "plots"
 REPORT_NAME = "report.md"
@@ -66,63 +74,110 @@ def md_table(header: Sequence[str], rows: Sequence[Sequence[Any]]) -> str:
     return "\n".join(lines)
 
 
-def plot_mt_vs_id(means: pd.DataFrame, lines: pd.DataFrame, path: Path, measure: str) -> Path:
-    """MT against ID: per-ring means (+- SE over participants) and the Fitts line per gamma."""
-    figure = Figure(figsize=(6.4, 4.4))
+def _ring_order(block: pd.DataFrame) -> list[str]:
+    """Ring labels in order of (ID, radius, label)."""
+    firsts = block.groupby("ring").agg(id_bits=("id_bits", "first"), radius=("radius_m", "first"))
+    return sorted(
+        firsts.index,
+        key=lambda r: (
+            float(firsts.loc[r, "id_bits"]),
+            float(np.nan_to_num(float(firsts.loc[r, "radius"]))),
+            r,
+        ),
+    )
+
+
+def plot_mt_vs_id(
+    means: pd.DataFrame,
+    lines: pd.DataFrame,
+    path: Path,
+    measure: str,
+    *,
+    error_bars: str = "se",
+    formats: Sequence[str] = ("png",),
+) -> Path:
+    """MT against ID: per-ring means (error bars over participants) and the Fitts line per gamma.
+
+    One colour per gamma (the same in every plot), one marker per ring, so rings of equal ID
+    (R0.06-W0.01 and R0.12-W0.02 in the study) are told apart, and they are set slightly apart
+    along ID; a line style per arbiter.
+    """
+    figure = Figure(figsize=(6.8, 4.6))
     axes = figure.add_subplot()
     groups = sorted(means["group"].unique())
-    markers = "osD^v<>"
-    colors = ["#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b", "#e377c2"]
+    rings = _ring_order(means)
+    markers = {ring: RING_MARKERS[i % len(RING_MARKERS)] for i, ring in enumerate(rings)}
+    ids = means.groupby("ring")["id_bits"].first()
+    span = float(ids.max() - ids.min()) if len(ids) > 1 else 1.0
+    offsets: dict[str, float] = {}
+    for _, same in ids.groupby(ids.round(3)):
+        for k, ring in enumerate(sorted(same.index, key=rings.index)):
+            offsets[ring] = (k - (len(same) - 1) / 2) * 0.012 * span
+    styles = ["-", "--", ":", "-."]
     for gi, group in enumerate(groups):
         block = means[means["group"] == group]
-        for ci, gamma in enumerate(sorted(block["gamma"].unique())):
+        for gamma in sorted(block["gamma"].unique()):
             sub = block[block["gamma"] == gamma]
-            per_ring = sub.groupby("ring").agg(
-                id_bits=("id_bits", "first"),
-                mt=(measure, "mean"),
-                se=(measure, lambda s: s.std(ddof=1) / np.sqrt(len(s)) if len(s) > 1 else 0.0),
-            )
-            color = colors[ci % len(colors)]
-            label = f"{group}, γ={gamma:g}" if len(groups) > 1 else f"γ={gamma:g}"
-            axes.errorbar(
-                per_ring["id_bits"],
-                per_ring["mt"],
-                yerr=per_ring["se"],
-                fmt=markers[gi % 7],
-                color=color,
-                capsize=3,
-                label=label,
-                alpha=0.9,
-            )
+            color = gamma_color(gamma)
+            for ring, cell in sub.groupby("ring"):
+                x = float(cell["id_bits"].iloc[0]) + offsets.get(str(ring), 0.0)
+                axes.errorbar(
+                    [x],
+                    [float(cell[measure].mean())],
+                    yerr=[error_half_width(cell[measure].to_numpy(), error_bars)],
+                    fmt=markers[str(ring)],
+                    color=color,
+                    capsize=3,
+                    alpha=0.9,
+                )
+            per_ring = sub.groupby("ring")["id_bits"].first()
             row = lines[(lines["arbiter"] == group) & np.isclose(lines["gamma"], gamma)]
             if len(row) and np.isfinite(row["b"].iloc[0]):
-                xs = np.linspace(per_ring["id_bits"].min(), per_ring["id_bits"].max(), 20)
+                xs = np.linspace(per_ring.min(), per_ring.max(), 20)
                 axes.plot(
                     xs,
                     row["a"].iloc[0] + row["b"].iloc[0] * xs,
                     color=color,
-                    linestyle=["-", "--", ":", "-."][gi % 4],
+                    linestyle=styles[gi % len(styles)],
                     linewidth=1.2,
                 )
+    handles = [
+        Line2D([], [], color=gamma_color(g), linewidth=2.5, label=f"γ = {g:g}")
+        for g in sorted(means["gamma"].unique())
+    ]
+    handles += [
+        Line2D([], [], color="0.3", marker=markers[r], linestyle="none", label=r) for r in rings
+    ]
+    if len(groups) > 1:
+        handles += [
+            Line2D([], [], color="0.3", linestyle=styles[i % len(styles)], label=g)
+            for i, g in enumerate(groups)
+        ]
+    handles.append(Line2D([], [], color="none", label=error_label(error_bars)))
     axes.set_xlabel("index of difficulty ID [bits]")
-    axes.set_ylabel("movement time [s]")
-    axes.set_title("Movement time against ID")
+    axes.set_ylabel(measure_label(measure))
+    axes.set_title("Movement time against ID (condition means over participants)")
     axes.grid(alpha=0.3)
-    axes.legend(fontsize=8)
-    return save_figure_atomic(path, figure)
+    axes.legend(handles=handles, fontsize=7, loc="upper left")
+    return save_figure_atomic(path, figure, formats=formats)
 
 
-def plot_box(means: pd.DataFrame, group: str, measure: str, path: Path) -> Path:
-    """Box plot of one measure per ring, one box per gamma level (as the study drew them)."""
+def plot_box(
+    means: pd.DataFrame,
+    group: str,
+    measure: str,
+    path: Path,
+    *,
+    formats: Sequence[str] = ("png",),
+) -> Path:
+    """Box plot of one measure per ring, one box per gamma level (as the study drew them), in
+    the colours of :func:`~fittsbench.report.figures.gamma_color`."""
     block = means[means["group"] == group]
-    rings = sorted(
-        block["ring"].unique(), key=lambda r: (block.loc[block["ring"] == r, "id_bits"].iloc[0], r)
-    )
+    rings = _ring_order(block)
     gammas = sorted(block["gamma"].unique())
     figure = Figure(figsize=(6.4, 4.2))
     axes = figure.add_subplot()
     width = 0.8 / max(len(gammas), 1)
-    colors = ["#0073C2", "#EFC000", "#868686", "#CD534C", "#7AA6DC"]
     for ci, gamma in enumerate(gammas):
         data = [
             block[(block["ring"] == r) & (block["gamma"] == gamma)][measure].dropna().to_numpy()
@@ -131,19 +186,17 @@ def plot_box(means: pd.DataFrame, group: str, measure: str, path: Path) -> Path:
         positions = np.arange(len(rings)) + (ci - (len(gammas) - 1) / 2) * width
         parts = axes.boxplot(data, positions=positions, widths=width * 0.9, patch_artist=True)
         for box in parts["boxes"]:
-            box.set_facecolor(colors[ci % len(colors)])
-            box.set_alpha(0.6)
-        axes.plot(
-            [], [], color=colors[ci % len(colors)], linewidth=6, alpha=0.6, label=f"γ={gamma:g}"
-        )
+            box.set_facecolor(gamma_color(gamma))
+            box.set_alpha(0.7)
+        axes.plot([], [], color=gamma_color(gamma), linewidth=6, alpha=0.7, label=f"γ = {gamma:g}")
     axes.set_xticks(np.arange(len(rings)))
     axes.set_xticklabels(rings, fontsize=8)
-    axes.set_xlabel("ring (radius R, target width W)")
-    axes.set_ylabel(measure)
-    axes.set_title(f"{measure} per ring and autonomy — {group}")
+    axes.set_xlabel("ring (radius R [m], target width W [m])")
+    axes.set_ylabel(measure_label(measure))
+    axes.set_title(f"{measure} per ring and autonomy — {group} (participant means)")
     axes.grid(alpha=0.3, axis="y")
     axes.legend(fontsize=8)
-    return save_figure_atomic(path, figure)
+    return save_figure_atomic(path, figure, formats=formats)
 
 
 def _note(value: Any) -> str:
@@ -192,6 +245,7 @@ def build_report(
     data_notes: Sequence[str] = (),
     not_computed: Sequence[str] = (),
     learning: pd.DataFrame | None = None,
+    figure_note: str = "",
     fitts: pd.DataFrame,
     anova: pd.DataFrame,
     posthoc: pd.DataFrame,
@@ -357,6 +411,8 @@ def build_report(
     ]
     if "mt_vs_id" in plots:
         out += [f"![MT against ID]({plots['mt_vs_id']})", ""]
+        if figure_note:
+            out += [figure_note, ""]
 
     out += [
         "## Effective ID under assistance",
