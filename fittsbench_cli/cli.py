@@ -12,6 +12,7 @@ with ``fittsbench run --resume DIR``). No traceback is printed unless ``--debug`
 from __future__ import annotations
 
 import functools
+import os
 import signal
 import sys
 import traceback
@@ -84,6 +85,7 @@ MESSAGE_LIMIT = 4000
 
 class _Options:
     debug = False
+    plugin_paths: list[Path] = []
 
 
 OPTIONS = _Options()
@@ -157,7 +159,11 @@ def _guarded(fn: F) -> F:
 
     @functools.wraps(fn)
     def wrapper(*args: Any, **kwargs: Any) -> Any:
+        from fittsbench.core.registry import PLUGIN_PATH_ENV, set_plugin_paths
+
+        saved = os.environ.get(PLUGIN_PATH_ENV)
         try:
+            set_plugin_paths(OPTIONS.plugin_paths)
             return fn(*args, **kwargs)
         except (typer.Exit, typer.Abort, click.exceptions.Exit, click.ClickException, click.Abort):
             raise
@@ -167,6 +173,12 @@ def _guarded(fn: F) -> F:
                 traceback.print_exception(exc)
             _print_error(text)
             raise typer.Exit(code) from None
+        finally:
+            OPTIONS.plugin_paths = []
+            if saved is None:
+                os.environ.pop(PLUGIN_PATH_ENV, None)
+            else:
+                os.environ[PLUGIN_PATH_ENV] = saved
 
     return wrapper  # type: ignore[return-value]
 
@@ -194,14 +206,31 @@ def _moved_aside(old: Path, new: Path | None) -> None:
         err_console.print(f"--force: the old {old} was moved to {new}", highlight=False)
 
 
+PluginPathOption = Annotated[
+    list[Path] | None,
+    typer.Option(
+        "--plugin-path",
+        help="A folder that `package.module:Class` plug-ins may be imported from (repeatable); "
+        "a scenario naming a plug-in runs its code. Without it, only installed packages.",
+    ),
+]
+
+
 @app.callback()
 def _root(
     debug: Annotated[
         bool, typer.Option("--debug", help="Show the traceback of an error (for bug reports).")
     ] = False,
+    plugin_path: PluginPathOption = None,
 ) -> None:
-    """Benchmark shared-control arbiters with the adapted Fitts' law on a simulated FR3."""
+    """Benchmark shared-control arbiters with the adapted Fitts' law on a simulated FR3.
+
+    A scenario that names a plug-in (`package.module:Class` or an installed entry point) runs
+    that plug-in's code: module paths are imported only from installed packages or from a
+    folder named with --plugin-path, never from the current folder.
+    """
     OPTIONS.debug = debug or OPTIONS.debug
+    OPTIONS.plugin_paths = list(plugin_path or [])
 
 
 @_command()
@@ -230,6 +259,7 @@ def run(
     ] = None,
     quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No progress bar.")] = False,
     force: ForceOption = False,
+    plugin_path: PluginPathOption = None,
 ) -> None:
     """Run a scenario and write a scored result folder."""
     from fittsbench.config.scenario import SHIPPED_DIR, load_scenario
@@ -242,6 +272,10 @@ def run(
     )
 
     try:
+        if plugin_path:
+            from fittsbench.core.registry import plugin_paths, set_plugin_paths
+
+            set_plugin_paths([*plugin_paths(), *plugin_path])
         if executor not in ("local", "dask"):
             from fittsbench.core.errors import ScenarioError
 

@@ -48,7 +48,7 @@ def test_ik_faults_are_recorded_and_the_run_goes_on(
         arbiters=[{"name": arbiter, "label": "bad"}, {"name": "linear_blend"}]
     )
     out = tmp_path / "run"
-    result = _run_cli(write_scenario(data), out)
+    result = _run_cli(write_scenario(data), out, "--plugin-path", str(REPO))
     assert result.exit_code == 3, result.output  # some trials failed
     trials = pd.read_csv(out / "trials.csv")
     bad = trials[trials.arbiter == "bad"]

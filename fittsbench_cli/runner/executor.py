@@ -34,11 +34,13 @@ from fittsbench.core.errors import (
     ScenarioError,
     shorten,
 )
+from fittsbench.core.schema import TrialStatus
 from fittsbench.core.yamlsafe import load_yaml
 from fittsbench.human_models import HUMAN_MODELS
 from fittsbench.plugin.geometry import RingGeometry
 from fittsbench.runner.limits import check_costs
 from fittsbench.sim.trial import (
+    TRAJECTORY_COLUMNS,
     TrialEnvironment,
     TrialResult,
     TrialSpec,
@@ -163,12 +165,22 @@ def validate_plugins(scenario: Scenario) -> None:
             raise ScenarioError(f"arbiters[{i}].name: {err}") from None
         except (TypeError, ValueError) as err:
             raise ScenarioError(f"arbiters[{i}].params ({a.name}): {err}") from None
+        except (Exception, SystemExit) as err:  # a plug-in's own failure
+            raise PluginError(f"arbiters[{i}] ({a.name}): {_plugin_failure(err)}") from None
     try:
         make_human(scenario)
     except PluginError as err:
         raise ScenarioError(f"human.name: {err}") from None
     except (TypeError, ValueError) as err:
         raise ScenarioError(f"human.params ({scenario.human.name}): {err}") from None
+    except (Exception, SystemExit) as err:
+        raise PluginError(f"human ({scenario.human.name}): {_plugin_failure(err)}") from None
+
+
+def _plugin_failure(err: BaseException) -> str:
+    if isinstance(err, SystemExit):
+        return f"the plug-in called sys.exit({shorten(err.code, 80)})"
+    return f"the plug-in raised {type(err).__name__}: {shorten(err, 300)}"
 
 
 def check_rings(rings: list[RingGeometry]) -> None:
@@ -232,7 +244,22 @@ def _environment(scenario_json: str) -> TrialEnvironment:
 def execute(scenario_json: str, spec: TrialSpec) -> TrialResult:
     """Run one trial in this process (the unit of work for every executor)."""
     env = _environment(scenario_json)
-    return run_trial(env, spec, trial_rng(env.scenario, spec))
+    try:
+        return run_trial(env, spec, trial_rng(env.scenario, spec))
+    except Exception as err:  # a plug-in's bug mid-trial: recorded with the trial, not fatal
+        return TrialResult(
+            spec=spec,
+            status=TrialStatus.FAILED,
+            reason=f"error: {type(err).__name__}: {shorten(err, 300)}",
+            reaches=[],
+            trajectory={
+                c: np.zeros(0, dtype=np.int16 if c == "target" else float)
+                for c in TRAJECTORY_COLUMNS
+            },
+            wall_s=0.0,
+            steps=0,
+            max_ik_error_m=0.0,
+        )
 
 
 def _with_base(scenario: Scenario) -> str:

@@ -114,7 +114,7 @@ def test_a_typo_suggests_the_nearest_name() -> None:
     ("path", "match"),
     [
         ("no_such_pkg.mod:Cls", "cannot import module 'no_such_pkg.mod'"),
-        ("arbiters.linear_blend:Nope", "has no 'Nope'"),
+        ("fittsbench.arbiters.linear_blend:Nope", "has no 'Nope'"),
         ("numpy:ndarray", "is not a subclass of Arbiter"),
     ],
 )
@@ -154,3 +154,100 @@ def test_the_example_equals_linear_blend_once_ramped(installed_plugin: Path) -> 
     assert np.array_equal(arb.command(state), state.u_h)
     state.t_s, state.activated = 0.002, False
     assert np.allclose(arb.command(state), 0.4 * state.u_r + 0.6 * state.u_h)
+
+
+# --- where `package.module:Class` plug-ins come from --------------------------------------
+
+RAISING = "raise RuntimeError('the plug-in is broken')\n"
+EXITING = "import sys\nsys.exit(42)\n"
+
+
+@pytest.fixture
+def plugin_folder(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Path:
+    """A folder of plug-in modules that is not installed, used as the current folder."""
+    folder = tmp_path / "lab"
+    folder.mkdir()
+    (folder / "lab_arbiters.py").write_text(example_source(), encoding="utf-8")
+    (folder / "lab_raising.py").write_text(RAISING, encoding="utf-8")
+    (folder / "lab_exiting.py").write_text(EXITING, encoding="utf-8")
+    monkeypatch.chdir(folder)
+    monkeypatch.syspath_prepend(str(folder))  # as `python -m` puts the current folder first
+    monkeypatch.delenv("PYTHONPATH", raising=False)
+    importlib.invalidate_caches()
+    yield folder
+    for mod in [m for m in sys.modules if m.startswith("lab_")]:
+        del sys.modules[mod]
+
+
+def test_the_current_folder_is_never_imported_from(plugin_folder: Path) -> None:
+    with pytest.raises(PluginError, match="in the current folder.*--plugin-path"):
+        ARBITERS.get("lab_arbiters:RampBlend")
+    assert "lab_arbiters" not in sys.modules
+
+
+def test_a_plugin_path_allows_the_import(plugin_folder: Path) -> None:
+    from fittsbench.core.registry import set_plugin_paths
+
+    set_plugin_paths([plugin_folder])
+    try:
+        assert ARBITERS.get("lab_arbiters:RampBlend").__name__ == "RampBlend"
+    finally:
+        set_plugin_paths([])
+
+
+@pytest.mark.parametrize(
+    ("name", "match"),
+    [
+        ("lab_raising:X", r"importing it raised RuntimeError: the plug-in is broken"),
+        ("lab_exiting:X", r"importing it called sys.exit\(42\)"),
+    ],
+)
+def test_an_import_that_raises_or_exits_is_a_plugin_error(plugin_folder, name, match) -> None:
+    from fittsbench.core.registry import set_plugin_paths
+
+    set_plugin_paths([plugin_folder])
+    try:
+        with pytest.raises(PluginError, match=match):
+            ARBITERS.get(name)
+    finally:
+        set_plugin_paths([])
+
+
+@pytest.mark.parametrize(
+    ("name", "match"),
+    [
+        ("venv:EnvBuilder", "part of Python"),
+        ("venv.__main__:X", "part of Python"),
+        ("my.pkg:__class__.mro", "not 'package.module:Class'"),
+        ("os;rm:X", "not 'package.module:Class'"),
+    ],
+)
+def test_python_itself_and_odd_names_are_not_plugins(name, match) -> None:
+    with pytest.raises(PluginError, match=match):
+        ARBITERS.get(name)
+
+
+def test_the_command_line_reports_a_plugin_error_with_exit_2(plugin_folder, tmp_path) -> None:
+    import yaml
+    from fittsbench.cli import app
+    from typer.testing import CliRunner
+
+    from ..conftest import small_scenario_dict
+
+    runner = CliRunner()
+    path = tmp_path / "s.yaml"
+    for arbiter, code, words in [
+        ("lab_exiting:X", 2, "current folder"),
+        ("lab_arbiters:RampBlend", 2, "current folder"),
+    ]:
+        path.write_text(yaml.safe_dump(small_scenario_dict(arbiters=[{"name": arbiter}])))
+        result = runner.invoke(app, ["run", str(path), "--out", str(tmp_path / "o"), "-q"])
+        assert result.exit_code == code, result.output
+        assert words in result.output and "Traceback" not in result.output
+    path.write_text(yaml.safe_dump(small_scenario_dict(arbiters=[{"name": "lab_exiting:X"}])))
+    result = runner.invoke(
+        app,
+        ["--plugin-path", str(plugin_folder), "run", str(path), "--out", str(tmp_path / "o")],
+    )
+    assert result.exit_code == 2 and "sys.exit(42)" in result.output
+    assert not (tmp_path / "o").exists()
