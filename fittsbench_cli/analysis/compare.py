@@ -495,7 +495,9 @@ def _compare_data(
     )
     result = compare_with_data(runs[0], side)
     if fmt == "json":
-        text = json.dumps({"kind": "data", **result.to_dict()}, indent=2, sort_keys=True)
+        payload = {"kind": "data", **result.to_dict()}
+        payload["rows"] = payload["cells"]  # what the Python API's compare() tabulates
+        text = json.dumps(payload, indent=2, sort_keys=True)
     elif fmt == "csv":
         text = format_rows(result.cells.to_dict(orient="records"), "csv")
     else:

@@ -754,7 +754,7 @@ def fit_verdict(
     ranking_by_gamma = pd.DataFrame(by_gamma)
 
     cells = _cell_contrasts(data, names, options.margin_s)
-    precision = {}
+    precision: dict[str, dict[str, float]] = {}
     for row in diff_rows:
         if row["term"] == "b3":
             precision.setdefault(row["arbiter"], {})["b3_s_per_bit"] = row["mdd"]
@@ -890,7 +890,7 @@ def combine_means(
     """
     notes: list[str] = []
     seen: dict[str, pd.DataFrame] = {}
-    parts = []
+    parts: list[tuple[str, pd.DataFrame]] = []
     order: list[str] = []
     owner: dict[str, str] = {}
     for folder_label, means in tables:

@@ -137,8 +137,8 @@ class TrialStep:
         self.steps = 0  # control steps completed (set when run_steps returns or raises)
         self.reference.activate(0.0, self.start_2d, self.targets_2d[self.previous], self.goal_2d)
         self._see_target()
-        self._human_step = human.step
-        self._device_command = device.command
+        self._human_step: Callable[[Observation], np.ndarray] = human.step
+        self._device_command: Callable[[np.ndarray, np.ndarray], np.ndarray] = device.command
         self._reference_command = self.reference.command
         if view_delay_steps > 0 or command_delay_steps > 0:
             self._delay(view_delay_steps, command_delay_steps)
