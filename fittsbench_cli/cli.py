@@ -25,15 +25,18 @@ import typer
 from fittsbench.core import interrupt
 from fittsbench.core.errors import FittsbenchError, os_problem, shorten
 from rich.console import Console
+from rich.markup import escape
 
 app = typer.Typer(
     help="Benchmark shared-control arbiters with the adapted Fitts' law on a simulated FR3.",
     no_args_is_help=True,
-    add_completion=False,
+    add_completion=True,
+    rich_markup_mode="markdown",  # text in square brackets is printed, not read as markup
     pretty_exceptions_enable=False,
 )
-err_console = Console(stderr=True)
-out_console = Console(soft_wrap=True)
+# No markup in what fittsbench prints: messages hold square brackets (units, lists, extras).
+err_console = Console(stderr=True, markup=False)
+out_console = Console(soft_wrap=True, markup=False)
 
 #: The options every data-reading command (score, calibrate, validate) shares.
 ColumnOption = Annotated[
@@ -216,12 +219,26 @@ PluginPathOption = Annotated[
 ]
 
 
+def _print_version(value: bool) -> None:
+    if value:
+        from fittsbench import __version__
+
+        typer.echo(f"fittsbench {__version__}")
+        raise typer.Exit(0)
+
+
 @app.callback()
 def _root(
     debug: Annotated[
         bool, typer.Option("--debug", help="Show the traceback of an error (for bug reports).")
     ] = False,
     plugin_path: PluginPathOption = None,
+    version: Annotated[
+        bool,
+        typer.Option(
+            "--version", callback=_print_version, is_eager=True, help="Print the version and exit."
+        ),
+    ] = False,
 ) -> None:
     """Benchmark shared-control arbiters with the adapted Fitts' law on a simulated FR3.
 
@@ -423,7 +440,11 @@ def scenarios() -> None:
 
     for path in shipped_scenarios():
         sc = load_scenario(path)
-        out_console.print(f"[bold]{path.stem}[/]  {sc.description}  ({path})", highlight=False)
+        out_console.print(
+            f"[bold]{escape(path.stem)}[/]  {escape(sc.description)}  ({escape(str(path))})",
+            highlight=False,
+            markup=True,
+        )
 
 
 @_command()
@@ -948,6 +969,22 @@ def power(
         _fail(err)
     out_console.print(result.to_text(), highlight=False, markup=False)
     out_console.print(f"pool run -> {out_dir}", highlight=False)
+
+
+@_command()
+def arbiters() -> None:
+    """List the installed arbiters (built-in and plug-ins) with their parameters and defaults."""
+    from fittsbench.report.plugins import arbiter_lines
+
+    out_console.print("\n".join(arbiter_lines()).rstrip(), highlight=False)
+
+
+@_command("human-models")
+def human_models() -> None:
+    """List the installed human models (built-in and plug-ins) with their population parameters."""
+    from fittsbench.report.plugins import human_model_lines
+
+    out_console.print("\n".join(human_model_lines()).rstrip(), highlight=False)
 
 
 def main() -> None:

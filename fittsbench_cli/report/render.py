@@ -504,7 +504,9 @@ def _need_pillow() -> None:
     try:
         import PIL  # noqa: F401
     except ImportError:
-        raise RenderError("rendering needs Pillow: pip install 'fittsbench[render]'") from None
+        raise RenderError(
+            "rendering needs Pillow: in the fittsbench folder, pip install '.[render]'"
+        ) from None
 
 
 def _check_request(
@@ -527,8 +529,8 @@ def _check_request(
             import imageio_ffmpeg  # noqa: F401
         except ImportError:
             raise RenderError(
-                "MP4 needs imageio and imageio-ffmpeg: pip install 'fittsbench[render]' "
-                "(or write a .gif)"
+                "MP4 needs imageio and imageio-ffmpeg: in the fittsbench folder, "
+                "pip install '.[render]' (or write a .gif)"
             ) from None
     if not out.parent.exists():
         raise RenderError(f"--out: folder {out.parent} does not exist")

@@ -408,7 +408,8 @@ def _dask_results(
         from distributed import Client, as_completed
     except ImportError:
         raise ScenarioError(
-            "--executor dask needs the optional extra: pip install 'fittsbench[dask]'"
+            "--executor dask needs the optional extra: in the fittsbench folder, "
+            "pip install '.[dask]'"
         ) from None
     try:
         client = Client(scheduler, timeout="20s") if scheduler else Client(processes=True)
