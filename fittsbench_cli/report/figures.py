@@ -38,10 +38,11 @@ def save_figure_atomic(
     for fmt in dict.fromkeys(formats):
         if fmt == "png":
             continue
-        write_with_atomic(
-            path.with_suffix(f".{fmt}"),
-            lambda handle, fmt=fmt: figure.savefig(handle, format=fmt, bbox_inches="tight"),
-        )
+
+        def write(handle: Any, fmt: str = fmt) -> None:
+            figure.savefig(handle, format=fmt, bbox_inches="tight")
+
+        write_with_atomic(path.with_suffix(f".{fmt}"), write)
     return write_with_atomic(
         path, lambda handle: figure.savefig(handle, format="png", dpi=dpi, bbox_inches="tight")
     )

@@ -113,7 +113,7 @@ def plot_mt_vs_id(
     for _, same in ids.groupby(ids.round(3)):
         for k, ring in enumerate(sorted(same.index, key=rings.index)):
             offsets[ring] = (k - (len(same) - 1) / 2) * 0.012 * span
-    styles = ["-", "--", ":", "-."]
+    styles: list[Any] = ["-", "--", ":", "-."]
     for gi, group in enumerate(groups):
         block = means[means["group"] == group]
         for gamma in sorted(block["gamma"].unique()):
