@@ -371,6 +371,8 @@ def compare_with_data(run_dir: Path, data: DataSide) -> DataComparison:
             rc = real.get(term)
             if sc is None or not isinstance(rc, Mapping):
                 continue
+            if not all(isinstance(rc.get(k), int | float) for k in ("estimate", "se")):
+                continue  # a real coefficient without an estimate or a standard error
             diff = sc.estimate - float(rc["estimate"])
             se = math.hypot(sc.se, float(rc["se"]))
             coef_rows.append(
