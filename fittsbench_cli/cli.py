@@ -221,7 +221,7 @@ PluginPathOption = Annotated[
 
 def _print_version(value: bool) -> None:
     if value:
-        from fittsbench import __version__
+        from fittsbench.core.version import __version__
 
         typer.echo(f"fittsbench {__version__}")
         raise typer.Exit(0)
