@@ -192,3 +192,18 @@ def test_plugin_parameters_json_cannot_hold_are_refused() -> None:
     )
     with pytest.raises(ScenarioError, match="does not read back the same"):
         check_round_trip(sc)
+
+
+@pytest.mark.parametrize(
+    ("key", "value"),
+    [("scenario", 1e300), ("versions", 1.5), ("seed", "7"), ("status", ["x"]), ("inputs", 3)],
+)
+def test_a_manifest_value_of_the_wrong_kind_is_refused(complete, tmp_path, key, value) -> None:
+    cut = _interrupted_copy(complete, tmp_path)
+    manifest = json.loads((cut / "manifest.json").read_text())
+    manifest[key] = value
+    (cut / "manifest.json").write_text(json.dumps(manifest))
+    for command in (["run", "--resume", str(cut)], ["compare", str(complete[1]), str(cut)]):
+        result = runner.invoke(app, command)
+        assert result.exit_code == 2, result.output
+        assert f"'{key}' is" in result.output and "damaged" in result.output

@@ -231,7 +231,7 @@ def simulate(
 
         def on_result(res: Any) -> None:
             ok = res.status == "ok"
-            keep(res.spec, [r["mt_s"] for r in res.reaches], ok)
+            keep(res.spec, [r.mt_s for r in res.reaches], ok)
             if ok:
                 tr = res.trajectory
                 keep_log(res.spec, tr["t_s"], tr["target"], tr["uh_y"], tr["uh_z"])

@@ -73,14 +73,10 @@ def write_html_report(out_dir: Path) -> Path:
     if not out_dir.is_dir():
         raise ResultsError(f"{out_dir}: not a folder")
     page = build_html_report(out_dir)
-    path = out_dir / REPORT_HTML
-    tmp = out_dir / f".{REPORT_HTML}.tmp"
-    try:
-        tmp.write_text(page, encoding="utf-8")
-        tmp.replace(path)
-    except OSError as err:
-        raise ResultsError(f"cannot write {path}: {err}") from None
-    return path
+    from fittsbench.core.io import write_text_atomic
+
+    # Atomic, its temporary file removed on failure; a full disk is an environment error.
+    return write_text_atomic(out_dir / REPORT_HTML, page)
 
 
 def build_html_report(out_dir: Path) -> str:

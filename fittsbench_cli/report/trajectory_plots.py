@@ -20,7 +20,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
 import pyarrow.parquet as pq
-from fittsbench.core.errors import ResultsError
+from fittsbench.core.errors import ResultsError, os_problem
 from fittsbench.runner import results
 from fittsbench.sim.task import RingGeometry, build_rings
 from matplotlib.patches import Circle
@@ -114,7 +114,7 @@ def plot_trial(folder: Path, trial: int, out: Path, *, dpi: int = 120) -> Path:
     try:
         fig.savefig(out, dpi=dpi)
     except OSError as err:
-        raise ResultsError(f"--out: cannot write {out}: {err}") from None
+        raise os_problem(err, f"--out: cannot write {out}") from None
     finally:
         plt.close(fig)
     return out

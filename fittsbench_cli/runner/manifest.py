@@ -14,7 +14,7 @@ from pathlib import Path
 from typing import Any
 
 from fittsbench.config.scenario import Scenario
-from fittsbench.core.errors import ResultsError
+from fittsbench.core.errors import ResultsError, shorten
 from fittsbench.core.schema import MANIFEST_SCHEMA_VERSION
 from fittsbench.core.version import __version__
 
@@ -102,6 +102,28 @@ def read_manifest(folder: Path) -> dict[str, Any]:
     for key in ("scenario", "scenario_sha256", "seed"):
         if key not in data:
             raise ResultsError(f"{path}: the manifest lacks {key!r}")
+    kinds: dict[str, type | tuple[type, ...]] = {
+        "scenario": dict,
+        "scenario_sha256": str,
+        "seed": int,
+        "versions": dict,
+        "status": str,
+        "n_trials": int,
+        "n_failed": int,
+        "inputs": dict,
+        "base_dir": str,
+    }
+    for key, kind in kinds.items():
+        value = data.get(key)
+        required = key in ("scenario", "scenario_sha256", "seed")
+        if (value is None and not required) or key not in data:
+            continue
+        if not isinstance(value, kind) or isinstance(value, bool):
+            name = kind.__name__ if isinstance(kind, type) else "/".join(k.__name__ for k in kind)
+            raise ResultsError(
+                f"{path}: {key!r} is {shorten(repr(value), 60)}, not a {name}; the manifest was "
+                "edited or damaged"
+            )
     return data
 
 
