@@ -16,7 +16,19 @@ Layers (imports only downward; ``tests/test_layers.py`` checks it): ``core`` -> 
 ``report`` -> ``pipelines``, ``api``, ``cli``. See ``docs/architecture.md``.
 """
 
-from fittsbench.api import Result, compare, load, load_scenario, run, score
+import sys as _sys
+
+if _sys.argv and _sys.argv[0].replace("\\", "/").rsplit("/", 1)[-1] in (
+    "fittsbench",
+    "fittsbench.exe",
+):
+    # The command line: handle Ctrl-C and SIGTERM from the first moment (an interrupt while
+    # the rest is imported is then one message, not a traceback). Never for the Python API.
+    from fittsbench.core import interrupt as _interrupt
+
+    _interrupt.install(startup=True)
+
+from fittsbench.api import Result, compare, load, load_scenario, run, score  # noqa: E402
 from fittsbench.core.version import __version__
 
 __all__ = ["Result", "__version__", "compare", "load", "load_scenario", "run", "score"]

@@ -88,6 +88,7 @@ MESSAGE_LIMIT = 4000
 
 class _Options:
     debug = False
+    reported = False  # an error message was printed
     plugin_paths: list[Path] = []
 
 
@@ -101,6 +102,8 @@ def _message(text: str) -> str:
 
 def _print_error(text: str) -> None:
     from rich.text import Text
+
+    OPTIONS.reported = True
 
     err_console.print(
         Text.assemble(("error:", "bold red"), " ", _message(text)), highlight=False, soft_wrap=True
@@ -334,6 +337,7 @@ def run(
             text = f"finished trials are saved; continue with: fittsbench run --resume {target}"
         else:
             text = "before the run started; nothing was written"
+        OPTIONS.reported = True
         err_console.print(f"interrupted: {text}", highlight=False, soft_wrap=True)
         raise typer.Exit(interrupt.exit_code(exc)) from None
     out_console.print(
@@ -419,6 +423,7 @@ def live(
             )
         else:
             text = "before the session started; nothing was written"
+        OPTIONS.reported = True
         err_console.print(f"interrupted: {text}", highlight=False, soft_wrap=True)
         raise typer.Exit(interrupt.exit_code(exc)) from None
     done = summary.finished
@@ -997,11 +1002,23 @@ def main() -> None:
     if hasattr(signal, "SIGXFSZ"):
         signal.signal(signal.SIGXFSZ, signal.SIG_IGN)  # writes past `ulimit -f` fail with EFBIG
     interrupt.install()
+    if interrupt.received():  # Ctrl-C or SIGTERM while the command line was being imported
+        _print_error("interrupted before the command started; nothing was written")
+        interrupt.ignore_from_now_on()
+        sys.exit(128 + interrupt.received())
+    code: int = 0
     try:
         app(args=argv, prog_name="fittsbench")
-    except SystemExit:
+    except SystemExit as exc:
+        code = exc.code if isinstance(exc.code, int) else (0 if exc.code is None else 1)
+        if code == 130 and interrupt.received() and not OPTIONS.reported:
+            # Ctrl-C or SIGTERM while the options were read: Typer exits 130 silently.
+            code = 128 + interrupt.received()
+            _print_error("interrupted before the command started; nothing was written")
+            sys.exit(code)
         raise
     except BrokenPipeError:  # pragma: no cover - `fittsbench ... | head`
+        code = 0
         sys.exit(0)
     except BaseException as exc:  # noqa: BLE001 - outside any command (option parsing)
         code, text = classify(exc)
@@ -1009,6 +1026,10 @@ def main() -> None:
             traceback.print_exception(exc)
         _print_error(text)
         sys.exit(code)
+    finally:
+        # The command has decided how it ends: a signal while Python shuts down is ignored
+        # (Python would otherwise restore the default action, and die of it).
+        interrupt.ignore_from_now_on()
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -201,3 +201,42 @@ def test_a_worker_is_tied_to_its_parent() -> None:
     done = subprocess.run([sys.executable, "-c", code], env=env, timeout=120)
     assert done.returncode == 1
     assert callable(_die_with_parent)
+
+
+def _past_start_up(pid: int, timeout_s: float = 120) -> None:
+    """Wait until the process has imported NumPy (after fittsbench installed its handlers)."""
+    t0 = time.time()
+    while time.time() - t0 < timeout_s:
+        try:
+            if "_multiarray_umath" in Path(f"/proc/{pid}/maps").read_text():
+                return
+        except OSError:
+            return
+        time.sleep(0.005)
+
+
+@pytest.mark.parametrize("delay_s", [0.0, 0.3, 1.0])
+@pytest.mark.parametrize("twice", [False, True], ids=["once", "twice"])
+def test_ctrl_c_while_the_command_starts_is_one_message(scenario, tmp_path, delay_s, twice):
+    """Through the installed console script: an interrupt while the command line is imported
+    or its options read is exit 130 with one message, never a traceback, never a death by
+    the signal (also when the second Ctrl-C comes while Python shuts down)."""
+    script = Path(sys.executable).parent / "fittsbench"
+    if not script.is_file():
+        pytest.skip("the fittsbench console script is not installed here")
+    proc = subprocess.Popen(
+        [str(script), "run", str(scenario), "--out", str(tmp_path / "o"), "-q", "-j", "2"],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    _past_start_up(proc.pid)
+    time.sleep(delay_s)
+    proc.send_signal(signal.SIGINT)
+    if twice:
+        time.sleep(0.05)
+        proc.send_signal(signal.SIGINT)
+    proc.wait(timeout=120)
+    stderr = proc.stderr.read() if proc.stderr else ""
+    assert proc.returncode == 130, stderr
+    assert "interrupted" in stderr and "Traceback" not in stderr

@@ -36,7 +36,9 @@ class Interrupt(KeyboardInterrupt):
 
 
 class _State:
-    signum = 0  # the first signal received while deferring (0: none)
+    signum = 0  # the first signal received while deferring, not acted on yet (0: none)
+    seen = 0  # a signal was received (the next one exits at once)
+    startup = False  # installed before the command line's main(): record, never raise
     deferring = 0  # depth of nested deferred() blocks
     hooks: list[Callable[[], None]] = []
 
@@ -75,19 +77,25 @@ def _hard_exit(signum: int) -> None:
 
 
 def _handler(signum: int, frame: FrameType | None) -> None:
-    if _STATE.deferring:
-        if _STATE.signum:
-            _hard_exit(signum)
+    if _STATE.seen:  # a second signal, while the first is being handled: stop now
+        _hard_exit(signum)
+    _STATE.seen = signum
+    if _STATE.deferring or _STATE.startup:
         _STATE.signum = signum
         return
     raise Interrupt(signum)
 
 
-def install() -> None:
+def install(startup: bool = False) -> None:
     """Handle SIGINT and SIGTERM in this process (raise :class:`Interrupt`, or set the flag in
-    a :func:`deferred` block). A no-op outside the main thread."""
+    a :func:`deferred` block). ``startup``: only record a signal (while the command line is
+    still being imported); the next :func:`install` keeps it for :func:`received`. A no-op
+    outside the main thread."""
     if threading.current_thread() is not threading.main_thread():
         return
+    if not _STATE.startup:
+        _STATE.seen = 0
+    _STATE.startup = startup
     for sig in SIGNALS:
         signal.signal(sig, _handler)
 
@@ -102,7 +110,7 @@ def deferred() -> Iterator[None]:
             previous[sig] = signal.getsignal(sig)
             signal.signal(sig, _handler)
     if not _STATE.deferring:
-        _STATE.signum = 0
+        _STATE.signum = _STATE.seen = 0
     _STATE.deferring += 1
     try:
         yield
@@ -135,5 +143,17 @@ def in_worker() -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, signal.SIG_DFL)
     _STATE.hooks = []
-    _STATE.signum = 0
+    _STATE.signum = _STATE.seen = 0
     _STATE.deferring = 0
+
+
+def received() -> int:
+    """The first signal received since :func:`install` (0: none)."""
+    return _STATE.seen
+
+
+def ignore_from_now_on() -> None:
+    """Ignore SIGINT and SIGTERM from now on (the command has ended; Python shuts down)."""
+    if threading.current_thread() is threading.main_thread():
+        for sig in SIGNALS:
+            signal.signal(sig, signal.SIG_IGN)
