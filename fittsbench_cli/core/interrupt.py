@@ -104,7 +104,7 @@ def install(startup: bool = False) -> None:
 def deferred() -> Iterator[None]:
     """A block in which the first signal only sets the flag (see :func:`check`)."""
     in_main = threading.current_thread() is threading.main_thread()
-    previous: dict[int, Any] = {}
+    previous: dict[signal.Signals, Any] = {}
     if in_main:
         for sig in SIGNALS:
             previous[sig] = signal.getsignal(sig)

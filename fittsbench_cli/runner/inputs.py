@@ -177,8 +177,11 @@ def input_pins(scenario: Scenario) -> dict[str, Any]:
             "class": f"{cls.__module__}:{cls.__qualname__}",
             "sha256": code_sha256(cls),
         }
-    cls = HUMAN_MODELS.get(scenario.human.name)
-    pins["human"] = {"class": f"{cls.__module__}:{cls.__qualname__}", "sha256": code_sha256(cls)}
+    human = HUMAN_MODELS.get(scenario.human.name)
+    pins["human"] = {
+        "class": f"{human.__module__}:{human.__qualname__}",
+        "sha256": code_sha256(human),
+    }
     pins["engine"] = {"sha256": engine_sha256()}
     return pins
 
