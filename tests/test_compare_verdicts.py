@@ -15,11 +15,14 @@ from fittsbench.analysis.verdicts import VerdictOptions, verdict_from_folders
 from fittsbench.cli import app
 from fittsbench.config.scenario import parse_scenario
 from fittsbench.core.errors import ResultsError
+from fittsbench.core.registry import set_plugin_paths
 from fittsbench.pipelines import run_scenario, score_file
 from fittsbench.runner.executor import ExecutorOptions
 from typer.testing import CliRunner
 
 from .conftest import small_scenario_dict
+
+REPO = Path(__file__).resolve().parents[1]
 
 #: The known delay of the slower arbiter [s] (a whole number of 2 ms control steps).
 DELAY_S = 0.1
@@ -58,7 +61,12 @@ KNOWN_ANSWER = {
 def _run(root: Path, name: str, **changes) -> Path:
     data = {**KNOWN_ANSWER, **changes}
     out = root / name
-    run_scenario(parse_scenario(data), out, ExecutorOptions(jobs=1), progress=False)
+    # The known-answer arbiter is a plug-in of this repository's tests: named on purpose.
+    set_plugin_paths([REPO])
+    try:
+        run_scenario(parse_scenario(data), out, ExecutorOptions(jobs=1), progress=False)
+    finally:
+        set_plugin_paths([])
     return out
 
 
