@@ -79,7 +79,7 @@ def test_force_moves_the_old_folder_aside(run_a, run_b) -> None:
     aside = [p for p in run_b.parent.iterdir() if p.name.startswith("run_b.replaced-")]
     assert len(aside) == 1 and _snapshot(aside[0]) == before
     assert folder_kind(run_b) == BASELINE
-    assert "moved to" in result.output
+    assert "moved to" in " ".join(result.output.split())  # the console wraps long paths
 
 
 def test_own_kind_is_updated(run_a, tmp_path) -> None:

@@ -342,6 +342,10 @@ def classify(path: Path) -> str:
 
     if path.is_dir() and (path / "manifest.json").is_file():
         return "run"
+    if path.is_dir() and any(
+        (path / n).exists() for n in ("parts", "trials.csv", "trajectories.parquet")
+    ):
+        return "run"  # a run's folder without its manifest: the run reader names what is missing
     if is_scored_folder(path):
         return "scored"
     if path.is_dir() and not any(path.glob("*.csv")) and not any(path.glob("*.parquet")):
