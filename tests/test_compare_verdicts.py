@@ -233,3 +233,20 @@ def test_compare_run_with_a_lab_table_directly(small_run, study_data) -> None:
     assert len(result.data.cells) == 4 and len(result.data.coefficients) == 4
     with pytest.raises(ResultsError, match="one to one"):
         compare_paths([small_run, small_run, study_data / "all_data.csv"])
+
+
+def test_cli_power_finds_participants_by_simulation(write_scenario, tmp_path) -> None:
+    scenario = write_scenario(
+        small_scenario_dict(arbiters=[{"name": "linear_blend"}, {"name": "policy_blend"}])
+    )
+    out = tmp_path / "pool"
+    args = ["power", str(scenario), "--arbiters", "linear_blend,policy_blend", "--effect"]
+    args += ["mean_mt=0.5", "--participants", "2,3", "--draws", "2", "--out", str(out), "-j", "1"]
+    result = CliRunner().invoke(app, args)
+    assert result.exit_code == 0, result.output
+    assert "Power to detect a difference of 0.5 s in mean_mt" in result.output
+    assert "participants needed" in result.output or "no n up to 3" in result.output
+    manifest = json.loads((out / "manifest.json").read_text())
+    assert manifest["scenario"]["human"]["participants"] == 3
+    bad = CliRunner().invoke(app, ["power", str(scenario), "--arbiters", "linear_blend"])
+    assert bad.exit_code == 2 and "two arbiters" in bad.output
