@@ -38,6 +38,7 @@ import numpy as np
 import pandas as pd
 import yaml
 from fittsbench.analysis.moments import MomentFit, fit_moments
+from fittsbench.analysis.scoring.readers import data_sha256
 from fittsbench.config.scenario import SHIPPED_DIR, Scenario, load_scenario
 from fittsbench.core.errors import DataError, PluginError, ScenarioError
 from fittsbench.human_models import HUMAN_MODELS
@@ -312,19 +313,6 @@ def _num(v: float) -> float:
     """A float rounded to 6 significant digits (stable text in YAML)."""
     v = float(v)
     return float(f"{v:.6g}") if math.isfinite(v) else v
-
-
-def data_sha256(path: Path | str) -> str:
-    """sha256 of a data file, or of a folder's files (relative names and contents, sorted)."""
-    path = Path(path)
-    h = hashlib.sha256()
-    if path.is_dir():
-        for f in sorted(p for p in path.rglob("*") if p.is_file()):
-            h.update(f.relative_to(path).as_posix().encode())
-            h.update(hashlib.sha256(f.read_bytes()).digest())
-    else:
-        h.update(path.read_bytes())
-    return h.hexdigest()
 
 
 def model_class(name: str) -> type[HumanModel]:
