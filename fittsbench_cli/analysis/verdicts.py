@@ -36,7 +36,6 @@ from __future__ import annotations
 
 import json
 import math
-import warnings
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -44,6 +43,7 @@ from typing import Any
 
 import numpy as np
 import pandas as pd
+from fittsbench.analysis.scoring.adapted_fitts import best_reml_fit
 from fittsbench.analysis.scoring.means import condition_means
 from fittsbench.core.errors import DataError
 from scipy import stats
@@ -74,7 +74,6 @@ TERM_MEANING = {
     "b2": "gamma effect",
     "b3": "gamma x ID",
 }
-OPTIMIZERS = ("lbfgs", "powell")
 
 
 @dataclass(frozen=True)
@@ -514,16 +513,7 @@ def _fit_mixed(
             colnames.append([f"v{i}" for i in range(len(names))])
         vc = VCSpec([structure.split("+")[1]], [colnames], [mats])
     model = MixedLM(y, x, groups, exog_re=z, exog_vc=vc)
-    best, best_messages = None, []
-    for method in OPTIMIZERS:
-        with warnings.catch_warnings(record=True) as caught:
-            warnings.simplefilter("always")
-            try:
-                candidate = model.fit(reml=True, method=method)
-            except (np.linalg.LinAlgError, ValueError):
-                continue
-        if best is None or (candidate.converged, candidate.llf) > (best.converged, best.llf):
-            best, best_messages = candidate, [str(w.message) for w in caught]
+    best, best_messages = best_reml_fit(model)
     if best is None:
         raise DataError(f"the verdict model with random effects '{structure}' could not be fitted")
     k_fe = x.shape[1]

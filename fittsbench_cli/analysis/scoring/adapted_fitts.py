@@ -27,6 +27,7 @@ from __future__ import annotations
 import warnings
 from collections.abc import Mapping
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 import pandas as pd
@@ -237,6 +238,23 @@ def _information(loglik: float, k: int, n: int) -> tuple[float, float]:
     return -2.0 * loglik + 2.0 * k, -2.0 * loglik + k * float(np.log(n))
 
 
+def best_reml_fit(model: MixedLM) -> tuple[Any, list[str]]:
+    """REML fit with each of :data:`OPTIMIZERS`, keeping the converged fit of highest
+    likelihood (quasi-Newton methods stop early on the flat likelihoods of small random
+    slopes), and the warnings that fit raised; ``(None, [])`` when every optimizer fails."""
+    result, messages = None, []
+    for method in OPTIMIZERS:
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            try:
+                candidate = model.fit(reml=True, method=method)
+            except (np.linalg.LinAlgError, ValueError):
+                continue
+        if result is None or (candidate.converged, candidate.llf) > (result.converged, result.llf):
+            result, messages = candidate, [str(w.message) for w in caught]
+    return result, messages
+
+
 def _ml_refit(result) -> float:
     """Log-likelihood of a maximum-likelihood refit of a REML result's model, started from the
     REML estimates; the highest of the optimizers that converge (NaN if none does)."""
@@ -307,18 +325,7 @@ def _fit_structure(data: pd.DataFrame, formula: str, structure: _Structure, term
         model = MixedLM.from_formula(
             formula, data, groups=data["participant"], re_formula="~1", vc_formula=vc
         )
-    # Several optimizers, keeping the highest REML likelihood among converged fits:
-    # quasi-Newton methods stop early on the flat likelihoods of small random slopes.
-    result, messages = None, []
-    for method in OPTIMIZERS:
-        with warnings.catch_warnings(record=True) as caught:
-            warnings.simplefilter("always")
-            try:
-                candidate = model.fit(reml=True, method=method)
-            except (np.linalg.LinAlgError, ValueError):
-                continue
-        if result is None or (candidate.converged, candidate.llf) > (result.converged, result.llf):
-            result, messages = candidate, [str(w.message) for w in caught]
+    result, messages = best_reml_fit(model)
     if result is None:
         return None, None, None, "fit failed with every optimizer"
     scale = float(result.scale)
