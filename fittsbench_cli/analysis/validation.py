@@ -16,6 +16,7 @@ on the commands only; see :func:`fittsbench.sim.replay.kinematic_supported`).
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -157,7 +158,12 @@ def simulate(
         run_trials,
         trial_rng,
     )
-    from fittsbench.sim.replay import KinematicSetup, kinematic_log, kinematic_supported
+    from fittsbench.sim.replay import (
+        KinematicSetup,
+        kinematic_log,
+        kinematic_supported,
+        kinematic_trial,
+    )
     from fittsbench.sim.task import build_rings
     from fittsbench.sim.trial import make_human
 
@@ -212,20 +218,21 @@ def simulate(
             raise ScenarioError(f"--engine kinematic: {why}; use --engine mujoco")
         setup = KinematicSetup.from_scenario(scenario)
         for spec in specs:
-            human = make_human(scenario)
-            res, log = kinematic_log(
-                human,
+            trial = (
+                make_human(scenario),
                 dict(spec.params),
                 rings[spec.ring_index],
                 scenario.autonomy.levels[spec.gamma_index],
                 trial_rng(scenario, spec),
                 setup,
-                scenario.rates.log_hz,
             )
-            times, ok = res.times_s, res.completed
-            if ok:
-                keep_log(spec, log[:, 0], log[:, 1], log[:, 2], log[:, 3])
-            keep(spec, times, ok)
+            if kinematics is None:  # no log needed: the plain replay
+                res = kinematic_trial(*trial)
+            else:
+                res, log = kinematic_log(*trial, scenario.rates.log_hz)
+                if res.completed:
+                    keep_log(spec, log[:, 0], log[:, 1], log[:, 2], log[:, 3])
+            keep(spec, res.times_s, res.completed)
     elif engine == "mujoco":
         preflight(scenario)
 
@@ -302,7 +309,7 @@ def validate(
     Raises:
         DataError: unusable data; ScenarioError: bad scenario or options.
     """
-    from fittsbench.analysis.kinematics import movement_time_shape, study_raw_kinematics, summarize
+    from fittsbench.analysis.kinematics import movement_time_shape, summarize
     from fittsbench.analysis.scoring.study_data import load_table
 
     sc = load_scenario(scenario_path if scenario_path is not None else SHIPPED_DIR / "pan2025.yaml")
@@ -318,7 +325,9 @@ def validate(
         if seed < 0:
             raise ScenarioError(f"--seed: {seed} is not valid; valid: 0 or more")
         sc = sc.model_copy(update={"seed": int(seed)})
-    sim_kin: list[pd.DataFrame] = []
+    # Simulated kinematics only where there are real ones to set them beside.
+    logs = Path(raw_logs) if raw_logs is not None else Path(data).parent / "raw_logs"
+    sim_kin: list[pd.DataFrame] | None = [] if logs.is_dir() else None
     sim_rows, n_failed = simulate(sc, engine, jobs, first, progress, sim_kin)
     if sim_rows.empty:
         raise DataError("the simulation produced no movements (every trial failed)")
@@ -368,15 +377,8 @@ def validate(
         movement_time_shape(sim_rows, keys), on=keys, suffixes=("_real", "_sim")
     )
     kin_table = pd.DataFrame()
-    logs = Path(raw_logs) if raw_logs is not None else Path(data).parent / "raw_logs"
-    if logs.is_dir() and sim_kin:
-        real_kin = study_raw_kinematics(logs)
-        real_kin = real_kin.assign(
-            ring=[
-                ring_label(r, w)
-                for r, w in zip(real_kin["radius_m"], real_kin["width_m"], strict=True)
-            ]
-        )
+    if sim_kin:
+        real_kin = _real_kinematics(str(logs.resolve()))
         sim_all = pd.concat(sim_kin, ignore_index=True)
         if first == "exclude":
             real_kin = real_kin[real_kin["movement"] > 1]
@@ -404,6 +406,19 @@ def validate(
         shape=shape,
         kinematics=kin_table,
         seed=sc.seed,
+    )
+
+
+@functools.lru_cache(maxsize=4)
+def _real_kinematics(logs: str) -> pd.DataFrame:
+    """The study's raw-log kinematics labelled with ring labels, read once per folder (a
+    ``--seeds`` validation compares every seed with the same real movements). Callers filter,
+    never modify it."""
+    from fittsbench.analysis.kinematics import study_raw_kinematics
+
+    kin = study_raw_kinematics(logs)
+    return kin.assign(
+        ring=[ring_label(r, w) for r, w in zip(kin["radius_m"], kin["width_m"], strict=True)]
     )
 
 
