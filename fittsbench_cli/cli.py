@@ -754,6 +754,21 @@ def validate(
             help="Run N seeds (from --seed, default 0) and report each figure's distribution.",
         ),
     ] = None,
+    held_out: Annotated[
+        bool,
+        typer.Option(
+            "--held-out/--no-held-out",
+            help="--no-held-out: simulate and compare the gamma = 0 cells only, never the "
+            "held-out gamma > 0 cells (for developing a model without reading its test).",
+        ),
+    ] = True,
+    sampling: Annotated[
+        str | None,
+        typer.Option(
+            help="random | stratified: how the participants are drawn from the population "
+            "(default: the scenario's `human.sampling`)."
+        ),
+    ] = None,
     force: ForceOption = False,
     column: ColumnOption = None,
     units: UnitsOption = None,
@@ -765,7 +780,14 @@ def validate(
     from fittsbench.analysis.validation import validate_seeds
     from fittsbench.pipelines import validate as run_validation
 
-    options: dict = {"params": params, "participants": participants, "engine": engine, "jobs": jobs}
+    options: dict = {
+        "params": params,
+        "participants": participants,
+        "engine": engine,
+        "jobs": jobs,
+        "held_out": held_out,
+        "sampling": sampling,
+    }
     try:
         if out is not None:
             from fittsbench.core.outputs import VALIDATION, prepare_folder

@@ -207,6 +207,31 @@ def test_validate_runs_on_a_small_subset(study_data: Path, tmp_path: Path) -> No
     assert "held out" in (tmp_path / "validation.md").read_text()
 
 
+def test_validate_without_the_held_out_cells_gives_the_same_gamma0_figures(
+    study_data: Path,
+) -> None:
+    from fittsbench.analysis.validation import validate as compute
+
+    options = {"participants": 3, "engine": "kinematic", "sampling": "stratified", "seed": 4}
+    full = compute(study_data / "all_times", **options)
+    dev = compute(study_data / "all_times", held_out=False, **options)
+    # Only the gamma = 0 cells are simulated and read; they are those of the full validation.
+    assert not dev.cells["held_out"].any() and len(dev.cells) == 4
+    assert (dev.shape["gamma"] == 0.0).all() and (dev.kinematics["gamma"] == 0.0).all()
+    pd.testing.assert_frame_equal(
+        dev.cells.reset_index(drop=True),
+        full.cells[~full.cells["held_out"]].reset_index(drop=True),
+    )
+    assert "held_out_mape" not in dev.bars and "b3_interaction" not in dev.bars
+    assert "stratified sampling" in dev.note
+    result = runner.invoke(
+        app,
+        ["validate", "--data", str(study_data / "all_times"), "--participants", "1"]
+        + ["--engine", "kinematic", "--no-held-out", "--sampling", "sobol"],
+    )
+    assert result.exit_code == 2 and "random, stratified" in result.output
+
+
 @pytest.mark.slow
 def test_validate_command_on_the_simulator(study_data: Path, tmp_path: Path) -> None:
     result = runner.invoke(

@@ -249,8 +249,14 @@ def simulate(
     return pd.DataFrame(rows), failed
 
 
-def with_population(scenario: Scenario, params: Path | None, participants: int | None) -> Scenario:
-    """``scenario`` with its operator population replaced by a calibrated file."""
+def with_population(
+    scenario: Scenario,
+    params: Path | None,
+    participants: int | None,
+    sampling: str | None = None,
+) -> Scenario:
+    """``scenario`` with its operator population replaced by a calibrated file (and, when
+    given, its number of participants and how they are drawn)."""
     human = scenario.human.model_copy()
     if params is not None:
         params = Path(params)
@@ -270,6 +276,10 @@ def with_population(scenario: Scenario, params: Path | None, participants: int |
         if participants < 1:
             raise ScenarioError(f"--participants: {participants} is not valid; valid: 1 or more")
         human = human.model_copy(update={"participants": participants})
+    if sampling is not None:
+        if sampling not in ("random", "stratified"):
+            raise ScenarioError(f"--sampling: {sampling!r} is not valid; valid: random, stratified")
+        human = human.model_copy(update={"sampling": sampling})
     return scenario.model_copy(update={"human": human})
 
 
@@ -286,6 +296,8 @@ def validate(
     raw_logs: Path | str | None = None,
     column_map: Any = None,
     units: Any = None,
+    held_out: bool = True,
+    sampling: str | None = None,
 ) -> ValidationResult:
     """Simulate the scenario with the population and compare it with the real data.
 
@@ -305,6 +317,12 @@ def validate(
         seed: the scenario's seed replaced (default: the scenario's own).
         raw_logs: the study's raw logs for the kinematics (default: beside ``data``).
         column_map, units: the column mapping and units of ``fittsbench score``.
+        sampling: how the participants are drawn (``random``, ``stratified``; default the
+            scenario's).
+        held_out: ``False`` simulates and compares the gamma = 0 cells only, so that a model
+            can be developed without reading its held-out test: the gamma > 0 cells are
+            neither simulated nor read. With gamma = 0 the scenario's first level (as in the
+            study replica) the gamma = 0 figures are those of the full validation.
 
     Raises:
         DataError: unusable data; ScenarioError: bad scenario or options.
@@ -313,7 +331,7 @@ def validate(
     from fittsbench.analysis.scoring.study_data import load_table
 
     sc = load_scenario(scenario_path if scenario_path is not None else SHIPPED_DIR / "pan2025.yaml")
-    sc = with_population(sc, Path(params) if params is not None else None, participants)
+    sc = with_population(sc, Path(params) if params is not None else None, participants, sampling)
     real_rows, info = load_table(data, column_map, units=units)
     first = info.first_movement or sc.task.first_movement
     if info.first_movement is None and first == "exclude" and "excluded" in real_rows.columns:
@@ -321,6 +339,15 @@ def validate(
     real_rows = real_rows.assign(
         gamma=real_rows["gamma"].astype(float).round(6), ring=real_rows["ring"].astype(str)
     )
+    if not held_out:
+        levels = sc.autonomy.levels
+        if not any(math.isclose(g, 0.0) for g in levels):
+            raise ScenarioError(
+                f"--no-held-out: scenario {sc.name} has no gamma = 0 level (levels {levels})"
+            )
+        autonomy = sc.autonomy.model_copy(update={"levels": [0.0]})
+        sc = sc.model_copy(update={"autonomy": autonomy})
+        real_rows = real_rows[np.isclose(real_rows["gamma"], 0.0)]
     if seed is not None:
         if seed < 0:
             raise ScenarioError(f"--seed: {seed} is not valid; valid: 0 or more")
@@ -390,7 +417,8 @@ def validate(
     bars.update(_shape_bars(shape, kin_table))
     model_name = sc.human.name
     note = (
-        f"engine {engine}; operator {model_name}, {sc.human.participants} participants, "
+        f"engine {engine}; operator {model_name}, {sc.human.participants} participants "
+        f"({sc.human.sampling} sampling), "
         f"population {sc.human.population or 'model defaults'}; real data {info.path} "
         f"({info.note}); first movement: {first}"
     )

@@ -252,6 +252,13 @@ class HumanSpec(PluginSpec):
         "(`min_jerk`, `visual_feedback`, from `fittsbench calibrate`) or a YAML file (relative to "
         "the scenario).",
     )
+    sampling: Literal["random", "stratified"] = Field(
+        "random",
+        description="How the participants are drawn from the population: `random` (independent "
+        "draws) or `stratified` (each parameter's quantiles spread evenly over the participants, "
+        "in a random order: the cohort's means and spreads match the population's more closely "
+        "at every seed).",
+    )
     input_scale: float = Field(3.0, gt=0.0, description="Stick position to command scaling.")
     workspace_m: float = Field(
         0.05, gt=0.0, description="Half-width of the stick's usable workspace in each axis [m]."

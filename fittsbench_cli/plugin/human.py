@@ -94,13 +94,21 @@ class HumanModel(ABC):
 
     @classmethod
     def sample_population(
-        cls, n: int, rng: np.random.Generator, overrides: dict[str, Any] | None = None
+        cls,
+        n: int,
+        rng: np.random.Generator,
+        overrides: dict[str, Any] | None = None,
+        method: str = "random",
     ) -> list[dict[str, float]]:
         """Draw ``n`` participants' parameters: a multivariate normal (means, SDs, correlations)
         truncated to each parameter's bounds by clipping.
 
         ``overrides`` maps a parameter to a number (fixes its mean, SD 0) or to a mapping with
         ``mean``/``sd``/``lower``/``upper``; ``correlations`` maps ``"a,b"`` to rho.
+        ``method`` ``random`` draws independently; ``stratified`` gives each participant one
+        of ``n`` equal-probability strata of every standard-normal score (a Latin hypercube,
+        in random order) before the correlations are applied, so the cohort's means and SDs
+        vary far less from seed to seed.
         """
         spec = {k: list(v) for k, v in cls.population_defaults.items()}
         corr_over: dict[tuple[str, str], float] = dict(cls.population_correlations)
@@ -129,7 +137,12 @@ class HumanModel(ABC):
                 i, j = names.index(a), names.index(b)
                 corr[i, j] = corr[j, i] = rho
         cov = corr * np.outer(sd, sd)
-        draws = rng.multivariate_normal(mean, cov, size=n, method="eigh")
+        if method == "random":
+            draws = rng.multivariate_normal(mean, cov, size=n, method="eigh")
+        elif method == "stratified":
+            draws = mean + _latin_normal(n, len(names), rng) @ _root(corr).T * sd
+        else:
+            raise ValueError(f"sampling {method!r} is not valid; valid: random, stratified")
         lo = np.array([spec[k][2] for k in names])
         hi = np.array([spec[k][3] for k in names])
         draws = np.clip(draws, lo, hi)
@@ -142,3 +155,18 @@ class HumanModel(ABC):
     @abstractmethod
     def step(self, obs: Observation) -> np.ndarray:
         """The stick position [m] for this control step (may be a reused buffer)."""
+
+
+def _latin_normal(n: int, dims: int, rng: np.random.Generator) -> np.ndarray:
+    """``n`` x ``dims`` standard-normal scores, one per equal-probability stratum in each
+    column, strata in random order and a uniform position within each."""
+    from scipy.special import ndtri
+
+    u = (np.argsort(rng.random((dims, n)), axis=1).T + rng.random((n, dims))) / n
+    return ndtri(u)
+
+
+def _root(corr: np.ndarray) -> np.ndarray:
+    """A matrix root ``L`` with ``L @ L.T == corr`` (eigen-decomposition: semi-definite ok)."""
+    w, v = np.linalg.eigh(corr)
+    return v * np.sqrt(np.clip(w, 0.0, None))

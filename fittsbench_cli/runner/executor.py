@@ -109,7 +109,9 @@ def population(scenario: Scenario) -> list[dict[str, float]]:
             overrides["correlations"] = loaded["correlations"]
     rng = np.random.default_rng(np.random.SeedSequence([scenario.seed, 1]))
     try:
-        return cls.sample_population(scenario.human.participants, rng, overrides)
+        return cls.sample_population(
+            scenario.human.participants, rng, overrides, scenario.human.sampling
+        )
     except ValueError as err:
         raise ScenarioError(f"human.population: {err}") from None
 
