@@ -165,3 +165,38 @@ def dls_step(
         err,
         residual,
     )
+
+
+@njit(cache=True, fastmath=False)
+def contact_clear(
+    q: np.ndarray, q_c: np.ndarray, W: np.ndarray, slack: np.ndarray
+) -> bool:  # pragma: no cover - compiled
+    """Whether every pair's distance bound stays positive at posture ``q``: for each pair p,
+    ``slack[p] - sum_j W[p, j] |q[j] - q_c[j]| > 0`` (the contact guard's test between two
+    distance computations at ``q_c``, :class:`fittsbench.sim.robot.ContactGuard`)."""
+    n = q.shape[0]
+    for p in range(W.shape[0]):
+        s = slack[p]
+        for j in range(n):
+            s -= W[p, j] * abs(q[j] - q_c[j])
+        if s <= 0.0:
+            return False
+    return True
+
+
+@njit(cache=True, fastmath=False)
+def feedforward_guarded(
+    q_ref: np.ndarray,
+    q_prev: np.ndarray,
+    tau: np.ndarray,
+    out: np.ndarray,
+    q: np.ndarray,
+    q_c: np.ndarray,
+    W: np.ndarray,
+    slack: np.ndarray,
+) -> bool:  # pragma: no cover - compiled
+    """:func:`feedforward`, and :func:`contact_clear` of the posture ``q`` the step starts
+    from, in one call (the loop's path with contacts off)."""
+    for c in range(q_ref.shape[0]):
+        out[c] = q_ref[c] + tau[c] * (q_ref[c] - q_prev[c])
+    return contact_clear(q, q_c, W, slack)

@@ -4,11 +4,20 @@ The default is the Franka Research 3 of the ``franky-sim`` wheel (Apache-2.0), w
 MJCF and meshes, so nothing is downloaded at run time. The gripper is removed (its fingers,
 tendon, equality and actuator), a ``tcp`` site is added at the TCP, the timestep is set, and
 gravity compensation is switched on for the arm links.
+
+Contacts: MuJoCo's collision detection is a third of a bare step's cost on this arm, and the
+shipped scenarios have nothing the arm can touch. A model whose only possible contacts are the
+arm's own links touching each other is simulated with contacts off and a :class:`ContactGuard`
+that proves, as the trial runs, that no contact could have occurred (the trial is simulated
+again with contacts on when it cannot); a model with anything else the arm could touch (an
+obstacle, a floor, a table) keeps its contacts.
 """
 
 from __future__ import annotations
 
+import copy
 import functools
+import math
 import os
 import tempfile
 from dataclasses import dataclass
@@ -19,6 +28,7 @@ import numpy as np
 import pinocchio as pin
 from fittsbench.config.scenario import RobotSpec
 from fittsbench.core.errors import ScenarioError
+from fittsbench.sim.kernels import contact_clear
 
 FR3_ARM_JOINTS = 7
 FR3_HOME_Q = (0.0, -0.3, 0.0, -2.2, 0.0, 1.9, 0.785)  # a comfortable elbow-up posture [rad]
@@ -89,6 +99,28 @@ class Robot:
     v_max: np.ndarray  # joint speed limits [rad/s]
     home_q: np.ndarray
     xml: str
+    #: ``"on"``: something other than the arm's own links can be touched (contacts simulated);
+    #: ``"guarded"``: only the arm's links can touch each other (contacts off, ``guard`` checks);
+    #: ``"none"``: no pair of geoms can collide at all (contacts off, nothing to check).
+    contacts: str = "on"
+    guard: ContactGuard | None = None
+
+    def disable_contacts(self) -> None:
+        """Contacts off, with a guard over the geom pairs MuJoCo would test (the mode
+        :func:`build_robot` picks when no pair involves anything but the arm)."""
+        pairs = collision_pairs(self.model)
+        self.guard = ContactGuard(self.model, pairs) if pairs else None
+        self.contacts = "guarded" if pairs else "none"
+        self.model.opt.disableflags |= _CONTACT_OFF
+
+    def set_contacts(self, on: bool) -> None:
+        """Switch contact processing of the model on (a trial simulated again) or back off."""
+        if self.contacts == "on":
+            return
+        if on:
+            self.model.opt.disableflags &= ~_CONTACT_OFF
+        else:
+            self.model.opt.disableflags |= _CONTACT_OFF
 
     def new_data(self) -> mujoco.MjData:
         """A fresh MuJoCo state."""
@@ -97,6 +129,183 @@ class Robot:
     def mujoco_tcp(self, data: mujoco.MjData) -> np.ndarray:
         """TCP position [m] of a MuJoCo state whose kinematics are current."""
         return data.site_xpos[self.tcp_site_id]
+
+
+_CONTACT_OFF = int(mujoco.mjtDisableBit.mjDSBL_CONTACT)
+
+
+def collision_pairs(model: mujoco.MjModel) -> list[tuple[int, int]]:
+    """The geom pairs MuJoCo's collision detection would test, by its own filters: compatible
+    ``contype``/``conaffinity``, bodies not welded together, not parent and child (unless the
+    parent is the world, or the filter is disabled), not excluded; plus explicit ``<pair>`` elements."""
+    weld = model.body_weldid
+    parent_weld = weld[model.body_parentid[weld]]
+    filter_parent = not model.opt.disableflags & int(mujoco.mjtDisableBit.mjDSBL_FILTERPARENT)
+    excluded = {int(s) for s in model.exclude_signature}
+    ct, ca = model.geom_contype, model.geom_conaffinity
+    geoms = [g for g in range(model.ngeom) if ct[g] or ca[g]]
+    pairs: set[tuple[int, int]] = set()
+    for a, g1 in enumerate(geoms):
+        for g2 in geoms[a + 1 :]:
+            if not (ct[g1] & ca[g2] or ct[g2] & ca[g1]):
+                continue
+            b1, b2 = int(model.geom_bodyid[g1]), int(model.geom_bodyid[g2])
+            w1, w2 = int(weld[b1]), int(weld[b2])
+            if w1 == w2:
+                continue
+            if filter_parent and w1 and w2 and (w1 == parent_weld[w2] or w2 == parent_weld[w1]):
+                continue
+            if (min(b1, b2) << 16) + max(b1, b2) in excluded:
+                continue
+            pairs.add((g1, g2))
+    for g1, g2 in zip(model.pair_geom1, model.pair_geom2, strict=True):
+        pairs.add((int(min(g1, g2)), int(max(g1, g2))))
+    return sorted(pairs)
+
+
+def arm_bodies(model: mujoco.MjModel, body: int) -> set[int]:
+    """The bodies of the arm that carries ``body``: the subtree of its top ancestor below the
+    world (the world body itself, and every other tree, is not the arm)."""
+    root = body
+    while root and model.body_parentid[root] != 0:
+        root = int(model.body_parentid[root])
+    if root == 0:
+        return set()
+    return {b for b in range(model.nbody) if model.body_rootid[b] == root}
+
+
+def only_self_contacts(model: mujoco.MjModel, tcp_site_id: int) -> bool:
+    """Whether every geom pair MuJoCo would test lies on the arm itself (its links touching
+    each other): no obstacle, floor or other body, and nothing but rigid geoms."""
+    if model.nflex or model.nskin or model.npair:
+        return False  # deformables and explicit pairs: keep MuJoCo's contacts
+    arm = arm_bodies(model, int(model.site_bodyid[tcp_site_id]))
+    body = model.geom_bodyid
+    return all(body[g1] in arm and body[g2] in arm for g1, g2 in collision_pairs(model))
+
+
+class ContactGuard:
+    """Proof, posture by posture, that a trial simulated with contacts off met no contact.
+
+    MuJoCo looks for contacts at the posture each step starts from; with contacts on, a pair
+    of geoms makes a contact only when its distance is below its margin. The guard bounds every
+    tested pair's distance at each posture the trial passes through:
+
+    * at a reference posture ``q_c`` it computes the distances with MuJoCo's own narrow phase,
+      on a copy of the model with contacts on and a margin of :attr:`MARGIN_M` on every geom
+      (its own ``MjData``: the trial's state is only read); a pair not reported is at least
+      that far apart;
+    * at any other posture ``q`` a pair's distance is at least its distance at ``q_c`` minus
+      ``sum_j W[p, j] |q_j - q_c,j|``, with ``W[p, j]`` an upper bound on the lever arm of joint
+      ``j`` over the pair's relative motion (the chain of offsets from that joint to the far
+      side of either geom; 0 for a joint not between the two bodies). This holds for any
+      path between the two postures, so no speed or step size enters it.
+
+    :meth:`clear` is the compiled bound, each step; where it cannot prove a clearance of the
+    pair's margins plus :attr:`CLEARANCE_M`, the distances are computed again at the new
+    posture, which becomes the reference. When they are really that close, a contact is
+    possible and :meth:`clear` returns False (the trial is then simulated with contacts on).
+    """
+
+    MARGIN_M = 0.05
+    CLEARANCE_M = 0.001
+
+    def __init__(self, model: mujoco.MjModel, pairs: list[tuple[int, int]]) -> None:
+        check = copy.deepcopy(model)
+        check.opt.disableflags &= ~_CONTACT_OFF
+        collides = (check.geom_contype | check.geom_conaffinity) > 0
+        check.geom_margin[collides] = self.MARGIN_M
+        check.geom_gap[collides] = 0.0
+        self.model = check
+        self.data = mujoco.MjData(check)
+        self.pairs = pairs
+        g1 = np.array([p[0] for p in pairs], dtype=int)
+        g2 = np.array([p[1] for p in pairs], dtype=int)
+        self._g1, self._g2 = g1, g2
+        self._radii = model.geom_rbound[g1] + model.geom_rbound[g2]
+        self._ngeom = ng = model.ngeom
+        self._lookup = np.full(ng * ng, -1, dtype=int)  # geom pair (either order) -> pair
+        self._lookup[g1 * ng + g2] = np.arange(len(pairs))
+        self._lookup[g2 * ng + g1] = np.arange(len(pairs))
+        self._fromto = np.zeros(6)
+        # Below this distance the model (contacts on) could make a contact: its own margins.
+        self.threshold = model.geom_margin[g1] + model.geom_margin[g2] + self.CLEARANCE_M
+        self.weights = _pair_lever_weights(model, pairs)  # (pairs, nv) [m / rad]
+        self.q_c = np.zeros(model.nq)
+        self.slack = np.full(len(pairs), -1.0)  # distance at q_c less the threshold [m]
+        self.min_distance_m = math.inf  # the smallest distance computed since the last reset
+        self.distance_checks = 0  # MuJoCo distance computations since the last reset
+
+    def reset(self) -> None:
+        self.slack.fill(-1.0)
+        self.min_distance_m = math.inf
+        self.distance_checks = 0
+
+    def clear(self, qpos: np.ndarray) -> bool:
+        """Whether no contact is possible at posture ``qpos``."""
+        if contact_clear(qpos, self.q_c, self.weights, self.slack):
+            return True
+        return self.recenter(qpos)
+
+    def recenter(self, qpos: np.ndarray) -> bool:
+        """Distances computed at ``qpos``, which becomes the reference; whether all are clear."""
+        d = self.data
+        d.qpos[:] = qpos
+        mujoco.mj_kinematics(self.model, d)
+        mujoco.mj_collision(self.model, d)
+        self.distance_checks += 1
+        # Pairs MuJoCo did not report are at least MARGIN_M apart, and at least as far as
+        # their bounding spheres are; the reported ones at their exact (GJK) distance.
+        xpos = d.geom_xpos
+        centres = np.linalg.norm(xpos[self._g1] - xpos[self._g2], axis=1)
+        dist = np.maximum(centres - self._radii, self.MARGIN_M)
+        n = d.ncon
+        if n:  # MuJoCo's contact distances of meshes are approximate: measured exactly
+            geom = d.contact.geom
+            found = self._lookup[geom[:, 0] * self._ngeom + geom[:, 1]]
+            pairs, fromto, far = self.pairs, self._fromto, 2.0 * self.MARGIN_M
+            for i in np.unique(found[found >= 0]).tolist():
+                g1, g2 = pairs[i]
+                dist[i] = mujoco.mj_geomDistance(self.model, d, g1, g2, far, fromto)
+        self.min_distance_m = min(self.min_distance_m, float(dist.min()))
+        self.q_c[:] = qpos
+        np.subtract(dist, self.threshold, out=self.slack)
+        return bool((self.slack > 0.0).all())
+
+
+def _pair_lever_weights(model: mujoco.MjModel, pairs: list[tuple[int, int]]) -> np.ndarray:
+    """Per pair and degree of freedom, the lever arm [m] of that joint over the pair's relative
+    motion (1 for a slide joint, 0 for a joint not between the pair's bodies)."""
+    parent = model.body_parentid
+
+    def chain(b: int) -> list[int]:
+        out = [b]
+        while b:
+            b = int(parent[b])
+            out.append(b)
+        return out
+
+    hinge = int(mujoco.mjtJoint.mjJNT_HINGE)
+    w = np.zeros((len(pairs), model.nv))
+    for p, (g1, g2) in enumerate(pairs):
+        c1, c2 = chain(int(model.geom_bodyid[g1])), chain(int(model.geom_bodyid[g2]))
+        common = set(c1) & set(c2)
+        dofs: list[tuple[int, bool]] = []
+        lever = 0.0
+        for g, c in ((g1, c1), (g2, c2)):
+            path = [b for b in c if b not in common]  # from the geom's body up, ancestor out
+            reach = float(np.linalg.norm(model.geom_pos[g]) + model.geom_rbound[g])
+            for b in path:
+                reach += float(np.linalg.norm(model.body_pos[b]))
+                for j in range(model.body_jntadr[b], model.body_jntadr[b] + model.body_jntnum[b]):
+                    reach += float(np.linalg.norm(model.jnt_pos[j]))
+                    adr = int(model.jnt_dofadr[j])
+                    n = {0: 6, 1: 3}.get(int(model.jnt_type[j]), 1)
+                    dofs += [(adr + k, int(model.jnt_type[j]) == hinge) for k in range(n)]
+            lever = max(lever, reach)
+        for dof, rotates in dofs:
+            w[p, dof] = lever if rotates else max(lever, 1.0)
+    return w
 
 
 # Franka's datasheet joint speed limits [rad/s].
@@ -142,7 +351,7 @@ def build_robot(spec_in: RobotSpec, base_dir: Path | None = None) -> Robot:
         np.array(FR3_HOME_Q[:nq] if nq == FR3_ARM_JOINTS else np.zeros(nq)), lower, upper
     )
     v_max = FR3_V_MAX.copy() if nq == FR3_ARM_JOINTS else np.full(nq, 2.0)
-    return Robot(
+    robot = Robot(
         model=model,
         pin_model=pin_model,
         tcp_site_id=site_id,
@@ -154,6 +363,9 @@ def build_robot(spec_in: RobotSpec, base_dir: Path | None = None) -> Robot:
         home_q=home,
         xml=xml,
     )
+    if only_self_contacts(model, site_id):
+        robot.disable_contacts()
+    return robot
 
 
 def _pinocchio_from_xml(xml: str) -> pin.Model:

@@ -25,7 +25,7 @@ from fittsbench.plugin import (
     hand_down_rotation,
 )
 from fittsbench.sim.ik import DampedLeastSquaresIK, Kinematics, check_reachable
-from fittsbench.sim.kernels import accumulate_effort, feedforward
+from fittsbench.sim.kernels import accumulate_effort, feedforward, feedforward_guarded
 from fittsbench.sim.robot import Robot, cached_robot
 from fittsbench.sim.step import TrialStep, run_steps
 from fittsbench.sim.task import build_rings
@@ -68,13 +68,20 @@ def _quiet_mujoco_warning(message: str) -> None:
 
 
 class TrialEnvironment:
-    """Per-process objects of a scenario: robot, kinematics, IK, rings, start postures."""
+    """Per-process objects of a scenario: robot, kinematics, IK, rings, start postures.
 
-    def __init__(self, scenario: Scenario) -> None:
+    Args:
+        scenario: the scenario.
+        robot: the compiled arm (default: the process's compiled robot of the scenario).
+    """
+
+    def __init__(self, scenario: Scenario, robot: Robot | None = None) -> None:
         mujoco.set_mju_user_warning(_quiet_mujoco_warning)
         self.scenario = scenario
-        self.robot: Robot = cached_robot(
-            scenario.robot.model_dump_json(), str(scenario.resolve("."))
+        self.robot: Robot = (
+            robot
+            if robot is not None
+            else cached_robot(scenario.robot.model_dump_json(), str(scenario.resolve(".")))
         )
         self.kin = Kinematics(self.robot)
         self.ik = DampedLeastSquaresIK(self.kin, scenario.ik)
@@ -121,6 +128,11 @@ def make_human(scenario: Scenario) -> HumanModel:
     return cls(**scenario.human.params)
 
 
+class _ContactPossible(Exception):
+    """The contact guard found two of the arm's links too close to prove that no contact
+    occurred with contacts off (the trial is simulated again with contacts on)."""
+
+
 def run_trial(
     env: TrialEnvironment,
     spec: TrialSpec,
@@ -128,6 +140,12 @@ def run_trial(
     human: HumanModel | None = None,
 ) -> TrialResult:
     """Simulate one trial. Faults are caught and returned as a failed result.
+
+    A model whose only possible contacts are between the arm's own links runs with contacts
+    off under :class:`~fittsbench.sim.robot.ContactGuard`; where the guard cannot rule a
+    contact out, the trial is simulated again from its start with contacts on (the generator
+    restored), so its result is the one contacts on gives. With an operator passed in (a
+    person, who cannot be replayed) contacts stay on.
 
     Args:
         env: the process's robot, kinematics, IK and rings for the scenario.
@@ -140,15 +158,25 @@ def run_trial(
     ring = env.rings[spec.ring_index]
     gamma = sc.autonomy.levels[spec.gamma_index]
     wall0 = time.perf_counter()
-    log = _TrajectoryLog(sc.task.trial_timeout_s, sc.rates.log_hz)
-    arm = _ArmMix(env, spec, ring, gamma, rng, log, human)
-    status, reason = TrialStatus.OK, ""
+    robot = env.robot
+    guarded = robot.guard is not None and human is None
+    rng_state = rng.bit_generator.state if guarded else None
+    if robot.contacts != "on" and human is not None:
+        robot.set_contacts(True)
+    info: dict[str, Any] = {"ring": ring.label, "gamma": gamma}
     try:
-        arm.run()
-    except TrialFault as fault:
-        status, reason = TrialStatus.FAILED, str(fault)
-    except (FloatingPointError, np.linalg.LinAlgError) as err:
-        status, reason = TrialStatus.FAILED, f"numerical: {err}"
+        log, arm, status, reason = _simulate(env, spec, ring, gamma, rng, human, guarded)
+    except _ContactPossible as near:
+        info["contacts"] = f"simulated again with contacts on ({near})"
+        rng.bit_generator.state = rng_state
+        robot.set_contacts(True)
+        try:
+            log, arm, status, reason = _simulate(env, spec, ring, gamma, rng, human, False)
+        finally:
+            robot.set_contacts(False)
+    finally:
+        if human is not None:
+            robot.set_contacts(False)
     return TrialResult(
         spec=spec,
         status=status,
@@ -158,8 +186,29 @@ def run_trial(
         wall_s=time.perf_counter() - wall0,
         steps=arm.steps,
         max_ik_error_m=arm.max_ik_error,
-        info={"ring": ring.label, "gamma": gamma},
+        info=info,
     )
+
+
+def _simulate(
+    env: TrialEnvironment,
+    spec: TrialSpec,
+    ring: RingGeometry,
+    gamma: float,
+    rng: np.random.Generator,
+    human: HumanModel | None,
+    guarded: bool,
+) -> tuple[_TrajectoryLog, _ArmMix, TrialStatus, str]:
+    log = _TrajectoryLog(env.scenario.task.trial_timeout_s, env.scenario.rates.log_hz)
+    arm = _ArmMix(env, spec, ring, gamma, rng, log, human, guarded)
+    status, reason = TrialStatus.OK, ""
+    try:
+        arm.run()
+    except TrialFault as fault:
+        status, reason = TrialStatus.FAILED, str(fault)
+    except (FloatingPointError, np.linalg.LinAlgError) as err:
+        status, reason = TrialStatus.FAILED, f"numerical: {err}"
+    return log, arm, status, reason
 
 
 class _TrajectoryLog:
@@ -197,9 +246,11 @@ class _ArmMix:
         rng: np.random.Generator,
         log: _TrajectoryLog,
         human: HumanModel | None = None,
+        guarded: bool = False,
     ) -> None:
         self.env, self.spec, self.ring, self.gamma, self.rng = env, spec, ring, gamma, rng
         self.log = log
+        self.guard = env.robot.guard if guarded else None
         self.human = human
         self.reaches: list[ReachRecord] = []
         self.checked_steps = 0  # steps at the last stability check
@@ -402,6 +453,16 @@ class _ArmMix:
         u_world = self.u_world
         next_log = 0.0
         max_ik_error = 0.0
+        # Contacts off: the posture of every step proved clear of contact, in the feed-forward's
+        # compiled call (see fittsbench.sim.robot.ContactGuard).
+        guard = self.guard
+        if guard is not None:
+            guard.reset()
+            g_qc, g_w, g_slack, recenter = guard.q_c, guard.weights, guard.slack, guard.recenter
+
+            def near(t: float) -> _ContactPossible:
+                gap = guard.min_distance_m * 1000  # type: ignore[union-attr]
+                return _ContactPossible(f"two links {gap:.2f} mm apart at t = {t:.3f} s")
 
         def mix(i: int, t: float, uh2: np.ndarray, ur2: np.ndarray) -> np.ndarray:
             """Arbiter and IK, the physics, the view, the effort and the log; returns the point
@@ -447,9 +508,23 @@ class _ArmMix:
             u2[0] = u_world[h] - origin[h]
             u2[1] = u_world[v] - origin[v]
             # The physics: servo targets with velocity feed-forward, one mj_step call.
-            feedforward(q_ref, q_ref_prev, tau_ff, ctrl)
+            if guard is None:
+                feedforward(q_ref, q_ref_prev, tau_ff, ctrl)
+                mujoco.mj_step(model, data, substeps)
+            else:
+                if not feedforward_guarded(
+                    q_ref, q_ref_prev, tau_ff, ctrl, qpos, g_qc, g_w, g_slack
+                ) and not recenter(qpos):
+                    raise near(t)
+                if substeps == 1:
+                    mujoco.mj_step(model, data)
+                else:  # MuJoCo looks for contacts at each substep's posture
+                    mujoco.mj_step(model, data)
+                    for _ in range(substeps - 1):
+                        if not guard.clear(qpos):
+                            raise near(t)
+                        mujoco.mj_step(model, data)
             q_ref_prev = q_ref  # a fresh array every step (IK or the arbiter's copy)
-            mujoco.mj_step(model, data, substeps)
             n = i + 1
             if n % 25 == 0:
                 self.checked_steps = n
