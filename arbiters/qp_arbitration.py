@@ -3,8 +3,10 @@
 from __future__ import annotations
 
 import math
+from ctypes import c_int
 from typing import Any, ClassVar
 
+import daqp
 import numpy as np
 import qpsolvers
 import scipy.sparse as spa
@@ -71,7 +73,11 @@ class QPArbitration(Arbiter):
 
     Parameters:
         solver: qpsolvers backend (default ``daqp``: see ``docs/arbiters.md`` for the
-            measurement; ``osqp`` is supported and tested).
+            measurement; ``osqp`` is supported and tested). ``daqp`` is called through its own
+            API (``daqp.solve``, with the arrays qpsolvers would pass it, built once per trial
+            and refilled in place): the same solution, without qpsolvers' per-call wrapping.
+        via_qpsolvers: ``true`` to call ``daqp`` through qpsolvers too (the other solvers
+            always are); default ``false``.
         iterations: QPs per control step, >= 1 (default 1: one QP a step; the linearisation
             error it leaves is second order in the step, well below a micrometre here).
         weight: ``"gamma"`` (alpha = gamma) or ``"confidence"`` (see above).
@@ -97,6 +103,7 @@ class QPArbitration(Arbiter):
         "weight_rate_per_s": 5.0,
         "plane": True,
         "shortcut": False,
+        "via_qpsolvers": False,
     }
 
     def __init__(self, **params: Any) -> None:
@@ -135,6 +142,9 @@ class QPArbitration(Arbiter):
         if not isinstance(p["shortcut"], bool):
             raise ValueError(f"`shortcut` must be true or false, got {p['shortcut']!r}")
         self.shortcut = p["shortcut"]
+        if not isinstance(p["via_qpsolvers"], bool):
+            raise ValueError(f"`via_qpsolvers` must be true or false, got {p['via_qpsolvers']!r}")
+        self.direct = solver == "daqp" and not p["via_qpsolvers"]
         self.inference = GoalInference(rationality)
 
     def reset(self, ctx: ArbiterContext) -> None:
@@ -173,6 +183,7 @@ class QPArbitration(Arbiter):
         self._b = np.zeros(1)
         self._v = np.zeros(n)
         self._q_saved = np.zeros(n)
+        self._daqp_arrays(n)
         self.last_active = False  # whether a bound was active at the last solution
         self.qp_count = 0
 
@@ -253,7 +264,9 @@ class QPArbitration(Arbiter):
                 raise TrialFault("qp", "the equality-constrained step is not finite")
             q[:] = self._q_saved  # a bound binds: undo, and let the solver handle the bounds
         try:
-            if self.sparse:  # sparse-only backends get CSC matrices
+            if self.direct:
+                v = self._daqp(P, qv, A, b, lb, ub)
+            elif self.sparse:  # sparse-only backends get CSC matrices
                 problem = qpsolvers.Problem(
                     spa.csc_matrix(P),
                     qv,
@@ -284,3 +297,38 @@ class QPArbitration(Arbiter):
         if margin < 1e-6:
             self.last_active = True
         return True
+
+    def _daqp_arrays(self, n: int) -> None:
+        """DAQP's own form of the problem, as qpsolvers builds it: the ``n`` bounds first,
+        then the plane's row as an equality (sense 5); -1e30 is DAQP's "no lower bound"."""
+        self.nq = n
+        m = n + (1 if self.plane else 0)
+        self._bupper = np.zeros(m)
+        self._blower = np.full(m, -1e30)
+        self._sense = np.zeros(m, dtype=c_int)
+        self._sense[n:] = 5
+        self._no_rows = np.zeros((0, n))
+
+    def _daqp(
+        self,
+        P: np.ndarray,
+        qv: np.ndarray,
+        A: np.ndarray | None,
+        b: np.ndarray | None,
+        lb: np.ndarray,
+        ub: np.ndarray,
+    ) -> np.ndarray | None:
+        """``daqp.solve`` on the arrays ``qpsolvers.solve_qp(P, qv, None, None, A, b, lb, ub,
+        solver="daqp")`` passes it (its ``daqp_solve_problem``), refilled in place (DAQP copies
+        its inputs, and leaves them as they were: a test checks it)."""
+        n = self.nq
+        bupper, blower = self._bupper, self._blower
+        bupper[:n] = ub
+        blower[:n] = lb
+        if A is not None and b is not None:
+            bupper[n] = b[0]
+            blower[n] = -1e30
+        x, _, exitflag, _ = daqp.solve(
+            P, qv, self._no_rows if A is None else A, bupper, blower, self._sense, **self.settings
+        )
+        return x if exitflag > 0 else None

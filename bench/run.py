@@ -164,10 +164,14 @@ def main() -> None:
     arbiters = [{"name": "linear_blend"}]
     if ARBITERS_SCENARIO.exists():
         arbiters = yaml.safe_load(ARBITERS_SCENARIO.read_text())["arbiters"]
-    for arb in list(arbiters):  # the QP arbiter's closed-form shortcut, measured beside it
+    for arb in list(arbiters):  # the QP arbiter's other paths, measured beside it
         if arb["name"] == "qp_arbitration":
-            params = {**arb.get("params", {}), "shortcut": True}
-            arbiters.append({**arb, "label": "qp_arbitration+shortcut", "params": params})
+            for label, extra in (
+                ("qp_arbitration+shortcut", {"shortcut": True}),  # closed form where no bound binds
+                ("qp_arbitration+qpsolvers", {"via_qpsolvers": True}),  # DAQP through qpsolvers
+            ):
+                params = {**arb.get("params", {}), **extra}
+                arbiters.append({**arb, "label": label, "params": params})
     figures: dict = {
         "machine": platform.platform(),
         "python": platform.python_version(),

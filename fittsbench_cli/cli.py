@@ -278,6 +278,15 @@ def run(
         str | None, typer.Option(help="Dask scheduler address (with --executor dask).")
     ] = None,
     quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No progress bar.")] = False,
+    batch_size: Annotated[
+        int,
+        typer.Option(
+            "--batch-size",
+            min=1,
+            help="Trials each local worker runs in lock step, one control step for all at a "
+            "time (the same results at any size; 1: one trial after another).",
+        ),
+    ] = 1,
     force: ForceOption = False,
     plugin_path: PluginPathOption = None,
 ) -> None:
@@ -326,7 +335,10 @@ def run(
                 ),
             )
         options = ExecutorOptions(
-            jobs=jobs or default_jobs(), executor=executor, scheduler=scheduler
+            jobs=jobs or default_jobs(),
+            executor=executor,
+            scheduler=scheduler,
+            batch_size=batch_size,
         )
         summary = run_scenario(sc, out_dir, options, resume=resume is not None, progress=not quiet)
     except FittsbenchError as err:

@@ -62,6 +62,12 @@ class AutonomousReference:
         self._t0 = 0.0
         self._out = np.zeros(2)
 
+    def bind_output(self, out: np.ndarray) -> None:
+        """Make ``out`` (2,) the buffer every later :meth:`command` writes and returns (a
+        lock-step batch passes a row of its own array; the values are the same)."""
+        out[:] = self._out
+        self._out = out
+
     def activate(
         self,
         t_s: float,

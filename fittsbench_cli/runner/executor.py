@@ -249,19 +249,32 @@ def execute(scenario_json: str, spec: TrialSpec) -> TrialResult:
     try:
         return run_trial(env, spec, trial_rng(env.scenario, spec))
     except Exception as err:  # a plug-in's bug mid-trial: recorded with the trial, not fatal
-        return TrialResult(
-            spec=spec,
-            status=TrialStatus.FAILED,
-            reason=f"error: {type(err).__name__}: {shorten(err, 300)}",
-            reaches=[],
-            trajectory={
-                c: np.zeros(0, dtype=np.int16 if c == "target" else float)
-                for c in TRAJECTORY_COLUMNS
-            },
-            wall_s=0.0,
-            steps=0,
-            max_ik_error_m=0.0,
-        )
+        return _error_result(spec, err)
+
+
+def execute_batch(scenario_json: str, specs: list[TrialSpec], batch_size: int) -> list[TrialResult]:
+    """Run ``specs`` in this process in lock-step batches (:mod:`fittsbench.sim.batch`)."""
+    from fittsbench.sim.batch import run_batched
+
+    env = _environment(scenario_json)
+    trials = ((spec, trial_rng(env.scenario, spec)) for spec in specs)
+    return list(run_batched(env, trials, batch_size, _error_result))
+
+
+def _error_result(spec: TrialSpec, err: Exception) -> TrialResult:
+    """The failed result of a trial whose plug-in raised ``err``."""
+    return TrialResult(
+        spec=spec,
+        status=TrialStatus.FAILED,
+        reason=f"error: {type(err).__name__}: {shorten(err, 300)}",
+        reaches=[],
+        trajectory={
+            c: np.zeros(0, dtype=np.int16 if c == "target" else float) for c in TRAJECTORY_COLUMNS
+        },
+        wall_s=0.0,
+        steps=0,
+        max_ik_error_m=0.0,
+    )
 
 
 def _with_base(scenario: Scenario) -> str:
@@ -278,6 +291,7 @@ class ExecutorOptions:
     jobs: int = 1
     executor: str = "local"  # "local" | "dask"
     scheduler: str | None = None
+    batch_size: int = 1  # trials a local worker runs in lock step (sim.batch; 1: one by one)
 
 
 def default_jobs() -> int:
@@ -308,6 +322,9 @@ def _results(
     if options.executor == "dask":
         yield from _dask_results(payload, specs, options.scheduler)
         return
+    if options.batch_size > 1:
+        yield from _batch_results(payload, specs, options)
+        return
     if options.jobs <= 1 or len(specs) == 1:
         for spec in specs:
             interrupt.check()
@@ -316,11 +333,28 @@ def _results(
     yield from _pool_results(payload, specs, options.jobs)
 
 
+def _batch_results(
+    payload: str, specs: list[TrialSpec], options: ExecutorOptions
+) -> Iterator[TrialResult]:
+    """Lock-step batches: in this process, or a queue of trials per task in the workers."""
+    from fittsbench.sim.batch import run_batched
+
+    if options.jobs <= 1:
+        env = _environment(payload)
+        trials = ((spec, trial_rng(env.scenario, spec)) for spec in specs)
+        yield from run_batched(env, trials, options.batch_size, _error_result)
+        return
+    size = max(options.batch_size, min(4 * options.batch_size, -(-len(specs) // options.jobs)))
+    chunks = [specs[k : k + size] for k in range(0, len(specs), size)]
+    for results in _pool_results(payload, chunks, options.jobs, options.batch_size):
+        yield from results  # type: ignore[misc]
+
+
 #: How often the main process looks at the interrupt flag while it waits for workers [s].
 POLL_S = 0.2
 
 
-def _pool_results(payload: str, specs: list[TrialSpec], jobs: int) -> Iterator[TrialResult]:
+def _pool_results(payload: str, specs: list[Any], jobs: int, batch_size: int = 1) -> Iterator[Any]:
     pool = ProcessPoolExecutor(
         max_workers=min(jobs, len(specs)), initializer=_worker_init, initargs=(os.getpid(),)
     )
@@ -338,7 +372,11 @@ def _pool_results(payload: str, specs: list[TrialSpec], jobs: int) -> Iterator[T
             window = 4 * jobs  # bounded in-flight work keeps memory flat
             for spec in specs:
                 interrupt.check()
-                pending.add(pool.submit(execute, payload, spec))
+                pending.add(
+                    pool.submit(execute, payload, spec)
+                    if batch_size <= 1
+                    else pool.submit(execute_batch, payload, spec, batch_size)
+                )
                 while len(pending) >= window:
                     done, pending = wait(pending, timeout=POLL_S, return_when=FIRST_COMPLETED)
                     for f in done:

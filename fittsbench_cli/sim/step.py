@@ -79,6 +79,9 @@ class TrialStep:
             :mod:`fittsbench.sim.conditions`).
         view_delay_steps: the operator sees the display this many control steps late.
         command_delay_steps: the operator's command reaches the robot this many steps late.
+        seen_2d, uh_2d: arrays (2,) to hold the display and the human's command, written in
+            place (a lock-step batch passes rows of its own arrays, :mod:`fittsbench.sim.batch`);
+            default: new arrays.
     """
 
     def __init__(
@@ -94,6 +97,8 @@ class TrialStep:
         reference: Callable[[TrialStep], Any] | None = None,
         view_delay_steps: int = 0,
         command_delay_steps: int = 0,
+        seen_2d: np.ndarray | None = None,
+        uh_2d: np.ndarray | None = None,
     ) -> None:
         self.human = human
         self.device = device
@@ -123,8 +128,11 @@ class TrialStep:
             else reference(self)
         )
         self.obs = Observation()
-        self.uh_2d = np.zeros(2)  # the human's command [m]
-        self.seen_2d = self.start_2d.copy()  # what the operator sees [m]
+        self.uh_2d = np.zeros(2) if uh_2d is None else uh_2d  # the human's command [m]
+        self.uh_2d[:] = 0.0
+        # What the operator sees [m].
+        self.seen_2d = self.start_2d.copy() if seen_2d is None else seen_2d
+        self.seen_2d[:] = self.start_2d
         self.obs.seen_2d = self.seen_2d  # updated in place every step
         # Sequence bookkeeping: movement k heads from order[k - 1] to order[k].
         self.k = 1

@@ -1,0 +1,846 @@
+"""Lock-step batches: a queue of trials run together, one control step for all of them at a time.
+
+A :class:`BatchRunner` holds ``n_slots`` trials of one scenario. Every lock step it runs, for
+each slot, the trial's operator, device, autonomous reference and arbiter through their
+per-trial interfaces (exactly the calls :func:`fittsbench.sim.step.run_steps` makes), then for
+the whole batch: the IK (:class:`fittsbench.sim.ik_batch.BatchIK`, one compiled update for all
+slots), the servo feed-forward, the physics (one :class:`mujoco.batch.Batch` step of every
+slot's simulation), and the view, the effort measures and the reach rule (one compiled call).
+A trial that ends (all targets reached, a fault, the time-out) leaves its slot to the next trial
+of the queue.
+
+Every trial keeps its own random generator (made by the caller, keyed per trial as the runner
+does), its own operator, arbiter, kinematics and MuJoCo state, so the batch changes nothing a
+trial computes: its reaches, trajectory, status and reason are bit for bit those of
+:func:`fittsbench.sim.trial.run_trial`, at any batch size (``tests/test_batch.py``). What
+differs is ``wall_s``: a trial's share of the batch's time (each lock step's time divided among
+the slots it advanced), so that the trials' wall times still add up to the batch's.
+
+The per-trial set-up (operator, reference, conditions, arbiter, buffers) is the serial loop's
+own (:class:`fittsbench.sim.trial._ArmMix`), given a view of the slot's MuJoCo state.
+"""
+
+from __future__ import annotations
+
+import copy
+import time
+from collections.abc import Callable, Iterable, Iterator
+
+import mujoco
+import mujoco.batch
+import numpy as np
+from fittsbench.core import interrupt
+from fittsbench.core.errors import TrialFault
+from fittsbench.core.schema import ReachRecord, TrialResult, TrialSpec, TrialStatus
+from fittsbench.plugin import InputDevice
+from fittsbench.sim.ik import Kinematics
+from fittsbench.sim.ik_batch import BatchIK
+from fittsbench.sim.kernels import accumulate_effort, feedforward
+from fittsbench.sim.step import TrialStep
+from fittsbench.sim.trial import (
+    _WARNINGS_CHECKED,
+    TrialEnvironment,
+    _ArmMix,
+    _servo_time_constants,
+    _TrajectoryLog,
+    make_human,
+)
+from numba import njit
+
+__all__ = ["BatchRunner", "run_batched"]
+
+#: A callable making a failed result for a trial whose plug-in raised (the runner's own).
+ErrorResult = Callable[[TrialSpec, Exception], TrialResult]
+
+_CONTACT_OFF = int(mujoco.mjtDisableBit.mjDSBL_CONTACT)
+
+
+@njit(cache=True, fastmath=False)
+def _commands(
+    slots: np.ndarray,
+    uh: np.ndarray,
+    ur: np.ndarray,
+    h: int,
+    v: int,
+    oh: float,
+    ov: float,
+    u_h: np.ndarray,
+    u_r: np.ndarray,
+) -> None:  # pragma: no cover - compiled
+    """The human's and the robot's commands in the base frame (``StepState.u_h``, ``u_r``)."""
+    for k in range(slots.shape[0]):
+        s = slots[k]
+        u_h[s, h] = oh + uh[s, 0]
+        u_h[s, v] = ov + uh[s, 1]
+        u_r[s, h] = oh + ur[s, 0]
+        u_r[s, v] = ov + ur[s, 1]
+
+
+@njit(cache=True, fastmath=False)
+def _ik_checks(
+    slots: np.ndarray,
+    residual: np.ndarray,
+    max_err: np.ndarray,
+    fail_err: float,
+    ik_q: np.ndarray,
+    q_ref: np.ndarray,
+    flags: np.ndarray,
+) -> int:  # pragma: no cover - compiled
+    """The serial loop's checks of the IK residual (flags: 1 above ``fail_err``, 2 nan), the
+    largest residual so far, and the joint targets from the IK; returns how many flagged."""
+    count = 0
+    for k in range(slots.shape[0]):
+        s = slots[k]
+        r = residual[s]
+        flags[s] = 0
+        if r > max_err[s]:
+            max_err[s] = r
+            if r > fail_err:
+                flags[s] = 1
+                count += 1
+        elif r != r:
+            flags[s] = 2
+            count += 1
+        for c in range(q_ref.shape[1]):
+            q_ref[s, c] = ik_q[s, c]
+    return count
+
+
+@njit(cache=True, fastmath=False)
+def _servo(
+    slots: np.ndarray,
+    u_world: np.ndarray,
+    h: int,
+    v: int,
+    oh: float,
+    ov: float,
+    u2: np.ndarray,
+    q_ref: np.ndarray,
+    q_prev: np.ndarray,
+    tau: np.ndarray,
+    ctrl: np.ndarray,
+) -> None:  # pragma: no cover - compiled
+    """The blended command in the ring plane, and the servo command (:func:`feedforward`);
+    ``q_prev`` then takes ``q_ref``."""
+    for k in range(slots.shape[0]):
+        s = slots[k]
+        u2[s, 0] = u_world[s, h] - oh
+        u2[s, 1] = u_world[s, v] - ov
+        feedforward(q_ref[s], q_prev[s], tau, ctrl[s])
+        for c in range(q_ref.shape[1]):
+            q_prev[s, c] = q_ref[s, c]
+
+
+@njit(cache=True, fastmath=False)
+def _after_physics(
+    slots: np.ndarray,
+    tcp: np.ndarray,
+    h: int,
+    v: int,
+    oh: float,
+    ov: float,
+    need_tcp2: bool,
+    observe_command: bool,
+    reach_on_command: bool,
+    u2: np.ndarray,
+    tcp2: np.ndarray,
+    seen2: np.ndarray,
+    uh: np.ndarray,
+    uh_prev: np.ndarray,
+    ur: np.ndarray,
+    goal: np.ndarray,
+    inv_dt: float,
+    effort: np.ndarray,
+    half_w2: np.ndarray,
+    steps: np.ndarray,
+    next_log: np.ndarray,
+    log_n: np.ndarray,
+    log_max: int,
+    events: np.ndarray,
+) -> int:  # pragma: no cover - compiled
+    """Each slot's TCP in the ring plane, the operator's view, the effort accumulators and the
+    reach rule, as the serial step does them after the physics; then its step count. Flags in
+    ``events`` what needs the slot's trial (1: the stability check, 2: a log row, 4: the active
+    target reached); returns how many slots have one."""
+    count = 0
+    for k in range(slots.shape[0]):
+        s = slots[k]
+        if need_tcp2:
+            tcp2[s, 0] = tcp[s, h] - oh
+            tcp2[s, 1] = tcp[s, v] - ov
+        if observe_command:
+            seen2[s, 0], seen2[s, 1] = u2[s, 0], u2[s, 1]
+        else:
+            seen2[s, 0], seen2[s, 1] = tcp2[s, 0], tcp2[s, 1]
+        accumulate_effort(uh[s], uh_prev[s], ur[s], goal[s], inv_dt, effort[s])
+        if reach_on_command:
+            ex = u2[s, 0] - goal[s, 0]
+            ey = u2[s, 1] - goal[s, 1]
+        else:
+            ex = tcp2[s, 0] - goal[s, 0]
+            ey = tcp2[s, 1] - goal[s, 1]
+        n = steps[s] + 1
+        steps[s] = n
+        e = 0
+        if n % 25 == 0:
+            e |= 1
+        if n >= next_log[s] and log_n[s] < log_max:
+            e |= 2
+        if ex * ex + ey * ey < half_w2[s]:
+            e |= 4
+        events[s] = e
+        if e:
+            count += 1
+    return count
+
+
+class _SlotData:
+    """What the serial set-up reads of an ``MjData``: a slot's rows of the batch."""
+
+    __slots__ = ("qpos", "qvel", "site_xpos")
+
+    def __init__(self, qpos: np.ndarray, qvel: np.ndarray, site_xpos: np.ndarray) -> None:
+        self.qpos, self.qvel, self.site_xpos = qpos, qvel, site_xpos
+
+
+class _SlotEnv:
+    """What the serial set-up reads of a :class:`TrialEnvironment`, with the slot's own
+    kinematics and MuJoCo state."""
+
+    def __init__(self, env: TrialEnvironment, kin: Kinematics, data: _SlotData) -> None:
+        self.scenario = env.scenario
+        self.robot = env.robot
+        self.rings = env.rings
+        self.R_des = env.R_des
+        self.start_posture = env.start_posture
+        self.kin = kin
+        self.data = data
+
+
+class _ContactPossible(Exception):
+    """The slot's contact guard could not rule a contact out (simulate it with contacts on)."""
+
+
+class _Slot:
+    """One trial in its slot: its objects and what the lock step calls of them."""
+
+    __slots__ = (
+        "arm",
+        "spec",
+        "step",
+        "obs",
+        "state",
+        "arbiter_command",
+        "weight",
+        "human_step",
+        "device_command",
+        "reference_command",
+        "limiter",
+        "joints_out",
+        "kin",
+        "uh2",
+        "ur2",
+        "wall_s",
+        "guard",
+        "info",
+        "rng_state",
+        "rng",
+    )
+
+
+class BatchRunner:
+    """``n_slots`` trials of one scenario in lock step (see the module docstring).
+
+    Args:
+        env: the process's environment of the scenario (robot, rings, start postures).
+        n_slots: trials run together (>= 1).
+    """
+
+    def __init__(self, env: TrialEnvironment, n_slots: int) -> None:
+        if n_slots < 1:
+            raise ValueError(f"n_slots must be >= 1, got {n_slots}")
+        sc = env.scenario
+        robot = env.robot
+        model = robot.model
+        self.env = env
+        self.n_slots = B = n_slots
+        self.batch = mujoco.batch.Batch(model, B, nthread=1)
+        self.base_flags = int(model.opt.disableflags)
+        self._flags: np.ndarray | None = None  # per-slot disable flags, once a slot needs them
+        self.qpos = self.batch.bind("qpos")
+        self.qvel = self.batch.bind("qvel")
+        self.ctrl = self.batch.bind("ctrl")
+        self.site_xpos = self.batch.bind("site_xpos")
+        self.tcp = self.site_xpos[:, robot.tcp_site_id]  # (B, 3) live view
+        self.warning = self.batch.warning
+        self.kins = [Kinematics(robot) for _ in range(B)]
+        self.ik = BatchIK(self.kins, sc.ik)
+        self.slot_env = [
+            _SlotEnv(env, self.kins[s], _SlotData(self.qpos[s], self.qvel[s], self.site_xpos[s]))
+            for s in range(B)
+        ]
+        # Contacts off under a guard (sim.robot.ContactGuard): each slot its own guard.
+        guard = getattr(robot, "guard", None)
+        self.guards = [copy.deepcopy(guard) for _ in range(B)] if guard is not None else None
+        # The ring plane is the scenario's (sim.task.build_rings): one origin, one pair of axes.
+        ring = env.rings[0]
+        for other in env.rings[1:]:
+            if not (
+                np.array_equal(other.origin, ring.origin)
+                and np.array_equal(other.basis, ring.basis)
+            ):
+                raise ValueError("lock-step batches need one ring plane for all rings")
+        self.h = int(np.argmax(ring.basis[:, 0]))
+        self.v = int(np.argmax(ring.basis[:, 1]))
+        self.oh = float(ring.origin[self.h])
+        self.ov = float(ring.origin[self.v])
+        self.dt = 1.0 / sc.rates.control_hz
+        self.timeout = sc.task.trial_timeout_s
+        self.substeps = max(1, int(round(self.dt / sc.robot.timestep_s)))
+        self.reach_on_command = sc.task.reach_rule == "command"
+        self.observe_command = (sc.human.observes or sc.task.reach_rule) == "command"
+        self.need_tcp2 = not (self.reach_on_command and self.observe_command)
+        self.fail_err = sc.ik.fail_error_m
+        self.log_every = sc.rates.control_hz / sc.rates.log_hz
+        self.log_max = len(_TrajectoryLog(self.timeout, sc.rates.log_hz).cols["t_s"])
+        self.inv_dt = 1.0 / self.dt
+        nq = robot.nq
+        self.uh = np.zeros((B, 2))  # the human's command, ring plane [m] (TrialStep.uh_2d)
+        self.ur = np.zeros((B, 2))  # the robot's reference, ring plane [m]
+        self.u2 = np.zeros((B, 2))  # the blended command, ring plane [m]
+        self.tcp2 = np.zeros((B, 2))  # the TCP, ring plane [m]
+        self.seen2 = np.zeros((B, 2))  # the display (TrialStep.seen_2d)
+        self.uh_prev = np.zeros((B, 2))
+        self.goal = np.zeros((B, 2))
+        self.effort = np.zeros((B, 4))
+        self.half_w2 = np.zeros(B)
+        self.u_h = np.zeros((B, 3))  # StepState.u_h
+        self.u_r = np.zeros((B, 3))  # StepState.u_r
+        self.u_world = np.zeros((B, 3))  # the arbiter's command (the IK's target), base frame
+        self.q_ref = np.zeros((B, nq))  # this step's joint targets (StepState.q_ref)
+        self.q_prev = np.zeros((B, nq))  # the last step's
+        self.max_ik_error = np.zeros(B)
+        self.steps = np.zeros(B, dtype=np.int64)  # control steps each trial completed
+        self.next_log = np.zeros(B)
+        self.log_n = np.zeros(B, dtype=np.int64)
+        self.events = np.zeros(B, dtype=np.int8)
+        self.ik_flags = np.zeros(B, dtype=np.int8)
+        self.tau = _servo_time_constants(model) / self.dt  # per step of q_ref
+        self.slots: list[_Slot | None] = [None] * B
+        self._fresh: list[int] = []  # slots whose step.activated is True
+
+    # --- slots ---------------------------------------------------------------------------------
+
+    def _start(self, s: int, spec: TrialSpec, rng: np.random.Generator, on: bool = False) -> None:
+        """Trial ``spec`` into slot ``s``, the arm at rest on the ring's first target (``on``:
+        with contacts on, for a trial simulated again); raises as the serial set-up does."""
+        env, sc, batch = self.env, self.env.scenario, self.batch
+        ring = env.rings[spec.ring_index]
+        gamma = sc.autonomy.levels[spec.gamma_index]
+        sl = _Slot()
+        self.slots[s] = sl
+        sl.spec, sl.rng, sl.wall_s, sl.step = spec, rng, 0.0, None
+        sl.guard = None if self.guards is None or on else self.guards[s]
+        sl.rng_state = rng.bit_generator.state if sl.guard is not None else None
+        sl.info = {"ring": ring.label, "gamma": gamma}
+        self.steps[s] = 0
+        self.max_ik_error[s] = 0.0
+        if self._flags is not None or on:
+            if self._flags is None:
+                self._flags = batch.expand("opt.disableflags")
+            self._flags[s] = self.base_flags & ~_CONTACT_OFF if on else self.base_flags
+        log = _TrajectoryLog(self.timeout, sc.rates.log_hz)
+        sl.arm = arm = _ArmMix(self.slot_env[s], spec, ring, gamma, rng, log)
+        # The arm at rest, the IK warm-started there (as _ArmMix._reset_arm, on the slot).
+        arm.q0 = q0 = env.start_posture(spec.ring_index)
+        ids = [s]
+        batch.reset(ids, stage=mujoco.mjtStage.mjSTAGE_NONE)
+        self.qpos[s] = q0
+        self.ctrl[s] = q0
+        batch.forward(ids)
+        self.ik.reset(s, q0, env.R_des)
+        # The operator (reset with the trial's generator first), the device and the reference
+        # (as _ArmMix._make_step, with the batch's rows as the display and command buffers).
+        device = InputDevice(sc.human.input_scale, sc.human.workspace_m)
+        arm.step = step = TrialStep(
+            make_human(sc),
+            dict(spec.params),
+            device,
+            ring,
+            sc.autonomy.profile,
+            self.dt,
+            self.timeout,
+            rng,
+            seen_2d=self.seen2[s],
+            uh_2d=self.uh[s],
+            **arm._condition_options(),
+        )
+        sl.step = step
+        arm._reset_arbiter()
+        arm._prepare_step_buffers()
+        # The step's buffers become rows of the batch's arrays (the same values).
+        state = arm.state
+        self.u_h[s] = state.u_h
+        self.u_r[s] = state.u_r
+        state.u_h, state.u_r = self.u_h[s], self.u_r[s]
+        self.q_ref[s] = q0
+        self.q_prev[s] = q0
+        state.q_ref = self.q_ref[s]
+        self.u2[s] = arm.blended_2d
+        self.tcp2[s] = arm.tcp_2d
+        self.uh_prev[s] = step.start_2d
+        self.effort[s] = 0.0
+        self.goal[s] = step.goal_2d
+        self.half_w2[s] = step.half_width2
+        self.u_world[s] = arm.u_world
+        self.next_log[s] = 0.0
+        self.log_n[s] = 0
+        ur2 = self.ur[s]
+        if step._reference_command == getattr(step.reference, "command", None) and hasattr(
+            step.reference, "bind_output"
+        ):
+            step.reference.bind_output(ur2)  # the reference writes into the batch's row
+        sl.obs, sl.state = step.obs, state
+        sl.arbiter_command, sl.weight = arm.arbiter.command, arm.arbiter.weight
+        sl.human_step, sl.device_command = step._human_step, step._device_command
+        sl.reference_command = step._reference_command
+        sl.limiter, sl.joints_out, sl.kin = arm.limiter, arm.joints_out, self.kins[s]
+        sl.uh2, sl.ur2 = self.uh[s], ur2
+        self._fresh.append(s)  # the first target is active from the first step
+        guard = sl.guard
+        if guard is not None:  # contacts off: the start posture first (as the serial loop)
+            guard.reset()
+            if not guard.clear(self.qpos[s]):
+                raise _ContactPossible(
+                    f"two links {guard.min_distance_m * 1000:.2f} mm apart at the start"
+                )
+
+    def _result(self, s: int, status: TrialStatus, reason: str) -> TrialResult:
+        sl = self.slots[s]
+        assert sl is not None
+        arm = sl.arm
+        if sl.step is not None:
+            sl.step.steps = int(self.steps[s])
+        arm.max_ik_error = float(self.max_ik_error[s])
+        return TrialResult(
+            spec=sl.spec,
+            status=status,
+            reason=reason,
+            reaches=arm.reaches,
+            trajectory=arm.log.arrays(),
+            wall_s=sl.wall_s,
+            steps=arm.steps,
+            max_ik_error_m=arm.max_ik_error,
+            info=sl.info,
+        )
+
+    def _end(self, s: int, err: Exception) -> None:
+        """Slot ``s``'s trial raised ``err``: its result (as :func:`run_trial` and the runner
+        make it) into ``self._ended`` and the slot freed; or, when a contact was possible with
+        contacts off, the trial again from its start with contacts on (after the lock step)."""
+        sl = self.slots[s]
+        assert sl is not None
+        self._gone.add(s)
+        if isinstance(err, _ContactPossible):
+            self._again.append((s, str(err)))
+            return
+        if isinstance(err, TrialFault):
+            result = self._result(s, TrialStatus.FAILED, str(err))
+        elif isinstance(err, (FloatingPointError, np.linalg.LinAlgError)):
+            result = self._result(s, TrialStatus.FAILED, f"numerical: {err}")
+        else:  # a plug-in's bug: the runner's failed result
+            result = self._on_error(sl.spec, err)
+        self._ended.append((s, result))
+        self.slots[s] = None
+
+    def _begin(self, s: int, spec: TrialSpec, rng: np.random.Generator) -> None:
+        try:
+            self._start(s, spec, rng)
+        except Exception as err:
+            self._end(s, err)
+
+    def _simulate_again(self) -> None:
+        """The trials whose contact guard fired, from their start with contacts on."""
+        while self._again:
+            s, near = self._again.pop()
+            old = self.slots[s]
+            assert old is not None and old.rng_state is not None
+            old.rng.bit_generator.state = old.rng_state
+            info = f"simulated again with contacts on ({near})"
+            try:
+                self._start(s, old.spec, old.rng, on=True)
+            except Exception as err:
+                self._end(s, err)
+            sl = self.slots[s]
+            if sl is not None:
+                sl.info["contacts"] = info
+                sl.wall_s = old.wall_s
+            elif self._ended and self._ended[-1][0] == s:
+                self._ended[-1][1].info["contacts"] = info
+
+    # --- the queue -----------------------------------------------------------------------------
+
+    def run(
+        self,
+        trials: Iterable[tuple[TrialSpec, np.random.Generator]],
+        on_error: ErrorResult,
+    ) -> Iterator[TrialResult]:
+        """Run ``trials`` (each with its generator), yielding each result as it finishes.
+
+        Args:
+            trials: the queue: (spec, generator) pairs, taken as slots free up.
+            on_error: the failed result of a trial whose plug-in raised an unexpected error
+                (the runner's, which a serial run records for it).
+
+        Raises:
+            fittsbench.core.interrupt.Interrupt: on Ctrl-C / SIGTERM (checked every lock step);
+                the unfinished trials are dropped.
+        """
+        queue = iter(trials)
+        self._on_error = on_error
+        self._ended: list[tuple[int, TrialResult]] = []
+        self._again: list[tuple[int, str]] = []
+        self._gone: set[int] = set()
+        slots = self.slots
+        free = list(range(self.n_slots - 1, -1, -1))
+        stop = interrupt.FLAG
+        while True:
+            # Free slots take the next trials (one that ends in its set-up leaves it free).
+            while free:
+                item = next(queue, None)
+                if item is None:
+                    break
+                s = free[-1]
+                self._begin(s, *item)
+                self._simulate_again()
+                if slots[s] is not None:
+                    free.pop()
+            for _, result in self._ended:
+                yield result
+            self._ended.clear()
+            active = [s for s in range(self.n_slots) if slots[s] is not None]
+            if not active:
+                return
+            if stop.signum:
+                raise interrupt.Interrupt(stop.signum)
+            t0 = time.perf_counter()
+            self._gone.clear()
+            self._lock_step(active)
+            self._simulate_again()
+            share = (time.perf_counter() - t0) / len(active)
+            for s in active:
+                sl = slots[s]
+                if sl is not None:
+                    sl.wall_s += share
+            for s, result in self._ended:
+                result.wall_s += share
+                free.append(s)
+            free.sort(reverse=True)
+            for _, result in self._ended:
+                yield result
+            self._ended.clear()
+
+    # --- one control step of every active slot ------------------------------------------------
+
+    def _lock_step(self, active: list[int]) -> None:
+        """One control step of the slots ``active``: the serial step's operations in its order
+        (:func:`fittsbench.sim.step.run_steps` and the arm's mix in :mod:`fittsbench.sim.trial`),
+        per trial where a plug-in is called, for the batch at once elsewhere."""
+        slots, dt, timeout, end, gone = self.slots, self.dt, self.timeout, self._end, self._gone
+        h, v, oh, ov = self.h, self.v, self.oh, self.ov
+        q_ref, u_world, ik, steps = self.q_ref, self.u_world, self.ik, self.steps
+        ik_q = ik.q
+        times = (steps[active] * dt).tolist()  # i * dt, as the serial loop's float arithmetic
+        # 1-2. The operator sees the display and moves the stick; the robot's reference.
+        live: list[int] = []
+        live_t: list[float] = []
+        for s, t in zip(active, times, strict=True):
+            sl = slots[s]
+            if t > timeout:
+                step = sl.step  # type: ignore[union-attr]
+                end(
+                    s,
+                    TrialFault(
+                        "timeout",
+                        f"trial exceeded {timeout:g} s after {step.k - 1} of {step.n_moves} "
+                        "movements",
+                    ),
+                )
+                continue
+            try:
+                obs = sl.obs  # type: ignore[union-attr]
+                obs.t_s = t
+                obs.activated = sl.step.activated  # type: ignore[union-attr]
+                hand = sl.human_step(obs)  # type: ignore[union-attr]
+                obs.hand_2d = hand
+                sl.device_command(hand, sl.uh2)  # type: ignore[union-attr]
+                ur = sl.reference_command(t)  # type: ignore[union-attr]
+                ur2 = sl.ur2  # type: ignore[union-attr]
+                if ur is not ur2:
+                    ur2[0] = ur[0]
+                    ur2[1] = ur[1]
+            except Exception as err:
+                end(s, err)
+                continue
+            live.append(s)
+            live_t.append(t)
+        if not live:
+            return
+        ids = np.array(live, dtype=np.int64)
+        _commands(ids, self.uh, self.ur, h, v, oh, ov, self.u_h, self.u_r)
+        # 3. The arbiter, per trial; its TCP commands through the IK, all at once.
+        ik_slots: list[int] = []
+        for s, t in zip(live, live_t, strict=True):
+            sl = slots[s]
+            try:
+                state = sl.state  # type: ignore[union-attr]
+                state.t_s = t
+                step = sl.step  # type: ignore[union-attr]
+                if step.activated:  # the sequence fields change only when a target activates
+                    state.active, state.previous, state.activated = step.active, step.previous, True
+                elif state.activated:
+                    state.activated = False
+                cmd = sl.arbiter_command(state)  # type: ignore[union-attr]
+                if sl.joints_out:  # type: ignore[union-attr]
+                    q_ref[s] = cmd
+                    u_world[s] = sl.kin.tcp(q_ref[s])  # type: ignore[union-attr]
+                    ik_q[s] = cmd
+                else:
+                    u_world[s] = cmd
+                    ik_slots.append(s)
+            except Exception as err:
+                end(s, err)
+        if ik_slots:
+            self._solve_ik(np.array(ik_slots, dtype=np.int64))
+        # Joint limits that bind: the targets clipped, the point their TCP.
+        if self.env.scenario.limits.active:
+            q_prev = self.q_prev
+            for s in live:
+                sl = slots[s]
+                if s in gone or sl.limiter is None:  # type: ignore[union-attr]
+                    continue
+                try:
+                    clipped = sl.limiter.clip(q_ref[s], q_prev[s])  # type: ignore[union-attr]
+                    if clipped is not None:
+                        q_ref[s] = clipped
+                        u_world[s] = sl.kin.tcp(q_ref[s])  # type: ignore[union-attr]
+                        if sl.joints_out:  # type: ignore[union-attr]
+                            ik_q[s] = clipped
+                except Exception as err:
+                    end(s, err)
+        if gone:
+            live = [s for s in live if s not in gone]
+            if not live:
+                return
+            ids = np.array(live, dtype=np.int64)
+        # The physics: servo targets with velocity feed-forward, one batch step.
+        u2 = self.u2
+        _servo(ids, u_world, h, v, oh, ov, u2, q_ref, self.q_prev, self.tau, self.ctrl)
+        self._physics(live, ids)
+        if gone:
+            live = [s for s in live if s not in gone]
+            if not live:
+                return
+            ids = np.array(live, dtype=np.int64)
+        # 4. The view, the effort, the step count and the reach rule, all at once; then, per
+        # trial where due, the stability check, a row of the log and the next target.
+        events = self.events
+        due = _after_physics(
+            ids,
+            self.tcp,
+            h,
+            v,
+            oh,
+            ov,
+            self.need_tcp2,
+            self.observe_command,
+            self.reach_on_command,
+            u2,
+            self.tcp2,
+            self.seen2,
+            self.uh,
+            self.uh_prev,
+            self.ur,
+            self.goal,
+            self.inv_dt,
+            self.effort,
+            self.half_w2,
+            steps,
+            self.next_log,
+            self.log_n,
+            self.log_max,
+            events,
+        )
+        fresh, self._fresh = self._fresh, []
+        for s in fresh:  # the serial loop clears the flag after the step
+            sl = slots[s]
+            if sl is not None and s not in gone:
+                sl.step.activated = False  # type: ignore[union-attr]
+        if due:
+            for s in ids[events[ids] != 0].tolist():
+                self._events(s, int(events[s]))
+
+    def _solve_ik(self, ids: np.ndarray) -> None:
+        """The IK of the slots ``ids`` toward their commands, and the serial loop's checks of
+        its residual (a fault ends the trial)."""
+        ik, gone, end, dt = self.ik, self._gone, self._end, self.dt
+        for s in ik.solve(ids, self.u_world):
+            end(
+                s,
+                TrialFault(
+                    "ik",
+                    f"IK diverged (non-finite solution for target {self.u_world[s].tolist()})",
+                ),
+            )
+        if gone:
+            ids = np.array([s for s in ids.tolist() if s not in gone], dtype=np.int64)
+        flags = self.ik_flags
+        if _ik_checks(
+            ids, ik.last_residual_m, self.max_ik_error, self.fail_err, ik.q, self.q_ref, flags
+        ):
+            for s in ids[flags[ids] != 0].tolist():
+                i = int(self.steps[s])
+                t = i * dt
+                if flags[s] == 1:
+                    residual = float(ik.last_residual_m[s])
+                    fail = self.fail_err
+                    end(
+                        s,
+                        TrialFault(
+                            "ik",
+                            f"IK error {residual * 1000:.2f} mm at t = {t:.3f} s exceeds "
+                            f"{fail * 1000:.2f} mm",
+                        ),
+                    )
+                elif i > 0:  # nan: diverged (no residual at the first step)
+                    end(s, TrialFault("ik", f"IK diverged (non-finite solution) at t = {t:.3f} s"))
+
+    def _physics(self, live: list[int], ids: np.ndarray) -> None:
+        """The MuJoCo steps of the slots ``ids`` (``live``): with contacts off under a guard,
+        each posture a step starts from is proved clear (the serial loop's order)."""
+        slots, gone = self.slots, self._gone
+        guarded = [s for s in live if slots[s].guard is not None] if self.guards else []  # type: ignore[union-attr]
+        if not guarded:
+            self._step(ids, self.substeps)
+            return
+        qpos = self.qpos
+        for _ in range(self.substeps):
+            if gone:
+                ids = np.array([s for s in live if s not in gone], dtype=np.int64)
+            self._step(ids, 1)
+            for s in guarded:
+                sl = slots[s]
+                guard = sl.guard  # type: ignore[union-attr]
+                if s not in gone and not guard.clear(qpos[s]):
+                    t = int(self.steps[s]) * self.dt
+                    self._end(
+                        s,
+                        _ContactPossible(
+                            f"two links {guard.min_distance_m * 1000:.2f} mm apart at t = {t:.3f} s"
+                        ),
+                    )
+
+    def _step(self, ids: np.ndarray, nstep: int) -> None:
+        """``nstep`` MuJoCo steps of the slots ``ids``; a slot whose simulation MuJoCo refuses
+        ends with MuJoCo's message."""
+        if len(ids) == 0:
+            return
+        try:
+            self.batch.step(None if len(ids) == self.n_slots else ids, nstep)
+        except mujoco.batch.SimulationError as err:
+            for s in err.ids.tolist():
+                self._end(int(s), RuntimeError(self.batch.error(int(s))))
+
+    def _events(self, s: int, e: int) -> None:
+        """What slot ``s``'s trial does after this step (``e``: :func:`_after_physics`'s flags):
+        the stability check, a row of the log, the reached target."""
+        sl = self.slots[s]
+        assert sl is not None
+        n = int(self.steps[s])
+        t = (n - 1) * self.dt
+        step, arm = sl.step, sl.arm
+        try:
+            if e & 1:  # every 25 steps: a non-finite state or a MuJoCo warning is a fault
+                arm.checked_steps = n
+                if not np.isfinite(self.qpos[s]).all() or not np.isfinite(self.qvel[s]).all():
+                    raise TrialFault("unstable", f"non-finite simulation state at t = {t:.3f} s")
+                warning = self.warning
+                for w in _WARNINGS_CHECKED:
+                    if warning[s, w, 1]:
+                        raise TrialFault(
+                            "unstable",
+                            f"MuJoCo warning {mujoco.mjtWarning(w).name} at t = {t:.3f} s",
+                        )
+            if e & 2:  # a row of the log-rate trajectory
+                log = arm.log
+                j = log.n
+                cols, uh2, ur2, u2, tcp = log.cols, sl.uh2, sl.ur2, self.u2[s], self.tcp[s]
+                cols["t_s"][j] = t
+                cols["target"][j] = step.active  # type: ignore[union-attr]
+                cols["uh_y"][j], cols["uh_z"][j] = uh2[0], uh2[1]
+                cols["ur_y"][j], cols["ur_z"][j] = ur2[0], ur2[1]
+                cols["u_y"][j], cols["u_z"][j] = u2[0], u2[1]
+                cols["tcp_x"][j], cols["tcp_y"][j], cols["tcp_z"][j] = tcp[0], tcp[1], tcp[2]
+                cols["q_err_rad"][j] = float(np.max(np.abs(self.qpos[s] - self.q_ref[s])))
+                cols["alpha"][j] = sl.weight()
+                log.n += 1
+                self.log_n[s] += 1
+                self.next_log[s] += self.log_every
+        except Exception as err:
+            self.steps[s] = n - 1  # the serial loop counts the step after its log
+            self._end(s, err)
+            return
+        if not e & 4:
+            return
+        try:  # the active target reached: the movement recorded, the next target activated
+            point = self.u2[s] if self.reach_on_command else self.tcp2[s]
+            t_reach = self._on_reach(s, sl, t, n, point)
+            if not step.advance(t_reach, point, self.u2[s]):  # type: ignore[union-attr]
+                self._ended.append((s, self._result(s, TrialStatus.OK, "")))
+                self.slots[s] = None
+                return
+            self.goal[s] = step.goal_2d  # type: ignore[union-attr]
+            self._fresh.append(s)
+        except Exception as err:
+            self._end(s, err)
+
+    def _on_reach(self, s: int, sl: _Slot, t: float, n: int, point: np.ndarray) -> float:
+        """Record the movement just completed (as the serial loop's ``on_reach``); its reach
+        time [s]."""
+        arm, step = sl.arm, sl.step
+        assert step is not None
+        t_reach = t if self.reach_on_command else n * self.dt
+        end = step.endpoint(point)
+        effort = self.effort[s]
+        count = max(effort[3], 1.0)
+        k = step.k
+        arm.reaches.append(
+            ReachRecord(
+                *arm.reach_prefix,
+                movement=k,
+                target=int(step.active),
+                t_start_s=step.t_start_s,
+                t_reach_s=t_reach,
+                mt_s=t_reach - step.t_start_s,
+                excluded=bool(arm.first_excluded and k == 1),
+                human_mean_speed_mps=effort[0] / count,
+                human_peak_speed_mps=float(effort[1]),
+                robot_lead_m=effort[2] / count,
+                endpoint_along_m=end.along_m,
+                endpoint_across_m=end.across_m,
+                actual_amplitude_m=end.actual_amplitude_m,
+            )
+        )
+        sl.state.start_u[:] = self.u_world[s]
+        effort[:] = 0.0
+        return t_reach
+
+
+def run_batched(
+    env: TrialEnvironment,
+    trials: Iterable[tuple[TrialSpec, np.random.Generator]],
+    n_slots: int,
+    on_error: ErrorResult,
+) -> Iterator[TrialResult]:
+    """Run ``trials`` in lock-step batches of ``n_slots`` (see :class:`BatchRunner`)."""
+    yield from BatchRunner(env, n_slots).run(trials, on_error)

@@ -1,0 +1,160 @@
+"""Lock-step batches (fittsbench.sim.batch) against the serial trial loop: bit for bit.
+
+Each scenario runs serially (sim.trial.run_trial, one trial after another) and in lock-step
+batches of several sizes smaller than the number of trials, so slots are refilled after trials
+that ended on reaching all targets, on a time-out or on a fault. Every field a trial records
+must be identical (wall time aside); a slot that kept anything of its previous trial (a
+generator, the arm's state, the IK's warm start, an accumulator, a log row), or trials that
+shared a generator, would change the numbers.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import pytest
+from fittsbench.config.scenario import parse_scenario
+from fittsbench.core.schema import TrialResult
+from fittsbench.runner.executor import (
+    ExecutorOptions,
+    _error_result,
+    expand_trials,
+    preflight,
+    run_trials,
+    trial_rng,
+)
+from fittsbench.sim.batch import BatchRunner, run_batched
+from fittsbench.sim.trial import run_trial
+
+from .conftest import small_scenario_dict
+
+#: Three arbiters (TCP commands through the IK, a goal-inferring blend, joint targets from a QP),
+#: three participants, two gammas: 18 trials, some of which time out at 6 s.
+BASE: dict[str, Any] = {
+    "task": {"trial_timeout_s": 6},
+    "human": {"participants": 3},
+    "arbiters": [
+        {"name": "linear_blend"},
+        {"name": "policy_blend"},
+        {"name": "qp_arbitration", "params": {"shortcut": True}},
+    ],
+}
+#: The benchmark's conditions: inferred and erring autonomy, delays, binding joint limits, and
+#: the TCP as the reached point.
+CONDITIONS: dict[str, Any] = {
+    **BASE,
+    "autonomy": {
+        "levels": [0.0, 0.8],
+        "goal": "inferred",
+        "errors": {"wrong_goal_probability": 0.3, "wrong_goal_duration_s": 0.3, "noise_m": 0.002},
+    },
+    "teleoperation": {"view_delay_s": 0.025, "command_delay_s": 0.025},
+    "limits": {"joint_speed_scale": 0.5},
+    "task": {"trial_timeout_s": 8, "reach_rule": "end_effector"},
+    "human": {"participants": 2},
+}
+
+
+def assert_same(a: TrialResult, b: TrialResult) -> None:
+    """Everything a trial records, wall time aside, identical (arrays bit for bit)."""
+    where = f"trial {a.spec.trial}"
+    assert a.spec == b.spec, where
+    assert (a.status, a.reason) == (b.status, b.reason), where
+    assert a.steps == b.steps, where
+    assert a.max_ik_error_m == b.max_ik_error_m, where
+    assert a.info == b.info, where
+    assert a.reaches == b.reaches, where  # dataclass equality: every field, exact floats
+    assert list(a.trajectory) == list(b.trajectory), where
+    for col, x in a.trajectory.items():
+        y = b.trajectory[col]
+        assert x.dtype == y.dtype and x.shape == y.shape, f"{where}, {col}"
+        assert x.tobytes() == y.tobytes(), f"{where}, {col}"
+
+
+def serial_and_batched(
+    overrides: dict[str, Any], sizes: tuple[int, ...]
+) -> tuple[list[TrialResult], dict[int, list[TrialResult]]]:
+    sc = parse_scenario(small_scenario_dict(**overrides))
+    env = preflight(sc)
+    specs = expand_trials(sc)
+    serial = [run_trial(env, spec, trial_rng(sc, spec)) for spec in specs]
+    batched = {}
+    for size in sizes:
+        trials = [(spec, trial_rng(sc, spec)) for spec in specs]
+        results = list(run_batched(env, trials, size, _error_result))
+        batched[size] = sorted(results, key=lambda r: r.spec.trial)
+    return serial, batched
+
+
+@pytest.mark.parametrize("overrides", [BASE, CONDITIONS], ids=["base", "conditions"])
+def test_batches_reproduce_the_serial_loop_bit_for_bit(overrides: dict[str, Any]) -> None:
+    serial, batched = serial_and_batched(overrides, (2, 5, 32))
+    statuses = {r.status for r in serial}
+    assert {"ok", "failed"} <= statuses  # reached and timed-out trials both refill slots
+    assert any(r.reaches for r in serial if r.status == "failed")
+    for size, results in batched.items():
+        assert [r.spec.trial for r in results] == [r.spec.trial for r in serial], size
+        for a, b in zip(serial, results, strict=True):
+            assert_same(a, b)
+        # The trials' wall times share the batch's time out among them.
+        assert all(r.wall_s > 0 for r in results)
+
+
+def test_a_slot_keeps_nothing_of_its_previous_trial() -> None:
+    """The same trial run first, then after other trials in the same slot: the same result.
+    (A leak of the generator, the arm's state, the IK, the effort or the log between trials of
+    a slot would make the second copy differ.)"""
+    sc = parse_scenario(small_scenario_dict(**BASE))
+    env = preflight(sc)
+    specs = expand_trials(sc)
+    first = specs[0]
+    queue = [first, specs[7], specs[13], first, specs[3], first]
+    runner = BatchRunner(env, 1)
+    results = list(runner.run([(s, trial_rng(sc, s)) for s in queue], _error_result))
+    copies = [r for r in results if r.spec == first]
+    assert len(copies) == 3
+    for other in copies[1:]:
+        assert_same(copies[0], other)
+
+
+def test_one_generator_per_trial() -> None:
+    """Trials handed one shared generator (as a leak between slots would) give other numbers:
+    the comparison above sees the generators."""
+    sc = parse_scenario(small_scenario_dict(**BASE))
+    env = preflight(sc)
+    specs = expand_trials(sc)[:4]
+    own = list(run_batched(env, [(s, trial_rng(sc, s)) for s in specs], 2, _error_result))
+    shared_rng = trial_rng(sc, specs[0])
+    shared = list(run_batched(env, [(s, shared_rng) for s in specs], 2, _error_result))
+    own.sort(key=lambda r: r.spec.trial)
+    shared.sort(key=lambda r: r.spec.trial)
+    assert any(a.reaches != b.reaches for a, b in zip(own, shared, strict=True))
+
+
+def test_a_plugin_error_fails_its_trial_only() -> None:
+    """A trial whose plug-in raises gets the runner's failed result; the other slots go on."""
+    sc = parse_scenario(small_scenario_dict(**BASE))
+    env = preflight(sc)
+    specs = expand_trials(sc)[:4]
+
+    trials: list[Any] = [(s, trial_rng(sc, s)) for s in specs]
+    trials[1] = (specs[1], "not a generator")  # the operator's reset fails on it
+    results = {r.spec.trial: r for r in run_batched(env, trials, 3, _error_result)}
+    assert results[specs[1].trial].reason.startswith("error: ")
+    for k in (0, 2, 3):
+        assert_same(run_trial(env, specs[k], trial_rng(sc, specs[k])), results[specs[k].trial])
+
+
+@pytest.mark.parametrize("jobs", [1, 2])
+def test_the_runner_batches(jobs: int) -> None:
+    """``ExecutorOptions.batch_size`` through the runner (in this process and in workers)."""
+    sc = parse_scenario(small_scenario_dict(**{**BASE, "arbiters": [{"name": "linear_blend"}]}))
+    specs = expand_trials(sc)
+    serial: list[TrialResult] = []
+    run_trials(sc, specs, ExecutorOptions(jobs=1), serial.append)
+    batched: list[TrialResult] = []
+    run_trials(sc, specs, ExecutorOptions(jobs=jobs, batch_size=2), batched.append)
+    batched.sort(key=lambda r: r.spec.trial)
+    assert len(batched) == len(serial)
+    for a, b in zip(serial, batched, strict=True):
+        assert_same(a, b)
