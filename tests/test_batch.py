@@ -10,6 +10,7 @@ shared a generator, would change the numbers.
 
 from __future__ import annotations
 
+from pathlib import Path
 from typing import Any
 
 import pytest
@@ -24,9 +25,11 @@ from fittsbench.runner.executor import (
     trial_rng,
 )
 from fittsbench.sim.batch import BatchRunner, run_batched
-from fittsbench.sim.trial import run_trial
+from fittsbench.sim.robot import build_robot
+from fittsbench.sim.trial import TrialEnvironment, run_trial
 
 from .conftest import small_scenario_dict
+from .test_contacts import _obstacle_scenario
 
 #: Three arbiters (TCP commands through the IK, a goal-inferring blend, joint targets from a QP),
 #: three participants, two gammas: 18 trials, some of which time out at 6 s.
@@ -158,3 +161,22 @@ def test_the_runner_batches(jobs: int) -> None:
     assert len(batched) == len(serial)
     for a, b in zip(serial, batched, strict=True):
         assert_same(a, b)
+
+
+def test_contacts_guard_and_the_rerun_with_contacts_on(tmp_path: Path) -> None:
+    """Contacts off under the guard, on the model with an obstacle the hand brushes: the trials
+    the guard cannot clear are simulated again with contacts on in their slot (the others go
+    on with contacts off), as the serial loop does them."""
+    sc = _obstacle_scenario(tmp_path)
+    robot = build_robot(sc.robot, tmp_path)
+    robot.disable_contacts()
+    assert robot.guard is not None
+    env = TrialEnvironment(sc, robot=robot)
+    specs = expand_trials(sc)
+    serial = [run_trial(env, spec, trial_rng(sc, spec)) for spec in specs]
+    assert any("contacts" in r.info for r in serial)
+    for size in (1, 2):
+        trials = [(spec, trial_rng(sc, spec)) for spec in specs]
+        results = sorted(run_batched(env, trials, size, _error_result), key=lambda r: r.spec.trial)
+        for a, b in zip(serial, results, strict=True):
+            assert_same(a, b)

@@ -407,13 +407,8 @@ class BatchRunner:
         sl.limiter, sl.joints_out, sl.kin = arm.limiter, arm.joints_out, self.kins[s]
         sl.uh2, sl.ur2 = self.uh[s], ur2
         self._fresh.append(s)  # the first target is active from the first step
-        guard = sl.guard
-        if guard is not None:  # contacts off: the start posture first (as the serial loop)
-            guard.reset()
-            if not guard.clear(self.qpos[s]):
-                raise _ContactPossible(
-                    f"two links {guard.min_distance_m * 1000:.2f} mm apart at the start"
-                )
+        if sl.guard is not None:  # contacts off: see _physics
+            sl.guard.reset()
 
     def _result(self, s: int, status: TrialStatus, reason: str) -> TrialResult:
         sl = self.slots[s]
@@ -716,29 +711,23 @@ class BatchRunner:
                     end(s, TrialFault("ik", f"IK diverged (non-finite solution) at t = {t:.3f} s"))
 
     def _physics(self, live: list[int], ids: np.ndarray) -> None:
-        """The MuJoCo steps of the slots ``ids`` (``live``): with contacts off under a guard,
-        each posture a step starts from is proved clear (the serial loop's order)."""
-        slots, gone = self.slots, self._gone
+        """The MuJoCo steps of the slots ``ids`` (``live``). With contacts off under a guard,
+        the posture each MuJoCo step starts from is proved clear of contact first (the serial
+        loop's checks: sim.robot.ContactGuard)."""
+        slots = self.slots
         guarded = [s for s in live if slots[s].guard is not None] if self.guards else []  # type: ignore[union-attr]
         if not guarded:
             self._step(ids, self.substeps)
             return
-        qpos = self.qpos
         for _ in range(self.substeps):
-            if gone:
-                ids = np.array([s for s in live if s not in gone], dtype=np.int64)
-            self._step(ids, 1)
             for s in guarded:
-                sl = slots[s]
-                guard = sl.guard  # type: ignore[union-attr]
-                if s not in gone and not guard.clear(qpos[s]):
+                if s not in self._gone and not slots[s].guard.clear(self.qpos[s]):  # type: ignore[union-attr]
                     t = int(self.steps[s]) * self.dt
-                    self._end(
-                        s,
-                        _ContactPossible(
-                            f"two links {guard.min_distance_m * 1000:.2f} mm apart at t = {t:.3f} s"
-                        ),
-                    )
+                    gap = slots[s].guard.min_distance_m * 1000  # type: ignore[union-attr]
+                    self._end(s, _ContactPossible(f"two links {gap:.2f} mm apart at t = {t:.3f} s"))
+            if self._gone:
+                ids = np.array([s for s in live if s not in self._gone], dtype=np.int64)
+            self._step(ids, 1)
 
     def _step(self, ids: np.ndarray, nstep: int) -> None:
         """``nstep`` MuJoCo steps of the slots ``ids``; a slot whose simulation MuJoCo refuses
