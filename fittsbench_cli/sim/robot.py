@@ -17,8 +17,10 @@ from __future__ import annotations
 
 import copy
 import functools
+import hashlib
 import math
 import os
+import re
 import tempfile
 from dataclasses import dataclass
 from pathlib import Path
@@ -28,6 +30,7 @@ import numpy as np
 import pinocchio as pin
 from fittsbench.config.scenario import RobotSpec
 from fittsbench.core.errors import ScenarioError
+from fittsbench.core.io import TEMP_MARK, atomic_path
 from fittsbench.sim.kernels import contact_clear
 
 FR3_ARM_JOINTS = 7
@@ -104,6 +107,8 @@ class Robot:
     #: ``"none"``: no pair of geoms can collide at all (contacts off, nothing to check).
     contacts: str = "on"
     guard: ContactGuard | None = None
+    #: ``"compiled"`` from the MJCF, or ``"cache"``: loaded from the compiled-model cache.
+    model_source: str = "compiled"
 
     def disable_contacts(self) -> None:
         """Contacts off, with a guard over the geom pairs MuJoCo would test (the mode
@@ -312,24 +317,37 @@ def _pair_lever_weights(model: mujoco.MjModel, pairs: list[tuple[int, int]]) -> 
 FR3_V_MAX = np.array([2.62, 2.62, 2.62, 2.62, 5.26, 4.18, 5.26])
 
 
-def build_robot(spec_in: RobotSpec, base_dir: Path | None = None) -> Robot:
+def build_robot(
+    spec_in: RobotSpec, base_dir: Path | None = None, cache: Path | None | bool = True
+) -> Robot:
     """Compile the arm for MuJoCo and Pinocchio.
+
+    Args:
+        spec_in: the scenario's robot.
+        base_dir: the folder a relative MJCF path is relative to.
+        cache: the compiled-model cache (:func:`model_cache_dir` for ``True``, a folder, or
+            ``False``/``None`` to compile every time).
 
     Raises:
         ScenarioError: when the MJCF is missing or invalid, or has no TCP site.
     """
     if spec_in.model == "fr3":
-        spec = _fr3_spec(spec_in)
+        mjcf = franky_assets() / "fr3.xml"
     else:
-        p = Path(spec_in.model)
-        if not p.is_absolute() and base_dir is not None:
-            p = base_dir / p
-        spec = _custom_spec(p, spec_in)
-    spec.option.timestep = spec_in.timestep_s
-    try:
-        model = spec.compile()
-    except Exception as err:
-        raise ScenarioError(f"robot.model: MuJoCo cannot compile {spec_in.model}: {err}") from None
+        mjcf = Path(spec_in.model)
+        if not mjcf.is_absolute() and base_dir is not None:
+            mjcf = base_dir / mjcf
+    folder = model_cache_dir() if cache is True else (cache or None)
+    key = _cache_key(spec_in, mjcf) if folder is not None else None
+    cached = _load_cached(folder, spec_in, mjcf, key) if folder is not None and key else None
+    if cached is not None:
+        model, xml = cached
+        source = "cache"
+    else:
+        model, xml = _compile(spec_in, mjcf)
+        source = "compiled"
+        if folder is not None and key:
+            _store_cached(folder, spec_in, mjcf, key, model, xml)
     site_id = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, spec_in.tcp_site)
     if site_id < 0:
         raise ScenarioError(
@@ -340,7 +358,6 @@ def build_robot(spec_in: RobotSpec, base_dir: Path | None = None) -> Robot:
             f"robot.model: need one position actuator per hinge joint, got nq={model.nq}, "
             f"nv={model.nv}, nu={model.nu}"
         )
-    xml = spec.to_xml()
     pin_model = _pinocchio_from_xml(xml)
     if not pin_model.existFrame(spec_in.tcp_site):
         raise ScenarioError(f"robot.tcp_site: Pinocchio found no frame {spec_in.tcp_site!r}")
@@ -362,10 +379,142 @@ def build_robot(spec_in: RobotSpec, base_dir: Path | None = None) -> Robot:
         v_max=v_max,
         home_q=home,
         xml=xml,
+        model_source=source,
     )
     if only_self_contacts(model, site_id):
         robot.disable_contacts()
     return robot
+
+
+def _compile(spec_in: RobotSpec, mjcf: Path) -> tuple[mujoco.MjModel, str]:
+    """The model compiled from the MJCF (with the edits above) and its XML as compiled."""
+    spec = _fr3_spec(spec_in) if spec_in.model == "fr3" else _custom_spec(mjcf, spec_in)
+    spec.option.timestep = spec_in.timestep_s
+    try:
+        model = spec.compile()
+    except Exception as err:
+        raise ScenarioError(f"robot.model: MuJoCo cannot compile {spec_in.model}: {err}") from None
+    return model, spec.to_xml()
+
+
+# --- the compiled-model cache ----------------------------------------------------------------
+#
+# Compiling the FR3 (its meshes decoded, their convex hulls computed) takes about a second in a
+# fresh process, in every worker; loading the compiled binary a tenth of that. Entries live
+# beside numba's cache of the compiled kernels, keyed by a sha256 of everything the compiled
+# model depends on: the MJCF and every file it references (meshes, textures, includes), the
+# scenario's robot block, this module's source (the edits above) and MuJoCo's version. A
+# changed input gives another key: the entry is compiled again and replaces the stale one.
+# Entries are written atomically; one that cannot be read is compiled again.
+
+_FILE_REF = re.compile(r"""\bfile\s*=\s*["']([^"']+)["']""")
+_DIR_REF = re.compile(r"""\b(meshdir|texturedir|assetdir)\s*=\s*["']([^"']+)["']""")
+
+
+def model_cache_dir() -> Path | None:
+    """Where compiled models are cached: ``FITTSBENCH_MODEL_CACHE`` (``off`` disables), else
+    beside numba's cache (``NUMBA_CACHE_DIR``, else this package's ``__pycache__``, where numba
+    caches the kernels of :mod:`fittsbench.sim.kernels`)."""
+    env = os.environ.get("FITTSBENCH_MODEL_CACHE")
+    if env:
+        return None if env.lower() in ("0", "off", "no", "false") else Path(env)
+    numba_dir = os.environ.get("NUMBA_CACHE_DIR")
+    if numba_dir:
+        return Path(numba_dir) / "fittsbench-models"
+    return Path(__file__).resolve().parent / "__pycache__"
+
+
+def model_files(mjcf: Path) -> list[Path] | None:
+    """The MJCF and every file it references, includes followed; None when a reference cannot
+    be found (the model is then compiled every time, never served from a stale entry)."""
+    if not mjcf.is_file():
+        return None
+    files: list[Path] = []
+    queue = [mjcf]
+    top_dirs: dict[str, Path] = {}
+    while queue:
+        xml_file = queue.pop()
+        if xml_file in files:
+            continue
+        files.append(xml_file)
+        try:
+            text = xml_file.read_text(encoding="utf-8", errors="replace")
+        except OSError:
+            return None
+        for kind, value in _DIR_REF.findall(text):
+            top_dirs.setdefault(kind, mjcf.parent / value)
+        folders = [*top_dirs.values(), xml_file.parent, mjcf.parent]
+        if mjcf.name == "fr3.xml" and mjcf.parent == franky_assets():
+            folders.insert(0, mjcf.parent / "meshes")  # see _fr3_spec
+        for ref in _FILE_REF.findall(text):
+            found = next((f / ref for f in folders if (f / ref).is_file()), None)
+            if found is None:
+                return None
+            if found.suffix.lower() == ".xml":
+                queue.append(found)
+            elif found not in files:
+                files.append(found)
+    return files
+
+
+def _cache_key(spec_in: RobotSpec, mjcf: Path) -> str | None:
+    files = model_files(mjcf)
+    if files is None:
+        return None
+    h = hashlib.sha256()
+    h.update(f"mujoco {mujoco.__version__}\0".encode())
+    h.update(spec_in.model_dump_json().encode() + b"\0")
+    h.update(Path(__file__).read_bytes())
+    for f in files:
+        try:
+            data = f.read_bytes()
+        except OSError:
+            return None
+        h.update(f"\0{f.name}\0{len(data)}\0".encode())
+        h.update(data)
+    return h.hexdigest()
+
+
+def _entry_stem(folder: Path, spec_in: RobotSpec, mjcf: Path) -> str:
+    """The file name stem of a model's entries (one model, one robot block: one entry)."""
+    ident = hashlib.sha256(f"{mjcf.resolve()}\0{spec_in.model_dump_json()}".encode())
+    return f"robot-{ident.hexdigest()[:16]}"
+
+
+def _load_cached(
+    folder: Path, spec_in: RobotSpec, mjcf: Path, key: str
+) -> tuple[mujoco.MjModel, str] | None:
+    stem = _entry_stem(folder, spec_in, mjcf)
+    binary, xml = folder / f"{stem}-{key[:32]}.mjb", folder / f"{stem}-{key[:32]}.xml"
+    if not binary.is_file() or not xml.is_file():
+        return None
+    try:
+        return mujoco.MjModel.from_binary_path(str(binary)), xml.read_text(encoding="utf-8")
+    except Exception:  # truncated or unreadable: compiled again (and rewritten)
+        return None
+
+
+def _store_cached(
+    folder: Path, spec_in: RobotSpec, mjcf: Path, key: str, model: mujoco.MjModel, xml: str
+) -> None:
+    """Write the entry atomically (the XML first: an entry is whole once its binary is there)
+    and remove the model's stale entries; a folder that cannot be written is no error."""
+    stem = _entry_stem(folder, spec_in, mjcf)
+    name = f"{stem}-{key[:32]}"
+    try:
+        with atomic_path(folder / f"{name}.xml", ".xml") as tmp:
+            tmp.write_text(xml, encoding="utf-8")
+        # Saved to memory, written by Python: a short write raises (MuJoCo's own file writer
+        # only warns, and would leave a truncated entry).
+        buffer = np.empty(mujoco.mj_sizeModel(model), dtype=np.uint8)
+        mujoco.mj_saveModel(model, None, buffer)
+        with atomic_path(folder / f"{name}.mjb", ".mjb") as tmp:
+            tmp.write_bytes(buffer.tobytes())
+        for old in folder.glob(f"{stem}-*"):
+            if not old.name.startswith(name) and TEMP_MARK not in old.name:
+                old.unlink(missing_ok=True)
+    except Exception:  # a read-only or full disk, a file-size limit: compiled next time too
+        pass
 
 
 def _pinocchio_from_xml(xml: str) -> pin.Model:
