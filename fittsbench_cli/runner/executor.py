@@ -34,11 +34,13 @@ from fittsbench.core.errors import (
     ScenarioError,
     shorten,
 )
+from fittsbench.core.io import stale_temps
 from fittsbench.core.schema import TrialStatus
 from fittsbench.core.yamlsafe import load_yaml
 from fittsbench.human_models import HUMAN_MODELS
 from fittsbench.plugin.geometry import RingGeometry
 from fittsbench.runner.limits import check_costs
+from fittsbench.runner.results import PARTS, write_part
 from fittsbench.sim.trial import (
     TRAJECTORY_COLUMNS,
     TrialEnvironment,
@@ -243,22 +245,51 @@ def _environment(scenario_json: str) -> TrialEnvironment:
     return env
 
 
-def execute(scenario_json: str, spec: TrialSpec) -> TrialResult:
-    """Run one trial in this process (the unit of work for every executor)."""
+@dataclass(frozen=True)
+class PartWritten:
+    """A trial whose part the process that ran it has written (what a worker returns when it
+    writes its own parts: the main process only counts)."""
+
+    spec: TrialSpec
+    status: TrialStatus
+    reason: str
+
+
+def _deliver(
+    env: TrialEnvironment, result: TrialResult, parts_dir: str | None
+) -> TrialResult | PartWritten:
+    """The result itself, or, with a result folder, its part written here and a receipt."""
+    if parts_dir is None:
+        return result
+    write_part(Path(parts_dir), env.scenario, env.rings, result)
+    return PartWritten(result.spec, result.status, result.reason)
+
+
+def execute(
+    scenario_json: str, spec: TrialSpec, parts_dir: str | None = None
+) -> TrialResult | PartWritten:
+    """Run one trial in this process (the unit of work for every executor); with
+    ``parts_dir``, write its part here too (atomically, the status file last)."""
     env = _environment(scenario_json)
     try:
-        return run_trial(env, spec, trial_rng(env.scenario, spec))
+        result = run_trial(env, spec, trial_rng(env.scenario, spec))
     except Exception as err:  # a plug-in's bug mid-trial: recorded with the trial, not fatal
-        return _error_result(spec, err)
+        result = _error_result(spec, err)
+    return _deliver(env, result, parts_dir)
 
 
-def execute_batch(scenario_json: str, specs: list[TrialSpec], batch_size: int) -> list[TrialResult]:
-    """Run ``specs`` in this process in lock-step batches (:mod:`fittsbench.sim.batch`)."""
+def execute_batch(
+    scenario_json: str, specs: list[TrialSpec], batch_size: int, parts_dir: str | None = None
+) -> list[TrialResult | PartWritten]:
+    """Run ``specs`` in this process in lock-step batches (:mod:`fittsbench.sim.batch`);
+    with ``parts_dir``, each trial's part is written here as it finishes."""
     from fittsbench.sim.batch import run_batched
 
     env = _environment(scenario_json)
     trials = ((spec, trial_rng(env.scenario, spec)) for spec in specs)
-    return list(run_batched(env, trials, batch_size, _error_result))
+    return [
+        _deliver(env, r, parts_dir) for r in run_batched(env, trials, batch_size, _error_result)
+    ]
 
 
 def _error_result(spec: TrialSpec, err: Exception) -> TrialResult:
@@ -306,76 +337,103 @@ def run_trials(
     scenario: Scenario,
     specs: list[TrialSpec],
     options: ExecutorOptions,
-    on_result: Callable[[TrialResult], None],
+    on_result: Callable[[Any], None],
+    parts_dir: Path | None = None,
 ) -> None:
-    """Run ``specs`` and hand each result to ``on_result`` as it finishes (any order)."""
+    """Run ``specs`` and hand each result to ``on_result`` as it finishes (any order).
+
+    With ``parts_dir`` (a result folder) each trial's part is written there by the process
+    that ran it, so the main process never serialises the writes of its workers, and
+    ``on_result`` gets a :class:`PartWritten` receipt; Dask's workers, which may not see the
+    folder, return their results and the main process writes them.
+    """
     payload = _with_base(scenario)
-    for result in _results(payload, specs, options):
+    where = None if parts_dir is None else str(parts_dir)
+    if where is not None and options.executor == "dask":
+        env = _environment(payload)
+        for result in _results(payload, specs, options, None):
+            on_result(_deliver(env, result, where))
+        return
+    for result in _results(payload, specs, options, where):
         on_result(result)
 
 
 def _results(
-    payload: str, specs: list[TrialSpec], options: ExecutorOptions
-) -> Iterator[TrialResult]:
+    payload: str, specs: list[TrialSpec], options: ExecutorOptions, parts_dir: str | None
+) -> Iterator[Any]:
     if not specs:
         return
     if options.executor == "dask":
         yield from _dask_results(payload, specs, options.scheduler)
         return
     if options.batch_size > 1:
-        yield from _batch_results(payload, specs, options)
+        yield from _batch_results(payload, specs, options, parts_dir)
         return
     if options.jobs <= 1 or len(specs) == 1:
         for spec in specs:
             interrupt.check()
-            yield execute(payload, spec)
+            yield execute(payload, spec, parts_dir)
         return
-    yield from _pool_results(payload, specs, options.jobs)
+    yield from _pool_results(payload, specs, options.jobs, 1, parts_dir)
 
 
 def _batch_results(
-    payload: str, specs: list[TrialSpec], options: ExecutorOptions
-) -> Iterator[TrialResult]:
+    payload: str, specs: list[TrialSpec], options: ExecutorOptions, parts_dir: str | None
+) -> Iterator[Any]:
     """Lock-step batches: in this process, or a queue of trials per task in the workers."""
     from fittsbench.sim.batch import run_batched
 
     if options.jobs <= 1:
         env = _environment(payload)
         trials = ((spec, trial_rng(env.scenario, spec)) for spec in specs)
-        yield from run_batched(env, trials, options.batch_size, _error_result)
+        for result in run_batched(env, trials, options.batch_size, _error_result):
+            yield _deliver(env, result, parts_dir)
         return
     size = max(options.batch_size, min(4 * options.batch_size, -(-len(specs) // options.jobs)))
     chunks = [specs[k : k + size] for k in range(0, len(specs), size)]
-    for results in _pool_results(payload, chunks, options.jobs, options.batch_size):
-        yield from results  # type: ignore[misc]
+    for results in _pool_results(payload, chunks, options.jobs, options.batch_size, parts_dir):
+        yield from results
 
 
 #: How often the main process looks at the interrupt flag while it waits for workers [s].
 POLL_S = 0.2
 
 
-def _pool_results(payload: str, specs: list[Any], jobs: int, batch_size: int = 1) -> Iterator[Any]:
+def _pool_results(
+    payload: str, specs: list[Any], jobs: int, batch_size: int = 1, parts_dir: str | None = None
+) -> Iterator[Any]:
     pool = ProcessPoolExecutor(
         max_workers=min(jobs, len(specs)), initializer=_worker_init, initargs=(os.getpid(),)
     )
 
     def kill_workers() -> None:
-        for proc in list((getattr(pool, "_processes", None) or {}).values()):
+        procs = list((getattr(pool, "_processes", None) or {}).values())
+        for proc in procs:
             try:
                 proc.kill()
             except (OSError, ValueError, AttributeError):
                 pass
+        if parts_dir is not None:
+            # A worker killed while writing a part leaves its temporary file: once the
+            # workers are gone, nobody else writes there.
+            for proc in procs:
+                try:
+                    proc.join(timeout=2.0)
+                except (OSError, ValueError, AssertionError, AttributeError):
+                    pass
+            for tmp in stale_temps(Path(parts_dir) / PARTS):
+                tmp.unlink(missing_ok=True)
 
     with interrupt.on_hard_exit(kill_workers):
         try:
-            pending: set[Future[TrialResult]] = set()
+            pending: set[Future[Any]] = set()
             window = 4 * jobs  # bounded in-flight work keeps memory flat
             for spec in specs:
                 interrupt.check()
                 pending.add(
-                    pool.submit(execute, payload, spec)
+                    pool.submit(execute, payload, spec, parts_dir)
                     if batch_size <= 1
-                    else pool.submit(execute_batch, payload, spec, batch_size)
+                    else pool.submit(execute_batch, payload, spec, batch_size, parts_dir)
                 )
                 while len(pending) >= window:
                     done, pending = wait(pending, timeout=POLL_S, return_when=FIRST_COMPLETED)
@@ -428,7 +486,7 @@ def _watch_parent(parent_pid: int, period_s: float = 1.0) -> None:
             os._exit(1)
 
 
-def _result(future: Future[TrialResult]) -> TrialResult:
+def _result(future: Future[Any]) -> Any:
     try:
         return future.result()
     except BrokenProcessPool:

@@ -27,9 +27,15 @@ from fittsbench.core.errors import (
     ScenarioError,
     shorten,
 )
-from fittsbench.core.schema import TrialResult, TrialStatus
+from fittsbench.core.schema import TrialStatus
 from fittsbench.runner import results
-from fittsbench.runner.executor import ExecutorOptions, expand_trials, preflight, run_trials
+from fittsbench.runner.executor import (
+    ExecutorOptions,
+    PartWritten,
+    expand_trials,
+    preflight,
+    run_trials,
+)
 from fittsbench.runner.inputs import input_pins
 from fittsbench.runner.resume import check_resume
 from rich.progress import (
@@ -204,8 +210,8 @@ def run_scenario(
     done = results.finished_trials(out_dir)
     todo = [s for s in specs if s.trial not in done]
 
-    def on_result(res: TrialResult) -> None:
-        results.write_part(out_dir, scenario, env.rings, res)
+    def on_result(res: PartWritten) -> None:
+        """The part is on disk already (written by the process that ran the trial)."""
 
     def mark_interrupted() -> None:
         manifest["status"] = "interrupted"
@@ -231,13 +237,12 @@ def run_scenario(
                 ) as bar:
                     task = bar.add_task(f"{scenario.name}: trials", total=len(todo))
 
-                    def tick(res: TrialResult) -> None:
-                        on_result(res)
+                    def tick(res: PartWritten) -> None:
                         bar.advance(task)
 
-                    run_trials(scenario, todo, options, tick)
+                    run_trials(scenario, todo, options, tick, parts_dir=out_dir)
             else:
-                run_trials(scenario, todo, options, on_result)
+                run_trials(scenario, todo, options, on_result, parts_dir=out_dir)
             interrupt.check()
         except BaseException as err:
             mark_interrupted()

@@ -160,7 +160,7 @@ def run_trial(
     wall0 = time.perf_counter()
     robot = env.robot
     guarded = robot.guard is not None and human is None
-    rng_state = rng.bit_generator.state if guarded else None
+    rng_state = rng.bit_generator.state  # to simulate the trial again from its start
     if robot.contacts != "on" and human is not None:
         robot.set_contacts(True)
     info: dict[str, Any] = {"ring": ring.label, "gamma": gamma}
