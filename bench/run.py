@@ -3,13 +3,22 @@
 Usage::
 
     python bench/run.py                  # step rates per arbiter (about a minute)
-    python bench/run.py --full           # plus the study replica with three arbiters, --jobs 1 and 2
+    python bench/run.py --wall           # plus `fittsbench run scenarios/arbiters.yaml --jobs 2`
+    python bench/run.py --full           # the same at --jobs 1 and 2
     python bench/run.py --memory         # plus the sweep's peak memory at two sizes
     python bench/run.py --json out.json  # also write the figures as JSON
     python bench/run.py --human intermittent  # another shipped operator
 
-Every figure is measured in this run, on this machine: the ratio of closed-loop to bare
-``mj_step`` cost uses the same model, options and start state, measured back to back.
+Every figure is measured in this run, on this machine, trial by trial and back to back, on the
+same model with the same options (contacts as the trial runs them): the closed loop, then bare
+``mj_step`` two ways for as many steps,
+
+* *at rest*: the servos holding the trial's start posture;
+* *in motion*: the trial's own servo commands (``ctrl``, recorded step by step from a second,
+  untimed run of the same trial) replayed through bare ``mj_step`` from the same start, so the
+  physics sees the arm move as it did in the trial (the replay sets ``ctrl`` each step);
+
+and each arbiter's cost ratio is the median over trials of closed loop / bare, against both.
 """
 
 from __future__ import annotations
@@ -47,31 +56,79 @@ def bare_step_rate(model: mujoco.MjModel, q0: np.ndarray, steps: int) -> float:
     return steps / (time.perf_counter() - t)
 
 
-def closed_loop_rate(
-    scenario_data: dict, arbiter: dict, n_trials: int
-) -> tuple[float, float, float, int]:
+def recorded_ctrl(env, spec, sc) -> np.ndarray:  # type: ignore[no-untyped-def]
+    """The servo command of every physics step of a trial (an untimed run of it, ``mj_step``
+    wrapped to copy ``data.ctrl`` before each call)."""
+    rows: list[np.ndarray] = []
+    real = mujoco.mj_step
+
+    def recording_step(model, data, nstep=1):  # type: ignore[no-untyped-def]
+        for _ in range(nstep):
+            rows.append(data.ctrl.copy())
+            real(model, data)
+
+    mujoco.mj_step = recording_step
+    try:
+        run_trial(env, spec, trial_rng(sc, spec))
+    finally:
+        mujoco.mj_step = real
+    return np.array(rows)
+
+
+def bare_motion_rate(model: mujoco.MjModel, q0: np.ndarray, ctrl: np.ndarray) -> float:
+    """Bare ``mj_step`` calls per second replaying a trial's servo commands from its start."""
+    data = mujoco.MjData(model)
+    data.qpos[:] = q0
+    data.ctrl[:] = q0
+    mujoco.mj_forward(model, data)
+    c = data.ctrl
+    step = mujoco.mj_step
+    t = time.perf_counter()
+    for row in ctrl:
+        c[:] = row
+        step(model, data)
+    return len(ctrl) / (time.perf_counter() - t)
+
+
+def closed_loop_rate(scenario_data: dict, arbiter: dict, n_trials: int) -> dict:
     """Closed-loop control steps per second for one arbiter, bare ``mj_step``'s rate on the same
-    model, and the median over trials of their ratio: each trial is timed, then as many bare
-    steps right after it, so both see the same machine load."""
+    model at rest and in motion, and the median over trials of the ratios: each trial is timed,
+    then as many bare steps right after it, so all see the same machine load."""
     sc = parse_scenario({**scenario_data, "arbiters": [arbiter]}, base_dir=REPO / "scenarios")
     env = preflight(sc)
     specs = expand_trials(sc)[: n_trials + 1]
     # Warm-up (untimed): compiled kernels load or compile on their first call in a process.
     run_trial(env, specs[0], trial_rng(sc, specs[0]))
-    q0 = env.start_posture(0)
-    loop_s = bare_s = 0.0
+    model = env.robot.model
+    loop_s = rest_s = motion_s = 0.0
     steps = 0
-    ratios = []
+    vs_rest, vs_motion = [], []
     for spec in specs[1:]:
+        q0 = env.start_posture(spec.ring_index)
         t = time.perf_counter()
         res = run_trial(env, spec, trial_rng(sc, spec))
         dt_loop = time.perf_counter() - t
-        dt_bare = res.steps / bare_step_rate(env.robot.model, q0, res.steps)
+        substeps = max(1, int(round(1.0 / sc.rates.control_hz / sc.robot.timestep_s)))
+        physics_steps = res.steps * substeps
+        dt_rest = physics_steps / bare_step_rate(model, q0, physics_steps)
+        ctrl = recorded_ctrl(env, spec, sc)
+        dt_motion = len(ctrl) / bare_motion_rate(model, q0, ctrl)
         loop_s += dt_loop
-        bare_s += dt_bare
+        rest_s += dt_rest
+        motion_s += dt_motion
         steps += res.steps
-        ratios.append(dt_loop / dt_bare)
-    return steps / loop_s, steps / bare_s, float(np.median(ratios)), steps
+        vs_rest.append(dt_loop / dt_rest)
+        vs_motion.append(dt_loop / dt_motion)
+    return {
+        "loop_steps_per_s": steps / loop_s,
+        "us_per_step": 1e6 * loop_s / steps,
+        "bare_mj_step_per_s": steps / rest_s,  # at rest (the figure of earlier versions)
+        "bare_mj_step_in_motion_per_s": steps / motion_s,
+        "ratio": float(np.median(vs_rest)),
+        "ratio_in_motion": float(np.median(vs_motion)),
+        "steps": steps,
+        "contacts": env.robot.contacts,
+    }
 
 
 _MEASURE = (
@@ -142,8 +199,11 @@ def main() -> None:
         "--trials", type=int, default=8, help="trials per arbiter for the step rate"
     )
     parser.add_argument(
-        "--full", action="store_true", help="also time the study replica with three arbiters"
+        "--wall",
+        action="store_true",
+        help="also time `fittsbench run scenarios/arbiters.yaml --jobs 2`",
     )
+    parser.add_argument("--full", action="store_true", help="the same at --jobs 1 and --jobs 2")
     parser.add_argument(
         "--memory",
         action="store_true",
@@ -180,25 +240,25 @@ def main() -> None:
         "arbiters": {},
     }
     print(
-        f"{'arbiter':<24} {'loop steps/s':>13} {'mj_step/s':>11} {'ratio':>6}  (steps; ratio: median over trials)"
+        f"{'arbiter':<24} {'loop steps/s':>13} {'at rest/s':>10} {'moving/s':>10} "
+        f"{'ratio':>6} {'moving':>6}  (steps; ratios: median over trials)"
     )
     for arb in arbiters:
         label = arb.get("label") or arb["name"]
-        loop, bare, ratio, steps = closed_loop_rate(base, arb, args.trials)
-        figures["arbiters"][label] = {
-            "loop_steps_per_s": loop,
-            "us_per_step": 1e6 / loop,
-            "bare_mj_step_per_s": bare,
-            "ratio": ratio,
-            "steps": steps,
-        }
-        print(f"{label:<24} {loop:>13.0f} {bare:>11.0f} {ratio:>6.2f}  ({steps})", flush=True)
-    if args.full:
+        f = closed_loop_rate(base, arb, args.trials)
+        figures["arbiters"][label] = f
+        print(
+            f"{label:<24} {f['loop_steps_per_s']:>13.0f} {f['bare_mj_step_per_s']:>10.0f} "
+            f"{f['bare_mj_step_in_motion_per_s']:>10.0f} {f['ratio']:>6.2f} "
+            f"{f['ratio_in_motion']:>6.2f}  ({f['steps']}, contacts {f['contacts']})",
+            flush=True,
+        )
+    if args.full or args.wall:
         scenario = (
             ARBITERS_SCENARIO if ARBITERS_SCENARIO.exists() else REPO / "scenarios" / "pan2025.yaml"
         )
         figures["replica"] = {"scenario": scenario.name, "runs": []}
-        for jobs in (1, 2):
+        for jobs in (1, 2) if args.full else (2,):
             r = run_wall(scenario, jobs)
             figures["replica"]["runs"].append(r)
             print(
