@@ -23,11 +23,21 @@ well-documented mechanisms:
   whether to add a correction toward the target. A new target is answered after an
   ex-Gaussian reaction time (``reaction_s`` plus an exponential tail of mean
   ``reaction_tail_s``; Luce 1986), which gives movement times their right tail.
+* **Learning the display's gain** (Kalman 1960 applied to a forward model, as in Wolpert et al.
+  1995; visuomotor gain adaptation, Krakauer et al. 2000): the operator does not assume that
+  the display follows its hand one to one. Between two correction decisions it compares how far
+  the displayed point moved (delayed view) with how far it commanded its hand (efference copy),
+  and updates its estimate of the gain with a scalar Kalman filter: prior mean 1 (the
+  unassisted mapping), prior SD ``gain_prior_sd``, measurement noise its own motor noise over
+  that distance (the same ``endpoint_cv`` and ``noise_floor_m`` that scatter its strokes). The
+  estimate persists across the movements of a trial and scales the corrections and the
+  Smith predictor; the primary stroke, aimed in the stick's workspace, and the interval it
+  spans are left out of the estimate. ``gain_prior_sd`` 0 switches the learning off.
 
 It never sees gamma, the robot's command or the arbiter: only the displayed point, the
 targets and its own hand. The primary stroke aims the hand at the target's position in the
 stick's workspace (the mapping learnt in the training trials); corrections aim at the
-predicted error through the device's gain.
+predicted error through the gain it has learnt (see above).
 
 Every structural constant was set on the study's gamma = 0 movements only (times of all 24
 participants, kinematics of the raw logs of participants 1-4); the two per-participant
@@ -44,6 +54,16 @@ from fittsbench.plugin import HumanContext, HumanModel, Observation
 
 #: Reference command distance of ``primary_time_s`` [m].
 REFERENCE_DISTANCE_M = 0.1
+
+#: Prior SD of the learnt gain: the root mean square of (gain - 1) over the display gains
+#: of the study's protocol (1, 0.6 and 0.2, each met in the training phase), i.e. how far
+#: from the unassisted mapping a trained operator has known the display to be. Set from the
+#: protocol's design, not from any outcome.
+GAIN_PRIOR_SD = math.sqrt(((1.0 - 1.0) ** 2 + (1.0 - 0.6) ** 2 + (1.0 - 0.2) ** 2) / 3.0)
+
+#: The learnt gain is kept within these bounds (a numerical guard: a display that moves
+#: backwards or more than three times the hand is outside what the operator believes).
+GAIN_BOUNDS = (0.05, 3.0)
 
 
 class Intermittent(HumanModel):
@@ -66,24 +86,27 @@ class Intermittent(HumanModel):
         min_duration_s: shortest stroke [s].
         curvature: SD of the primary stroke's sideways bulge per unit of its length [-].
         visual_delay_s: delay of the operator's view of the display [s].
+        gain_prior_sd: prior SD of the operator's estimate of the display's gain [-] (0: no
+            learning, the gain is taken as 1).
     """
 
     population_defaults = {
-        "primary_time_s": (0.64, 0.126, 0.2, 2.5),
-        "endpoint_cv": (0.163, 0.0, 0.0, 0.6),
-        "reaction_s": (0.05, 0.0, 0.0, 1.0),
-        "reaction_tail_s": (0.231, 0.0, 0.0, 2.0),
-        "interval_s": (0.30, 0.0, 0.02, 2.0),
-        "interval_sigma": (0.061, 0.0, 0.0, 2.0),
+        "primary_time_s": (0.69, 0.15, 0.2, 2.5),
+        "endpoint_cv": (0.136, 0.0, 0.0, 0.6),
+        "reaction_s": (0.184, 0.0, 0.0, 1.0),
+        "reaction_tail_s": (0.104, 0.0, 0.0, 2.0),
+        "interval_s": (0.259, 0.0, 0.02, 2.0),
+        "interval_sigma": (0.022, 0.0, 0.0, 2.0),
         "interval_tail_s": (0.08, 0.0, 0.0, 2.0),
-        "overlap_from": (0.835, 0.0, 0.0, 1.0),
-        "undershoot": (0.323, 0.0, 0.0, 0.9),
-        "across_ratio": (0.80, 0.0, 0.0, 5.0),
-        "noise_floor_m": (0.0105, 0.0, 0.0, 0.05),
-        "amp_exponent": (0.65, 0.0, 0.0, 1.5),
+        "overlap_from": (0.807, 0.0, 0.0, 1.0),
+        "undershoot": (0.376, 0.0, 0.0, 0.9),
+        "across_ratio": (0.677, 0.0, 0.0, 5.0),
+        "noise_floor_m": (0.008, 0.0, 0.0, 0.05),
+        "amp_exponent": (0.68, 0.0, 0.0, 1.5),
         "min_duration_s": (0.209, 0.0, 0.02, 2.0),
-        "curvature": (0.032, 0.0, 0.0, 1.0),
+        "curvature": (0.026, 0.0, 0.0, 1.0),
         "visual_delay_s": (0.10, 0.0, 0.0, 0.5),
+        "gain_prior_sd": (GAIN_PRIOR_SD, 0.0, 0.0, 5.0),
     }
     #: The two parameters ``fittsbench calibrate`` fits: the strokes' speed (mostly the
     #: amplitude effect) and their accuracy floor (mostly the width effect).
@@ -125,24 +148,59 @@ class Intermittent(HumanModel):
         self.strokes: list[list[float]] = []
         self.decide_at = math.inf
         self.primary = False
+        # Learnt gain (scalar Kalman filter) and the view at the last correction decision.
+        self.gain = 1.0
+        self.gain_var = p["gain_prior_sd"] ** 2
+        self.anchor_seen = np.zeros(2)
+        self.anchor_int = np.zeros(2)
+        self.anchor_valid = False
+
+    def _learn_gain(self, seen: np.ndarray, intended: np.ndarray) -> None:
+        """Update the learnt gain from the display's motion since the last correction decision.
+
+        The measurement is the seen displacement along the commanded one; the model is
+        ``seen = gain * commanded + noise`` with the operator's own motor noise over that
+        distance as the noise SD.
+        """
+        if self.anchor_valid and self.gain_var > 0.0:
+            cx = self.scale * (intended[0] - self.anchor_int[0])
+            cy = self.scale * (intended[1] - self.anchor_int[1])
+            d = math.hypot(cx, cy)
+            if d > 1e-9:
+                s = (
+                    (seen[0] - self.anchor_seen[0]) * cx + (seen[1] - self.anchor_seen[1]) * cy
+                ) / d
+                noise_var = (self.cv * d) ** 2 + self.floor**2
+                k = self.gain_var * d / (d * d * self.gain_var + noise_var)
+                gain = self.gain + k * (s - d * self.gain)
+                self.gain = min(max(gain, GAIN_BOUNDS[0]), GAIN_BOUNDS[1])
+                self.gain_var *= 1.0 - k * d
+        self.anchor_seen[:] = seen
+        self.anchor_int[:] = intended
+        # The interval after a primary decision spans the primary stroke: not learnt from.
+        self.anchor_valid = not self.primary
 
     def _decide(self, obs: Observation) -> None:
         """Add a stroke toward the target from the predicted end of the live strokes."""
         oldest = (self.slot + 1) % self.n_buf
         seen = self.seen_buf[oldest]
         intended = self.int_buf[oldest]
+        self._learn_gain(seen, intended)
         fx, fy = self.ibase_x, self.ibase_y
         for s in self.strokes:
             fx += s[2]
             fy += s[3]
         g = obs.target_2d
-        ex = g[0] - (seen[0] + self.scale * (fx - intended[0]))
-        ey = g[1] - (seen[1] + self.scale * (fy - intended[1]))
+        k = self.scale * self.gain
+        ex = g[0] - (seen[0] + k * (fx - intended[0]))
+        ey = g[1] - (seen[1] + k * (fy - intended[1]))
         err = math.hypot(ex, ey)
         if err < 1e-6:
             return
         ux, uy = ex / err, ey / err
-        dist = err * (1.0 - self.undershoot) if self.primary else err  # command space [m]
+        # Command-space distance [m]: the primary aims short in the stick's workspace; a
+        # correction commands the seen error through the learnt gain.
+        dist = err * (1.0 - self.undershoot) if self.primary else err / self.gain
         duration = max(self.t_ref * (dist / REFERENCE_DISTANCE_M) ** self.exponent, self.min_d)
         n = self.rng.standard_normal(3)
         sd_along = math.hypot(self.cv * dist, self.floor)

@@ -28,40 +28,40 @@ calibration:
   - 2.15987
   - 1.70013
   ring_means_sim_s:
-  - 1.68855
-  - 1.19513
-  - 2.13048
-  - 1.71808
+  - 1.64015
+  - 1.2023
+  - 2.15136
+  - 1.71189
   spread_real_s: 0.21731
-  spread_sim_s: 0.212848
+  spread_sim_s: 0.215835
 parameters:
   primary_time_s:
-    mean: 0.663709
-    sd: 0.152924
+    mean: 0.667764
+    sd: 0.144847
     lower: 0.2
     upper: 2.5
   endpoint_cv:
-    mean: 0.163
+    mean: 0.136
     sd: 0.0
     lower: 0.0
     upper: 0.6
   reaction_s:
-    mean: 0.05
+    mean: 0.184
     sd: 0.0
     lower: 0.0
     upper: 1.0
   reaction_tail_s:
-    mean: 0.231
+    mean: 0.104
     sd: 0.0
     lower: 0.0
     upper: 2.0
   interval_s:
-    mean: 0.3
+    mean: 0.259
     sd: 0.0
     lower: 0.02
     upper: 2.0
   interval_sigma:
-    mean: 0.061
+    mean: 0.022
     sd: 0.0
     lower: 0.0
     upper: 2.0
@@ -71,27 +71,27 @@ parameters:
     lower: 0.0
     upper: 2.0
   overlap_from:
-    mean: 0.835
+    mean: 0.807
     sd: 0.0
     lower: 0.0
     upper: 1.0
   undershoot:
-    mean: 0.323
+    mean: 0.376
     sd: 0.0
     lower: 0.0
     upper: 0.9
   across_ratio:
-    mean: 0.8
+    mean: 0.677
     sd: 0.0
     lower: 0.0
     upper: 5.0
   noise_floor_m:
-    mean: 0.0082929
+    mean: 0.00946167
     sd: 0.0
     lower: 0.0
     upper: 0.05
   amp_exponent:
-    mean: 0.65
+    mean: 0.68
     sd: 0.0
     lower: 0.0
     upper: 1.5
@@ -101,7 +101,7 @@ parameters:
     lower: 0.02
     upper: 2.0
   curvature:
-    mean: 0.032
+    mean: 0.026
     sd: 0.0
     lower: 0.0
     upper: 1.0
@@ -110,4 +110,9 @@ parameters:
     sd: 0.0
     lower: 0.0
     upper: 0.5
+  gain_prior_sd:
+    mean: 0.516398
+    sd: 0.0
+    lower: 0.0
+    upper: 5.0
 correlations: {}

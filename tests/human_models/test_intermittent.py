@@ -110,3 +110,62 @@ def test_intermittent_operator_is_never_told_gamma() -> None:
     names |= {n.attr for n in ast.walk(tree) if isinstance(n, ast.Attribute)}
     names |= {n.arg for n in ast.walk(tree) if isinstance(n, ast.arg)}
     assert not {n for n in names if "gamma" in n or n in ("u_r", "active", "alpha")}
+
+
+def _home_through_gain(display_gain: float, params: dict[str, float], seed: int) -> tuple:
+    """Drive the operator through a display that moves ``display_gain`` times its command (no
+    robot, no blend: a pure gain change), between targets 0.06 m apart; returns the
+    movement times and the gain the operator has learnt at the end."""
+    from fittsbench.plugin import HumanContext, InputDevice, Observation
+
+    dt, width = 0.002, 0.01
+    angles = np.arange(6) * np.pi
+    targets = np.c_[0.03 * np.sin(angles), 0.03 * np.cos(angles)]
+    device = InputDevice()
+    op = Intermittent()
+    op.reset(
+        HumanContext(
+            params,
+            targets,
+            tuple(range(6)),
+            width,
+            device,
+            dt,
+            np.random.default_rng(seed),
+            np.zeros(2),
+        )
+    )
+    seen, cmd = np.zeros(2), np.zeros(2)
+    times, k, t_start, t = [], 0, 0.0, 0.0
+    activated = True
+    while k < len(targets) and t < 60.0:
+        hand = op.step(Observation(t, seen.copy(), targets[k], k, activated, np.zeros(2)))
+        activated = False
+        seen = display_gain * device.command(hand, cmd)
+        if np.hypot(*(seen - targets[k])) < width / 2:
+            times.append(t - t_start)
+            k, t_start, activated = k + 1, t, True
+        t += dt
+    return times, op.gain
+
+
+def test_intermittent_operator_learns_a_sluggish_display_and_keeps_the_unit_gain() -> None:
+    params = {k: v[0] for k, v in Intermittent.population_defaults.items()}
+    fixed = {**params, "gain_prior_sd": 0.0}
+    learnt, fixed_times = [], []
+    gains_at_one = []
+    for seed in range(8):
+        times, gain = _home_through_gain(0.5, params, seed)
+        learnt.append(np.mean(times[1:]))
+        # The learnt gain approaches the display's (it starts at 1).
+        assert gain < 0.75
+        slow, gain_fixed = _home_through_gain(0.5, fixed, seed)
+        assert gain_fixed == 1.0
+        fixed_times.append(np.mean(slow[1:]))
+        gains_at_one.append(_home_through_gain(1.0, params, seed)[1])
+    # Homing through a sluggish display is faster once the gain is learnt ...
+    assert np.median(learnt) < 0.8 * np.median(fixed_times)
+    # ... and with the unassisted display the estimate stays near 1: motor noise, and a slight
+    # low bias (a correction that falls short is followed by another, measured again; one
+    # that lands ends the movement), about 0.91 here and 0.98 in the study's rings.
+    assert 0.85 < np.mean(gains_at_one) < 1.05
