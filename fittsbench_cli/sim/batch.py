@@ -24,7 +24,8 @@ from __future__ import annotations
 
 import copy
 import time
-from collections.abc import Callable, Iterable, Iterator
+from collections.abc import Callable, Iterable, Iterator, Mapping
+from typing import TYPE_CHECKING, Any, cast
 
 import mujoco
 import mujoco.batch
@@ -32,7 +33,7 @@ import numpy as np
 from fittsbench.core import interrupt
 from fittsbench.core.errors import TrialFault
 from fittsbench.core.schema import ReachRecord, TrialResult, TrialSpec, TrialStatus
-from fittsbench.plugin import InputDevice
+from fittsbench.plugin import InputDevice, Observation, StepState
 from fittsbench.sim.ik import Kinematics
 from fittsbench.sim.ik_batch import BatchIK
 from fittsbench.sim.kernels import accumulate_effort, feedforward
@@ -46,6 +47,10 @@ from fittsbench.sim.trial import (
     make_human,
 )
 from numba import njit
+
+if TYPE_CHECKING:
+    from fittsbench.sim.conditions import JointLimiter
+    from fittsbench.sim.robot import ContactGuard
 
 __all__ = ["BatchRunner", "run_batched"]
 
@@ -247,6 +252,27 @@ class _Slot:
         "rng",
     )
 
+    arm: _ArmMix
+    spec: TrialSpec
+    step: TrialStep | None  # None until the trial's step is made (a set-up can raise first)
+    obs: Observation
+    state: StepState
+    arbiter_command: Callable[[StepState], np.ndarray]
+    weight: Callable[[], float]
+    human_step: Callable[[Observation], np.ndarray]
+    device_command: Callable[[np.ndarray, np.ndarray], np.ndarray]
+    reference_command: Callable[[float], np.ndarray]
+    limiter: JointLimiter | None
+    joints_out: bool
+    kin: Kinematics
+    uh2: np.ndarray
+    ur2: np.ndarray
+    wall_s: float
+    guard: ContactGuard | None
+    info: dict[str, Any]
+    rng_state: Mapping[str, Any] | None
+    rng: np.random.Generator
+
 
 class BatchRunner:
     """``n_slots`` trials of one scenario in lock step (see the module docstring).
@@ -350,7 +376,10 @@ class BatchRunner:
                 self._flags = batch.expand("opt.disableflags")
             self._flags[s] = self.base_flags & ~_CONTACT_OFF if on else self.base_flags
         log = _TrajectoryLog(self.timeout, sc.rates.log_hz)
-        sl.arm = arm = _ArmMix(self.slot_env[s], spec, ring, gamma, rng, log)
+        # The slot's environment stands in for a TrialEnvironment: it has what the set-up
+        # methods called here read (_SlotEnv), the slot's kinematics and MuJoCo rows.
+        slot_env = cast("TrialEnvironment", self.slot_env[s])
+        sl.arm = arm = _ArmMix(slot_env, spec, ring, gamma, rng, log)
         # The arm at rest, the IK warm-started there (as _ArmMix._reset_arm, on the slot).
         arm.q0 = q0 = env.start_posture(spec.ring_index)
         ids = [s]
@@ -551,8 +580,9 @@ class BatchRunner:
         live_t: list[float] = []
         for s, t in zip(active, times, strict=True):
             sl = slots[s]
+            assert sl is not None and sl.step is not None  # an active slot holds a started trial
             if t > timeout:
-                step = sl.step  # type: ignore[union-attr]
+                step = sl.step
                 end(
                     s,
                     TrialFault(
@@ -563,14 +593,14 @@ class BatchRunner:
                 )
                 continue
             try:
-                obs = sl.obs  # type: ignore[union-attr]
+                obs = sl.obs
                 obs.t_s = t
-                obs.activated = sl.step.activated  # type: ignore[union-attr]
-                hand = sl.human_step(obs)  # type: ignore[union-attr]
+                obs.activated = sl.step.activated
+                hand = sl.human_step(obs)
                 obs.hand_2d = hand
-                sl.device_command(hand, sl.uh2)  # type: ignore[union-attr]
-                ur = sl.reference_command(t)  # type: ignore[union-attr]
-                ur2 = sl.ur2  # type: ignore[union-attr]
+                sl.device_command(hand, sl.uh2)
+                ur = sl.reference_command(t)
+                ur2 = sl.ur2
                 if ur is not ur2:
                     ur2[0] = ur[0]
                     ur2[1] = ur[1]
@@ -587,18 +617,19 @@ class BatchRunner:
         ik_slots: list[int] = []
         for s, t in zip(live, live_t, strict=True):
             sl = slots[s]
+            assert sl is not None and sl.step is not None
             try:
-                state = sl.state  # type: ignore[union-attr]
+                state = sl.state
                 state.t_s = t
-                step = sl.step  # type: ignore[union-attr]
+                step = sl.step
                 if step.activated:  # the sequence fields change only when a target activates
                     state.active, state.previous, state.activated = step.active, step.previous, True
                 elif state.activated:
                     state.activated = False
-                cmd = sl.arbiter_command(state)  # type: ignore[union-attr]
-                if sl.joints_out:  # type: ignore[union-attr]
+                cmd = sl.arbiter_command(state)
+                if sl.joints_out:
                     q_ref[s] = cmd
-                    u_world[s] = sl.kin.tcp(q_ref[s])  # type: ignore[union-attr]
+                    u_world[s] = sl.kin.tcp(q_ref[s])
                     ik_q[s] = cmd
                 else:
                     u_world[s] = cmd
@@ -611,15 +642,19 @@ class BatchRunner:
         if self.env.scenario.limits.active:
             q_prev = self.q_prev
             for s in live:
+                if s in gone:
+                    continue
                 sl = slots[s]
-                if s in gone or sl.limiter is None:  # type: ignore[union-attr]
+                assert sl is not None
+                limiter = sl.limiter
+                if limiter is None:
                     continue
                 try:
-                    clipped = sl.limiter.clip(q_ref[s], q_prev[s])  # type: ignore[union-attr]
+                    clipped = limiter.clip(q_ref[s], q_prev[s])
                     if clipped is not None:
                         q_ref[s] = clipped
-                        u_world[s] = sl.kin.tcp(q_ref[s])  # type: ignore[union-attr]
-                        if sl.joints_out:  # type: ignore[union-attr]
+                        u_world[s] = sl.kin.tcp(q_ref[s])
+                        if sl.joints_out:
                             ik_q[s] = clipped
                 except Exception as err:
                     end(s, err)
@@ -670,7 +705,8 @@ class BatchRunner:
         for s in fresh:  # the serial loop clears the flag after the step
             sl = slots[s]
             if sl is not None and s not in gone:
-                sl.step.activated = False  # type: ignore[union-attr]
+                assert sl.step is not None
+                sl.step.activated = False
         if due:
             for s in ids[events[ids] != 0].tolist():
                 self._events(s, int(events[s]))
@@ -715,15 +751,21 @@ class BatchRunner:
         the posture each MuJoCo step starts from is proved clear of contact first (the serial
         loop's checks: sim.robot.ContactGuard)."""
         slots = self.slots
-        guarded = [s for s in live if slots[s].guard is not None] if self.guards else []  # type: ignore[union-attr]
+        guarded: list[tuple[int, ContactGuard]] = []  # the slots with a guard, and their guards
+        if self.guards:
+            for s in live:
+                sl = slots[s]
+                assert sl is not None
+                if sl.guard is not None:
+                    guarded.append((s, sl.guard))
         if not guarded:
             self._step(ids, self.substeps)
             return
         for _ in range(self.substeps):
-            for s in guarded:
-                if s not in self._gone and not slots[s].guard.clear(self.qpos[s]):  # type: ignore[union-attr]
+            for s, guard in guarded:
+                if s not in self._gone and not guard.clear(self.qpos[s]):
                     t = int(self.steps[s]) * self.dt
-                    gap = slots[s].guard.min_distance_m * 1000  # type: ignore[union-attr]
+                    gap = guard.min_distance_m * 1000
                     self._end(s, _ContactPossible(f"two links {gap:.2f} mm apart at t = {t:.3f} s"))
             if self._gone:
                 ids = np.array([s for s in live if s not in self._gone], dtype=np.int64)
@@ -748,6 +790,7 @@ class BatchRunner:
         n = int(self.steps[s])
         t = (n - 1) * self.dt
         step, arm = sl.step, sl.arm
+        assert step is not None
         try:
             if e & 1:  # every 25 steps: a non-finite state or a MuJoCo warning is a fault
                 arm.checked_steps = n
@@ -765,7 +808,7 @@ class BatchRunner:
                 j = log.n
                 cols, uh2, ur2, u2, tcp = log.cols, sl.uh2, sl.ur2, self.u2[s], self.tcp[s]
                 cols["t_s"][j] = t
-                cols["target"][j] = step.active  # type: ignore[union-attr]
+                cols["target"][j] = step.active
                 cols["uh_y"][j], cols["uh_z"][j] = uh2[0], uh2[1]
                 cols["ur_y"][j], cols["ur_z"][j] = ur2[0], ur2[1]
                 cols["u_y"][j], cols["u_z"][j] = u2[0], u2[1]
@@ -784,11 +827,11 @@ class BatchRunner:
         try:  # the active target reached: the movement recorded, the next target activated
             point = self.u2[s] if self.reach_on_command else self.tcp2[s]
             t_reach = self._on_reach(s, sl, t, n, point)
-            if not step.advance(t_reach, point, self.u2[s]):  # type: ignore[union-attr]
+            if not step.advance(t_reach, point, self.u2[s]):
                 self._ended.append((s, self._result(s, TrialStatus.OK, "")))
                 self.slots[s] = None
                 return
-            self.goal[s] = step.goal_2d  # type: ignore[union-attr]
+            self.goal[s] = step.goal_2d
             self._fresh.append(s)
         except Exception as err:
             self._end(s, err)
