@@ -39,10 +39,13 @@ targets and its own hand. The primary stroke aims the hand at the target's posit
 stick's workspace (the mapping learnt in the training trials); corrections aim at the
 predicted error through the gain it has learnt (see above).
 
-Every structural constant was set on the study's gamma = 0 movements only (times of all 24
-participants, kinematics of the raw logs of participants 1-4); the two per-participant
-parameters ``primary_time_s`` (speed) and ``noise_floor_m`` (accuracy) are calibrated on the gamma = 0 movement
-times by ``fittsbench calibrate``. See ``docs/human_models.md`` for which data set each value.
+Every constant was set on the study's gamma = 0 movements only (times of all 24 participants,
+kinematics of the raw logs of participants 1-4), except ``gain_prior_sd``, set from the
+protocol's design; the two parameters ``primary_time_s`` (speed, per participant) and
+``noise_floor_m`` (accuracy) are calibrated on the gamma = 0 movement times by ``fittsbench
+calibrate``. The gain learning was added after the held-out cells had shown its absence to
+fail. See ``docs/human_models.md`` for which data set each value and when the held-out cells
+were read.
 """
 
 from __future__ import annotations
