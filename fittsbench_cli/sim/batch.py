@@ -23,6 +23,7 @@ own (:class:`fittsbench.sim.trial._ArmMix`), given a view of the slot's MuJoCo s
 from __future__ import annotations
 
 import copy
+import math
 import time
 from collections.abc import Callable, Iterable, Iterator, Mapping
 from typing import TYPE_CHECKING, Any, cast
@@ -30,13 +31,14 @@ from typing import TYPE_CHECKING, Any, cast
 import mujoco
 import mujoco.batch
 import numpy as np
+from fittsbench.arbiters.linear_blend import LinearBlend
 from fittsbench.core import interrupt
 from fittsbench.core.errors import TrialFault
 from fittsbench.core.schema import ReachRecord, TrialResult, TrialSpec, TrialStatus
 from fittsbench.plugin import InputDevice, Observation, StepState
 from fittsbench.sim.ik import Kinematics
 from fittsbench.sim.ik_batch import BatchIK
-from fittsbench.sim.kernels import accumulate_effort, feedforward
+from fittsbench.sim.kernels import accumulate_effort, contact_clear, feedforward
 from fittsbench.sim.step import TrialStep
 from fittsbench.sim.trial import (
     _WARNINGS_CHECKED,
@@ -60,113 +62,155 @@ ErrorResult = Callable[[TrialSpec, Exception], TrialResult]
 _CONTACT_OFF = int(mujoco.mjtDisableBit.mjDSBL_CONTACT)
 
 
+# The lock step's per-slot arrays, grouped by shape so that a compiled call takes a few of them
+# (a call's cost grows with its arguments): rows of the ring-plane (7, B, 2) array ...
+_UH, _UR, _U2, _TCP2, _SEEN2, _UH_PREV, _GOAL = range(7)
+# ... of the base-frame (3, B, 3) array ...
+_U_H, _U_R, _U_WORLD = range(3)
+# ... of the (4, B) floats, the (2, B) integers and the (6, B) int8 flags ...
+_HALF_W2, _MAX_IK_ERROR, _NEXT_LOG, _GAMMA = range(4)
+_STEPS, _LOG_N = range(2)
+_EVENTS, _IK_FLAG, _NEAR, _IK, _GUARDED, _LINEAR = range(6)
+# ... and the scenario's constants, floats and integers.
+_OH, _OV, _INV_DT, _FAIL_ERR = range(4)
+_H, _V, _LOG_MAX, _NEED_TCP2, _OBSERVE_COMMAND, _REACH_ON_COMMAND = range(6)
+
+
 @njit(cache=True, fastmath=False)
 def _commands(
     slots: np.ndarray,
-    uh: np.ndarray,
-    ur: np.ndarray,
-    h: int,
-    v: int,
-    oh: float,
-    ov: float,
-    u_h: np.ndarray,
-    u_r: np.ndarray,
-) -> None:  # pragma: no cover - compiled
-    """The human's and the robot's commands in the base frame (``StepState.u_h``, ``u_r``)."""
-    for k in range(slots.shape[0]):
-        s = slots[k]
-        u_h[s, h] = oh + uh[s, 0]
-        u_h[s, v] = ov + uh[s, 1]
-        u_r[s, h] = oh + ur[s, 0]
-        u_r[s, v] = ov + ur[s, 1]
-
-
-@njit(cache=True, fastmath=False)
-def _ik_checks(
-    slots: np.ndarray,
-    residual: np.ndarray,
-    max_err: np.ndarray,
-    fail_err: float,
-    ik_q: np.ndarray,
-    q_ref: np.ndarray,
+    p2: np.ndarray,
+    p3: np.ndarray,
+    f1: np.ndarray,
     flags: np.ndarray,
-) -> int:  # pragma: no cover - compiled
-    """The serial loop's checks of the IK residual (flags: 1 above ``fail_err``, 2 nan), the
-    largest residual so far, and the joint targets from the IK; returns how many flagged."""
-    count = 0
+    par: np.ndarray,
+    ipar: np.ndarray,
+) -> None:  # pragma: no cover - compiled
+    """The human's and the robot's commands in the base frame (``StepState.u_h``, ``u_r``);
+    for the slots whose arbiter is the plain linear blend, its command (``Arbiter.blend`` with
+    the slot's gamma, the same arithmetic)."""
+    h, v, oh, ov = ipar[_H], ipar[_V], par[_OH], par[_OV]
     for k in range(slots.shape[0]):
         s = slots[k]
-        r = residual[s]
-        flags[s] = 0
-        if r > max_err[s]:
-            max_err[s] = r
-            if r > fail_err:
-                flags[s] = 1
-                count += 1
-        elif r != r:
-            flags[s] = 2
-            count += 1
-        for c in range(q_ref.shape[1]):
-            q_ref[s, c] = ik_q[s, c]
-    return count
+        p3[_U_H, s, h] = oh + p2[_UH, s, 0]
+        p3[_U_H, s, v] = ov + p2[_UH, s, 1]
+        p3[_U_R, s, h] = oh + p2[_UR, s, 0]
+        p3[_U_R, s, v] = ov + p2[_UR, s, 1]
+        if flags[_LINEAR, s]:
+            alpha = f1[_GAMMA, s]
+            beta = 1.0 - alpha
+            for c in range(3):
+                p3[_U_WORLD, s, c] = alpha * p3[_U_R, s, c] + beta * p3[_U_H, s, c]
 
 
 @njit(cache=True, fastmath=False)
-def _servo(
+def _to_servo(
     slots: np.ndarray,
-    u_world: np.ndarray,
-    h: int,
-    v: int,
-    oh: float,
-    ov: float,
-    u2: np.ndarray,
+    mode: int,
+    p2: np.ndarray,
+    p3: np.ndarray,
+    residual: np.ndarray,
+    ik_q: np.ndarray,
     q_ref: np.ndarray,
     q_prev: np.ndarray,
     tau: np.ndarray,
     ctrl: np.ndarray,
-) -> None:  # pragma: no cover - compiled
-    """The blended command in the ring plane, and the servo command (:func:`feedforward`);
-    ``q_prev`` then takes ``q_ref``."""
+    f1: np.ndarray,
+    flags: np.ndarray,
+    par: np.ndarray,
+    ipar: np.ndarray,
+    qpos: np.ndarray,
+    g_qc: np.ndarray,
+    g_w: np.ndarray,
+    g_slack: np.ndarray,
+) -> int:  # pragma: no cover - compiled
+    """From the IK's solutions to the servo commands, as the serial loop does it.
+
+    ``mode & 1``, for the slots that went through the IK: the checks of its residual (the
+    ``_IK_FLAG`` flag: 1 above the scenario's ``fail_error_m``, 2 nan), the largest residual so
+    far, and the joint targets from the IK. ``mode & 2``: the blended command in the ring
+    plane, the servo command (:func:`feedforward`), ``q_prev`` then taking ``q_ref``, and for a
+    slot under a contact guard, the guard's bound at the posture the step starts from
+    (:func:`contact_clear`; the ``_NEAR`` flag where it cannot prove a clearance). Returns how
+    many slots have a flag."""
+    h, v, oh, ov, fail_err = ipar[_H], ipar[_V], par[_OH], par[_OV], par[_FAIL_ERR]
+    nq = q_ref.shape[1]
+    count = 0
     for k in range(slots.shape[0]):
         s = slots[k]
-        u2[s, 0] = u_world[s, h] - oh
-        u2[s, 1] = u_world[s, v] - ov
-        feedforward(q_ref[s], q_prev[s], tau, ctrl[s])
-        for c in range(q_ref.shape[1]):
-            q_prev[s, c] = q_ref[s, c]
+        flagged = False
+        if mode & 1:
+            flags[_IK_FLAG, s] = 0
+            if flags[_IK, s]:
+                r = residual[s]
+                if r > f1[_MAX_IK_ERROR, s]:
+                    f1[_MAX_IK_ERROR, s] = r
+                    if r > fail_err:
+                        flags[_IK_FLAG, s] = 1
+                        flagged = True
+                elif r != r:
+                    flags[_IK_FLAG, s] = 2
+                    flagged = True
+                for c in range(nq):
+                    q_ref[s, c] = ik_q[s, c]
+        if mode & 2:
+            p2[_U2, s, 0] = p3[_U_WORLD, s, h] - oh
+            p2[_U2, s, 1] = p3[_U_WORLD, s, v] - ov
+            feedforward(q_ref[s], q_prev[s], tau, ctrl[s])
+            for c in range(nq):
+                q_prev[s, c] = q_ref[s, c]
+            flags[_NEAR, s] = 0
+            if flags[_GUARDED, s] and not contact_clear(qpos[s], g_qc[s], g_w, g_slack[s]):
+                flags[_NEAR, s] = 1
+                flagged = True
+        if flagged:
+            count += 1
+    return count
+
+
+@njit(cache=True, fastmath=False)
+def _guards_clear(
+    slots: np.ndarray,
+    flags: np.ndarray,
+    qpos: np.ndarray,
+    g_qc: np.ndarray,
+    g_w: np.ndarray,
+    g_slack: np.ndarray,
+) -> int:  # pragma: no cover - compiled
+    """The contact guards' bound (:func:`contact_clear`) for the guarded slots among ``slots``
+    at their posture (the ``_NEAR`` flag where it cannot prove a clearance); how many have it."""
+    count = 0
+    for k in range(slots.shape[0]):
+        s = slots[k]
+        flags[_NEAR, s] = 0
+        if flags[_GUARDED, s] and not contact_clear(qpos[s], g_qc[s], g_w, g_slack[s]):
+            flags[_NEAR, s] = 1
+            count += 1
+    return count
 
 
 @njit(cache=True, fastmath=False)
 def _after_physics(
     slots: np.ndarray,
     tcp: np.ndarray,
-    h: int,
-    v: int,
-    oh: float,
-    ov: float,
-    need_tcp2: bool,
-    observe_command: bool,
-    reach_on_command: bool,
-    u2: np.ndarray,
-    tcp2: np.ndarray,
-    seen2: np.ndarray,
-    uh: np.ndarray,
-    uh_prev: np.ndarray,
-    ur: np.ndarray,
-    goal: np.ndarray,
-    inv_dt: float,
+    p2: np.ndarray,
     effort: np.ndarray,
-    half_w2: np.ndarray,
-    steps: np.ndarray,
-    next_log: np.ndarray,
-    log_n: np.ndarray,
-    log_max: int,
-    events: np.ndarray,
+    f1: np.ndarray,
+    i1: np.ndarray,
+    flags: np.ndarray,
+    par: np.ndarray,
+    ipar: np.ndarray,
 ) -> int:  # pragma: no cover - compiled
     """Each slot's TCP in the ring plane, the operator's view, the effort accumulators and the
     reach rule, as the serial step does them after the physics; then its step count. Flags in
-    ``events`` what needs the slot's trial (1: the stability check, 2: a log row, 4: the active
-    target reached); returns how many slots have one."""
+    ``_EVENTS`` what needs the slot's trial (1: the stability check, 2: a log row, 4: the
+    active target reached); returns how many slots have one."""
+    h, v, oh, ov, inv_dt = ipar[_H], ipar[_V], par[_OH], par[_OV], par[_INV_DT]
+    need_tcp2 = ipar[_NEED_TCP2] != 0
+    observe_command = ipar[_OBSERVE_COMMAND] != 0
+    reach_on_command = ipar[_REACH_ON_COMMAND] != 0
+    log_max = ipar[_LOG_MAX]
+    u2, tcp2, seen2, goal = p2[_U2], p2[_TCP2], p2[_SEEN2], p2[_GOAL]
     count = 0
     for k in range(slots.shape[0]):
         s = slots[k]
@@ -177,23 +221,23 @@ def _after_physics(
             seen2[s, 0], seen2[s, 1] = u2[s, 0], u2[s, 1]
         else:
             seen2[s, 0], seen2[s, 1] = tcp2[s, 0], tcp2[s, 1]
-        accumulate_effort(uh[s], uh_prev[s], ur[s], goal[s], inv_dt, effort[s])
+        accumulate_effort(p2[_UH, s], p2[_UH_PREV, s], p2[_UR, s], goal[s], inv_dt, effort[s])
         if reach_on_command:
             ex = u2[s, 0] - goal[s, 0]
             ey = u2[s, 1] - goal[s, 1]
         else:
             ex = tcp2[s, 0] - goal[s, 0]
             ey = tcp2[s, 1] - goal[s, 1]
-        n = steps[s] + 1
-        steps[s] = n
+        n = i1[_STEPS, s] + 1
+        i1[_STEPS, s] = n
         e = 0
         if n % 25 == 0:
             e |= 1
-        if n >= next_log[s] and log_n[s] < log_max:
+        if n >= f1[_NEXT_LOG, s] and i1[_LOG_N, s] < log_max:
             e |= 2
-        if ex * ex + ey * ey < half_w2[s]:
+        if ex * ex + ey * ey < f1[_HALF_W2, s]:
             e |= 4
-        events[s] = e
+        flags[_EVENTS, s] = e
         if e:
             count += 1
     return count
@@ -250,6 +294,7 @@ class _Slot:
         "info",
         "rng_state",
         "rng",
+        "linear",
     )
 
     arm: _ArmMix
@@ -272,6 +317,7 @@ class _Slot:
     info: dict[str, Any]
     rng_state: Mapping[str, Any] | None
     rng: np.random.Generator
+    linear: bool  # the arbiter is the plain linear blend (computed for the batch)
 
 
 class BatchRunner:
@@ -305,9 +351,12 @@ class BatchRunner:
             _SlotEnv(env, self.kins[s], _SlotData(self.qpos[s], self.qvel[s], self.site_xpos[s]))
             for s in range(B)
         ]
-        # Contacts off under a guard (sim.robot.ContactGuard): each slot its own guard.
+        # Contacts off under a guard (sim.robot.ContactGuard): each slot its own guard, whose
+        # reference posture and slacks are its rows of the batch's (below). The guards share
+        # the robot's guard's model, its MjData (a scratch space every distance computation
+        # overwrites, as the serial loop's trials share it) and its weights.
         guard = getattr(robot, "guard", None)
-        self.guards = [copy.deepcopy(guard) for _ in range(B)] if guard is not None else None
+        self.guards = [copy.copy(guard) for _ in range(B)] if guard is not None else None
         # The ring plane is the scenario's (sim.task.build_rings): one origin, one pair of axes.
         ring = env.rings[0]
         for other in env.rings[1:]:
@@ -331,26 +380,55 @@ class BatchRunner:
         self.log_max = len(_TrajectoryLog(self.timeout, sc.rates.log_hz).cols["t_s"])
         self.inv_dt = 1.0 / self.dt
         nq = robot.nq
-        self.uh = np.zeros((B, 2))  # the human's command, ring plane [m] (TrialStep.uh_2d)
-        self.ur = np.zeros((B, 2))  # the robot's reference, ring plane [m]
-        self.u2 = np.zeros((B, 2))  # the blended command, ring plane [m]
-        self.tcp2 = np.zeros((B, 2))  # the TCP, ring plane [m]
-        self.seen2 = np.zeros((B, 2))  # the display (TrialStep.seen_2d)
-        self.uh_prev = np.zeros((B, 2))
-        self.goal = np.zeros((B, 2))
+        # The per-slot arrays (see _UH and the other row names), each row a named view.
+        self.p2 = p2 = np.zeros((7, B, 2))
+        self.uh = p2[_UH]  # the human's command, ring plane [m] (TrialStep.uh_2d)
+        self.ur = p2[_UR]  # the robot's reference, ring plane [m]
+        self.u2 = p2[_U2]  # the blended command, ring plane [m]
+        self.tcp2 = p2[_TCP2]  # the TCP, ring plane [m]
+        self.seen2 = p2[_SEEN2]  # the display (TrialStep.seen_2d)
+        self.uh_prev = p2[_UH_PREV]
+        self.goal = p2[_GOAL]
+        self.p3 = p3 = np.zeros((3, B, 3))
+        self.u_h = p3[_U_H]  # StepState.u_h
+        self.u_r = p3[_U_R]  # StepState.u_r
+        self.u_world = p3[_U_WORLD]  # the arbiter's command (the IK's target), base frame
+        self.f1 = f1 = np.zeros((4, B))
+        self.half_w2 = f1[_HALF_W2]
+        self.max_ik_error = f1[_MAX_IK_ERROR]
+        self.next_log = f1[_NEXT_LOG]
+        self.gamma = f1[_GAMMA]  # the linear blend's gamma, for the slots it is computed for
+        self.i1 = i1 = np.zeros((2, B), dtype=np.int64)
+        self.steps = i1[_STEPS]  # control steps each trial completed
+        self.log_n = i1[_LOG_N]
+        self.flags = flags = np.zeros((6, B), dtype=np.int8)
+        self.events = flags[_EVENTS]
         self.effort = np.zeros((B, 4))
-        self.half_w2 = np.zeros(B)
-        self.u_h = np.zeros((B, 3))  # StepState.u_h
-        self.u_r = np.zeros((B, 3))  # StepState.u_r
-        self.u_world = np.zeros((B, 3))  # the arbiter's command (the IK's target), base frame
         self.q_ref = np.zeros((B, nq))  # this step's joint targets (StepState.q_ref)
         self.q_prev = np.zeros((B, nq))  # the last step's
-        self.max_ik_error = np.zeros(B)
-        self.steps = np.zeros(B, dtype=np.int64)  # control steps each trial completed
-        self.next_log = np.zeros(B)
-        self.log_n = np.zeros(B, dtype=np.int64)
-        self.events = np.zeros(B, dtype=np.int8)
-        self.ik_flags = np.zeros(B, dtype=np.int8)
+        self.par = np.array([self.oh, self.ov, self.inv_dt, self.fail_err])
+        self.ipar = np.array(
+            [
+                self.h,
+                self.v,
+                self.log_max,
+                self.need_tcp2,
+                self.observe_command,
+                self.reach_on_command,
+            ],
+            dtype=np.int64,
+        )
+        # The contact guards' reference postures and slacks, a row per slot (each slot's guard
+        # works on its rows), and their lever weights, the same for all (one model).
+        n_pairs = len(guard.pairs) if guard is not None else 0
+        self.g_qc = np.zeros((B, nq))
+        self.g_slack = np.full((B, n_pairs), -1.0)
+        self.g_w = guard.weights.copy() if guard is not None else np.zeros((0, nq))
+        if self.guards is not None:
+            for s, g in enumerate(self.guards):
+                self.g_qc[s], self.g_slack[s] = g.q_c, g.slack
+                g.q_c, g.slack = self.g_qc[s], self.g_slack[s]
+                g.min_distance_m, g.distance_checks = math.inf, 0
         self.tau = _servo_time_constants(model) / self.dt  # per step of q_ref
         self.slots: list[_Slot | None] = [None] * B
         self._fresh: list[int] = []  # slots whose step.activated is True
@@ -435,6 +513,14 @@ class BatchRunner:
         sl.reference_command = step._reference_command
         sl.limiter, sl.joints_out, sl.kin = arm.limiter, arm.joints_out, self.kins[s]
         sl.uh2, sl.ur2 = self.uh[s], ur2
+        # The plain linear blend is computed for the batch (_commands), its call skipped: it
+        # only reads u_r and u_h (its gamma is its weight).
+        sl.linear = type(arm.arbiter) is LinearBlend
+        flags = self.flags
+        flags[_IK, s] = not arm.joints_out
+        flags[_LINEAR, s] = sl.linear
+        flags[_GUARDED, s] = sl.guard is not None
+        self.gamma[s] = arm.arbiter.weight() if sl.linear else 0.0
         self._fresh.append(s)  # the first target is active from the first step
         if sl.guard is not None:  # contacts off: see _physics
             sl.guard.reset()
@@ -571,16 +657,16 @@ class BatchRunner:
         (:func:`fittsbench.sim.step.run_steps` and the arm's mix in :mod:`fittsbench.sim.trial`),
         per trial where a plug-in is called, for the batch at once elsewhere."""
         slots, dt, timeout, end, gone = self.slots, self.dt, self.timeout, self._end, self._gone
-        h, v, oh, ov = self.h, self.v, self.oh, self.ov
-        q_ref, u_world, ik, steps = self.q_ref, self.u_world, self.ik, self.steps
+        q_ref, u_world, ik = self.q_ref, self.u_world, self.ik
         ik_q = ik.q
-        times = (steps[active] * dt).tolist()  # i * dt, as the serial loop's float arithmetic
+        steps = self.steps.tolist()  # i * dt below: the serial loop's float arithmetic
         # 1-2. The operator sees the display and moves the stick; the robot's reference.
         live: list[int] = []
         live_t: list[float] = []
-        for s, t in zip(active, times, strict=True):
+        for s in active:
             sl = slots[s]
             assert sl is not None and sl.step is not None  # an active slot holds a started trial
+            t = steps[s] * dt
             if t > timeout:
                 step = sl.step
                 end(
@@ -612,12 +698,17 @@ class BatchRunner:
         if not live:
             return
         ids = np.array(live, dtype=np.int64)
-        _commands(ids, self.uh, self.ur, h, v, oh, ov, self.u_h, self.u_r)
+        p2, p3, f1, flags, par, ipar = self.p2, self.p3, self.f1, self.flags, self.par, self.ipar
+        # The commands in the base frame, and the plain linear blends' (their calls skipped).
+        _commands(ids, p2, p3, f1, flags, par, ipar)
         # 3. The arbiter, per trial; its TCP commands through the IK, all at once.
         ik_slots: list[int] = []
         for s, t in zip(live, live_t, strict=True):
             sl = slots[s]
             assert sl is not None and sl.step is not None
+            if sl.linear:
+                ik_slots.append(s)
+                continue
             try:
                 state = sl.state
                 state.t_s = t
@@ -629,7 +720,7 @@ class BatchRunner:
                 cmd = sl.arbiter_command(state)
                 if sl.joints_out:
                     q_ref[s] = cmd
-                    u_world[s] = sl.kin.tcp(q_ref[s])
+                    u_world[s] = sl.kin.tcp(cmd)
                     ik_q[s] = cmd
                 else:
                     u_world[s] = cmd
@@ -637,9 +728,44 @@ class BatchRunner:
             except Exception as err:
                 end(s, err)
         if ik_slots:
-            self._solve_ik(np.array(ik_slots, dtype=np.int64))
-        # Joint limits that bind: the targets clipped, the point their TCP.
-        if self.env.scenario.limits.active:
+            for s in ik.solve(np.array(ik_slots, dtype=np.int64), u_world):
+                end(
+                    s,
+                    TrialFault(
+                        "ik",
+                        f"IK diverged (non-finite solution for target {u_world[s].tolist()})",
+                    ),
+                )
+        if gone:
+            live = [s for s in live if s not in gone]
+            if not live:
+                return
+            ids = np.array(live, dtype=np.int64)
+        # The IK's checks and targets, the servo commands with velocity feed-forward and the
+        # contact guards' bounds, in one call (two around the joint limits' clipping).
+        limits = self.env.scenario.limits.active
+        servo = (
+            p2,
+            p3,
+            ik.last_residual_m,
+            ik_q,
+            q_ref,
+            self.q_prev,
+            self.tau,
+            self.ctrl,
+            f1,
+            flags,
+            par,
+            ipar,
+            self.qpos,
+            self.g_qc,
+            self.g_w,
+            self.g_slack,
+        )
+        flagged = _to_servo(ids, 1 if limits else 3, *servo)
+        if flagged:
+            self._ik_faults(ids)
+        if limits:  # joint limits that bind: the targets clipped, the point their TCP
             q_prev = self.q_prev
             for s in live:
                 if s in gone:
@@ -658,14 +784,20 @@ class BatchRunner:
                             ik_q[s] = clipped
                 except Exception as err:
                     end(s, err)
+            if gone:
+                live = [s for s in live if s not in gone]
+                if not live:
+                    return
+                ids = np.array(live, dtype=np.int64)
+            flagged = _to_servo(ids, 2, *servo)
+        if flagged:  # contact guards whose bound failed (IK faults are gone already)
+            self._near(ids)
         if gone:
             live = [s for s in live if s not in gone]
             if not live:
                 return
             ids = np.array(live, dtype=np.int64)
-        # The physics: servo targets with velocity feed-forward, one batch step.
-        u2 = self.u2
-        _servo(ids, u_world, h, v, oh, ov, u2, q_ref, self.q_prev, self.tau, self.ctrl)
+        # The physics: one batch step.
         self._physics(live, ids)
         if gone:
             live = [s for s in live if s not in gone]
@@ -675,32 +807,7 @@ class BatchRunner:
         # 4. The view, the effort, the step count and the reach rule, all at once; then, per
         # trial where due, the stability check, a row of the log and the next target.
         events = self.events
-        due = _after_physics(
-            ids,
-            self.tcp,
-            h,
-            v,
-            oh,
-            ov,
-            self.need_tcp2,
-            self.observe_command,
-            self.reach_on_command,
-            u2,
-            self.tcp2,
-            self.seen2,
-            self.uh,
-            self.uh_prev,
-            self.ur,
-            self.goal,
-            self.inv_dt,
-            self.effort,
-            self.half_w2,
-            steps,
-            self.next_log,
-            self.log_n,
-            self.log_max,
-            events,
-        )
+        due = _after_physics(ids, self.tcp, p2, self.effort, f1, self.i1, flags, par, ipar)
         fresh, self._fresh = self._fresh, []
         for s in fresh:  # the serial loop clears the flag after the step
             sl = slots[s]
@@ -711,63 +818,56 @@ class BatchRunner:
             for s in ids[events[ids] != 0].tolist():
                 self._events(s, int(events[s]))
 
-    def _solve_ik(self, ids: np.ndarray) -> None:
-        """The IK of the slots ``ids`` toward their commands, and the serial loop's checks of
-        its residual (a fault ends the trial)."""
-        ik, gone, end, dt = self.ik, self._gone, self._end, self.dt
-        for s in ik.solve(ids, self.u_world):
-            end(
-                s,
-                TrialFault(
-                    "ik",
-                    f"IK diverged (non-finite solution for target {self.u_world[s].tolist()})",
-                ),
-            )
-        if gone:
-            ids = np.array([s for s in ids.tolist() if s not in gone], dtype=np.int64)
-        flags = self.ik_flags
-        if _ik_checks(
-            ids, ik.last_residual_m, self.max_ik_error, self.fail_err, ik.q, self.q_ref, flags
-        ):
-            for s in ids[flags[ids] != 0].tolist():
-                i = int(self.steps[s])
-                t = i * dt
-                if flags[s] == 1:
-                    residual = float(ik.last_residual_m[s])
-                    fail = self.fail_err
-                    end(
-                        s,
-                        TrialFault(
-                            "ik",
-                            f"IK error {residual * 1000:.2f} mm at t = {t:.3f} s exceeds "
-                            f"{fail * 1000:.2f} mm",
-                        ),
-                    )
-                elif i > 0:  # nan: diverged (no residual at the first step)
-                    end(s, TrialFault("ik", f"IK diverged (non-finite solution) at t = {t:.3f} s"))
+    def _ik_faults(self, ids: np.ndarray) -> None:
+        """The trials among ``ids`` whose IK residual :func:`_to_servo` flagged: a fault."""
+        ik, end, dt, flags = self.ik, self._end, self.dt, self.flags[_IK_FLAG]
+        for s in ids[flags[ids] != 0].tolist():
+            i = int(self.steps[s])
+            t = i * dt
+            if flags[s] == 1:
+                residual = float(ik.last_residual_m[s])
+                fail = self.fail_err
+                end(
+                    s,
+                    TrialFault(
+                        "ik",
+                        f"IK error {residual * 1000:.2f} mm at t = {t:.3f} s exceeds "
+                        f"{fail * 1000:.2f} mm",
+                    ),
+                )
+            elif i > 0:  # nan: diverged (no residual at the first step)
+                end(s, TrialFault("ik", f"IK diverged (non-finite solution) at t = {t:.3f} s"))
+
+    def _near(self, ids: np.ndarray) -> None:
+        """The slots among ``ids`` (still running) whose contact guard's bound failed: the
+        distances computed at their posture (:meth:`ContactGuard.recenter`); where a contact is
+        possible, the trial is to be simulated again with contacts on."""
+        gone, near = self._gone, self.flags[_NEAR]
+        for s in ids[near[ids] != 0].tolist():
+            if s in gone:
+                continue
+            sl = self.slots[s]
+            assert sl is not None and sl.guard is not None
+            guard = sl.guard
+            if not guard.recenter(self.qpos[s]):
+                t = int(self.steps[s]) * self.dt
+                gap = guard.min_distance_m * 1000
+                self._end(s, _ContactPossible(f"two links {gap:.2f} mm apart at t = {t:.3f} s"))
 
     def _physics(self, live: list[int], ids: np.ndarray) -> None:
         """The MuJoCo steps of the slots ``ids`` (``live``). With contacts off under a guard,
         the posture each MuJoCo step starts from is proved clear of contact first (the serial
-        loop's checks: sim.robot.ContactGuard)."""
-        slots = self.slots
-        guarded: list[tuple[int, ContactGuard]] = []  # the slots with a guard, and their guards
-        if self.guards:
-            for s in live:
-                sl = slots[s]
-                assert sl is not None
-                if sl.guard is not None:
-                    guarded.append((s, sl.guard))
-        if not guarded:
-            self._step(ids, self.substeps)
+        loop's checks: sim.robot.ContactGuard); :func:`_to_servo` checked the first."""
+        substeps = self.substeps
+        if self.guards is None or substeps == 1:
+            self._step(ids, substeps)
             return
-        for _ in range(self.substeps):
-            for s, guard in guarded:
-                if s not in self._gone and not guard.clear(self.qpos[s]):
-                    t = int(self.steps[s]) * self.dt
-                    gap = guard.min_distance_m * 1000
-                    self._end(s, _ContactPossible(f"two links {gap:.2f} mm apart at t = {t:.3f} s"))
+        self._step(ids, 1)
+        for _ in range(substeps - 1):
             if self._gone:
+                ids = np.array([s for s in live if s not in self._gone], dtype=np.int64)
+            if _guards_clear(ids, self.flags, self.qpos, self.g_qc, self.g_w, self.g_slack):
+                self._near(ids)
                 ids = np.array([s for s in live if s not in self._gone], dtype=np.int64)
             self._step(ids, 1)
 

@@ -4,9 +4,10 @@ Each slot of the batch is one trial's IK: its warm start ``q``, its hand orienta
 target and the residual its last solution left. A call solves the slots it is given: the
 Jacobians come from Pinocchio one slot at a time (exactly the call
 :class:`~fittsbench.sim.ik.DampedLeastSquaresIK` makes), the update for all of them from one
-compiled call (:func:`dls_rows`), which runs the same kernel
-(:func:`fittsbench.sim.kernels.dls_step`) row by row; so every slot's solution is bit for bit the
-one the per-trial IK computes, whatever the batch.
+compiled call per iteration (:func:`dls_pass`), which runs the same kernel
+(:func:`fittsbench.sim.kernels.dls_step`) slot by slot and keeps the per-trial IK's books (the
+residual, which slots go on iterating, the last target); so every slot's solution is bit for
+bit the one the per-trial IK computes, whatever the batch.
 """
 
 from __future__ import annotations
@@ -24,8 +25,7 @@ _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 
 
 @njit(cache=True, fastmath=False)
-def dls_rows(
-    rows: np.ndarray,
+def dls_pass(
     slots: np.ndarray,
     J: np.ndarray,
     target: np.ndarray,
@@ -40,23 +40,33 @@ def dls_rows(
     lam2: float,
     gain: float,
     tol: float,
-    q_new: np.ndarray,
+    first: bool,
+    final: bool,
     err: np.ndarray,
-    residual: np.ndarray,
-) -> None:  # pragma: no cover - compiled
-    """:func:`dls_step` for rows ``rows`` of the gathered arrays (``J``, ``pose``: the TCP's
-    4 x 4 placement) and slots ``slots`` of the per-slot ones (``target``, ``last_target``,
-    ``R_des``, ``q``); results into ``q_new``, ``err`` and ``residual`` at the slot."""
-    for k in range(rows.shape[0]):
-        r = rows[k]
+    last_residual: np.ndarray,
+    moving: np.ndarray,
+    diverged: np.ndarray,
+) -> tuple[int, int]:  # pragma: no cover - compiled
+    """One iteration of :func:`dls_step` for the slots ``slots`` (row ``k`` of the gathered
+    ``J`` and ``pose``, the TCP's 4 x 4 placement, is slot ``slots[k]``), with the per-trial
+    IK's bookkeeping: the residual recorded on the ``first`` iteration, a slot's ``q`` row
+    updated where its error is not within ``tol`` and the update is finite, and its
+    ``last_target`` row set once it is done (within tolerance, diverged, or the ``final``
+    iteration). The slots still moving go to ``moving``, those whose update is not finite to
+    ``diverged`` (their ``q`` rows as they were); returns how many of each. ``moving`` may be
+    ``slots`` itself (compacted in place)."""
+    n_moving = 0
+    n_diverged = 0
+    nq = q.shape[1]
+    for k in range(slots.shape[0]):
         s = slots[k]
         out, e, res = dls_step(
-            J[r],
+            J[k],
             target[s],
-            pose[r, :3, 3],
+            pose[k, :3, 3],
             last_target[s],
             R_des[s],
-            pose[r, :3, :3],
+            pose[k, :3, :3],
             q[s],
             rest,
             lower,
@@ -66,10 +76,25 @@ def dls_rows(
             gain,
             tol,
         )
-        for c in range(out.shape[0]):
-            q_new[s, c] = out[c]
         err[s] = e
-        residual[s] = res
+        if first:
+            last_residual[s] = res
+        done = True
+        if e >= tol:  # not within tolerance: an update was made
+            if out[0] != out[0]:  # nan: a non-finite target or system
+                diverged[n_diverged] = s
+                n_diverged += 1
+            else:
+                for c in range(nq):
+                    q[s, c] = out[c]
+                if not final:
+                    moving[n_moving] = s
+                    n_moving += 1
+                    done = False
+        if done:
+            for c in range(3):
+                last_target[s, c] = target[s, c]
+    return n_moving, n_diverged
 
 
 class BatchIK:
@@ -100,12 +125,16 @@ class BatchIK:
         self.last_target = np.full((n_slots, 3), np.nan)
         self.last_residual_m = np.full(n_slots, math.nan)
         self.err = np.zeros(n_slots)
-        self._q_new = np.zeros((n_slots, nq))
-        self._residual = np.zeros(n_slots)
         self._J = np.zeros((n_slots, 6, nq))
         self._pose = np.zeros((n_slots, 4, 4))
-        self._rows = np.arange(n_slots, dtype=np.int64)
-        self._pins = [(k.model, k.data, k.data.oMf, k.frame_id) for k in kins]
+        self._moving = np.zeros(n_slots, dtype=np.int64)
+        self._diverged = np.zeros(n_slots, dtype=np.int64)
+        # Per slot: Pinocchio's model and data, the slot's row of q, and its TCP placement (a
+        # live view into the data, which the Jacobian's call updates).
+        self._pins = [
+            (k.model, k.data, self.q[s], k.data.oMf[k.frame_id], k.frame_id)
+            for s, k in enumerate(kins)
+        ]
 
     def reset(self, slot: int, q: np.ndarray, R_des: np.ndarray) -> None:
         """Start slot ``slot`` from ``q``, holding ``R_des``."""
@@ -122,18 +151,19 @@ class BatchIK:
             The slots whose solution became non-finite (the per-trial IK raises there; their
             ``q`` rows are left as they were).
         """
-        pending = slots
-        diverged: list[int] = []
-        q, q_new, err, res = self.q, self._q_new, self.err, self._residual
+        q, err, res = self.q, self.err, self.last_residual_m
         J, pose, pins = self._J, self._pose, self._pins
+        moving, diverged = self._moving, self._diverged
         compute = pin.computeFrameJacobian
-        for it in range(1, self._max_iterations + 1):
+        last = self._max_iterations
+        pending = slots
+        n_diverged = 0
+        for it in range(1, last + 1):
             for r, s in enumerate(pending.tolist()):
-                model, data, oMf, fid = pins[s]
-                J[r] = compute(model, data, q[s], fid, _LWA)  # also updates oMf[fid]
-                pose[r] = oMf[fid].homogeneous
-            dls_rows(
-                self._rows[: len(pending)],
+                model, data, q_s, M, fid = pins[s]
+                J[r] = compute(model, data, q_s, fid, _LWA)  # also updates M (oMf[fid])
+                pose[r] = M.homogeneous
+            n, nd = dls_pass(
                 pending,
                 J,
                 target,
@@ -148,20 +178,15 @@ class BatchIK:
                 self._lam2,
                 self._gain,
                 self._tol,
-                q_new,
+                it == 1,
+                it == last,
                 err,
                 res,
+                moving,
+                diverged[n_diverged:],
             )
-            if it == 1:
-                self.last_residual_m[pending] = res[pending]
-            moving = pending[err[pending] >= self._tol]  # within tolerance: no update, done
-            if len(moving) == 0:
+            n_diverged += nd
+            if n == 0:
                 break
-            bad = q_new[moving, 0] != q_new[moving, 0]  # nan: a non-finite target or system
-            if bad.any():
-                diverged.extend(moving[bad].tolist())
-                moving = moving[~bad]
-            q[moving] = q_new[moving]
-            pending = moving
-        self.last_target[slots] = target[slots]
-        return diverged
+            pending = moving[:n]
+        return diverged[:n_diverged].tolist() if n_diverged else []
