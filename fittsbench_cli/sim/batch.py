@@ -38,7 +38,7 @@ from fittsbench.core.schema import ReachRecord, TrialResult, TrialSpec, TrialSta
 from fittsbench.plugin import InputDevice, Observation, StepState
 from fittsbench.sim.ik import Kinematics
 from fittsbench.sim.ik_batch import BatchIK
-from fittsbench.sim.kernels import accumulate_effort, contact_clear, feedforward
+from fittsbench.sim.kernels import accumulate_effort, feedforward
 from fittsbench.sim.step import TrialStep
 from fittsbench.sim.trial import (
     _WARNINGS_CHECKED,
@@ -104,6 +104,24 @@ def _commands(
 
 
 @njit(cache=True, fastmath=False)
+def _clear(
+    q: np.ndarray, q_c: np.ndarray, W: np.ndarray, slack: np.ndarray, d: np.ndarray
+) -> bool:  # pragma: no cover - compiled
+    """:func:`fittsbench.sim.kernels.contact_clear` with the joints' ``|q - q_c|`` computed once into ``d`` rather than
+    once per pair (the same numbers, so the same answer)."""
+    n = q.shape[0]
+    for j in range(n):
+        d[j] = abs(q[j] - q_c[j])
+    for p in range(W.shape[0]):
+        s = slack[p]
+        for j in range(n):
+            s -= W[p, j] * d[j]
+        if s <= 0.0:
+            return False
+    return True
+
+
+@njit(cache=True, fastmath=False)
 def _to_servo(
     slots: np.ndarray,
     mode: int,
@@ -131,10 +149,11 @@ def _to_servo(
     far, and the joint targets from the IK. ``mode & 2``: the blended command in the ring
     plane, the servo command (:func:`feedforward`), ``q_prev`` then taking ``q_ref``, and for a
     slot under a contact guard, the guard's bound at the posture the step starts from
-    (:func:`contact_clear`; the ``_NEAR`` flag where it cannot prove a clearance). Returns how
+    (:func:`_clear`; the ``_NEAR`` flag where it cannot prove a clearance). Returns how
     many slots have a flag."""
     h, v, oh, ov, fail_err = ipar[_H], ipar[_V], par[_OH], par[_OV], par[_FAIL_ERR]
     nq = q_ref.shape[1]
+    d = np.empty(nq)
     count = 0
     for k in range(slots.shape[0]):
         s = slots[k]
@@ -160,7 +179,7 @@ def _to_servo(
             for c in range(nq):
                 q_prev[s, c] = q_ref[s, c]
             flags[_NEAR, s] = 0
-            if flags[_GUARDED, s] and not contact_clear(qpos[s], g_qc[s], g_w, g_slack[s]):
+            if flags[_GUARDED, s] and not _clear(qpos[s], g_qc[s], g_w, g_slack[s], d):
                 flags[_NEAR, s] = 1
                 flagged = True
         if flagged:
@@ -177,13 +196,14 @@ def _guards_clear(
     g_w: np.ndarray,
     g_slack: np.ndarray,
 ) -> int:  # pragma: no cover - compiled
-    """The contact guards' bound (:func:`contact_clear`) for the guarded slots among ``slots``
+    """The contact guards' bound (:func:`_clear`) for the guarded slots among ``slots``
     at their posture (the ``_NEAR`` flag where it cannot prove a clearance); how many have it."""
+    d = np.empty(qpos.shape[1])
     count = 0
     for k in range(slots.shape[0]):
         s = slots[k]
         flags[_NEAR, s] = 0
-        if flags[_GUARDED, s] and not contact_clear(qpos[s], g_qc[s], g_w, g_slack[s]):
+        if flags[_GUARDED, s] and not _clear(qpos[s], g_qc[s], g_w, g_slack[s], d):
             flags[_NEAR, s] = 1
             count += 1
     return count
@@ -614,21 +634,26 @@ class BatchRunner:
         slots = self.slots
         free = list(range(self.n_slots - 1, -1, -1))
         stop = interrupt.FLAG
+        queued = True  # the queue may have trials left
+        active: list[int] = []
         while True:
             # Free slots take the next trials (one that ends in its set-up leaves it free).
-            while free:
-                item = next(queue, None)
-                if item is None:
-                    break
-                s = free[-1]
-                self._begin(s, *item)
-                self._simulate_again()
-                if slots[s] is not None:
-                    free.pop()
+            if free and queued:
+                while free:
+                    item = next(queue, None)
+                    if item is None:
+                        queued = False
+                        break
+                    s = free[-1]
+                    self._begin(s, *item)
+                    if self._again:
+                        self._simulate_again()
+                    if slots[s] is not None:
+                        free.pop()
+                active = [s for s in range(self.n_slots) if slots[s] is not None]
             for _, result in self._ended:
                 yield result
             self._ended.clear()
-            active = [s for s in range(self.n_slots) if slots[s] is not None]
             if not active:
                 return
             if stop.signum:
@@ -636,19 +661,28 @@ class BatchRunner:
             t0 = time.perf_counter()
             self._gone.clear()
             self._lock_step(active)
-            self._simulate_again()
+            if self._again:
+                self._simulate_again()
             share = (time.perf_counter() - t0) / len(active)
+            ended = self._ended
+            if not ended:
+                for s in active:
+                    sl = slots[s]
+                    assert sl is not None
+                    sl.wall_s += share
+                continue
             for s in active:
                 sl = slots[s]
                 if sl is not None:
                     sl.wall_s += share
-            for s, result in self._ended:
+            for s, result in ended:
                 result.wall_s += share
                 free.append(s)
             free.sort(reverse=True)
-            for _, result in self._ended:
+            for _, result in ended:
                 yield result
-            self._ended.clear()
+            ended.clear()
+            active = [s for s in range(self.n_slots) if slots[s] is not None]
 
     # --- one control step of every active slot ------------------------------------------------
 
