@@ -5,9 +5,12 @@ participants: 2 x participants trials) runs serially (sim.trial.run_trial, one t
 another) and in lock-step batches of each size; the cost per trial-step is the wall time over
 the control steps simulated. The reference is bare ``mujoco.mj_step`` on the same model, the
 same substeps a control step takes. Every batched result is compared with the serial one
-(``identical``: reaches, trajectories, statuses bit for bit).
+(``identical``: reaches, trajectories, statuses bit for bit). On a shared machine the figures
+move by several microseconds from run to run; ``--repeat N`` runs each configuration N times
+and keeps the fastest (every run is compared with the serial one).
 
     python bench/batch_bench.py                        # the table
+    python bench/batch_bench.py --repeat 3             # the fastest of 3 runs of each
     python bench/batch_bench.py --sizes 1,8,32 --participants 16 --json out.json
 
 ``batch_bench()`` returns the figures as a dict, for bench/run.py or a notebook.
@@ -82,10 +85,11 @@ def batch_bench(
     arbiters: tuple[str, ...] = tuple(ARBITERS),
     participants: int = 16,
     timeout_s: float = 8.0,
+    repeat: int = 1,
 ) -> dict[str, Any]:
     """The figures: per arbiter, the serial loop's and each batch size's cost per trial-step
-    [us], their ratio to bare ``mj_step``, and whether every batched trial equals its serial
-    run."""
+    [us] (the fastest of ``repeat`` runs), their ratio to bare ``mj_step``, and whether every
+    batched trial equals its serial run."""
     rows: list[dict[str, Any]] = []
     mj_us: list[float] = []
     for name in arbiters:
@@ -97,9 +101,11 @@ def batch_bench(
         run_trial(env, specs[0], trial_rng(sc, specs[0]))
         bare = mj_step_us(env)
         mj_us.append(bare)
-        t0 = time.perf_counter()
-        serial = [run_trial(env, s, trial_rng(sc, s)) for s in specs]
-        wall = time.perf_counter() - t0
+        wall = np.inf
+        for _ in range(repeat):
+            t0 = time.perf_counter()
+            serial = [run_trial(env, s, trial_rng(sc, s)) for s in specs]
+            wall = min(wall, time.perf_counter() - t0)
         steps = sum(r.steps for r in serial)
         us = wall / steps * 1e6
         rows.append(
@@ -115,11 +121,14 @@ def batch_bench(
             }
         )
         for size in sizes:
-            runner = BatchRunner(env, size)
-            t0 = time.perf_counter()
-            results = list(runner.run([(s, trial_rng(sc, s)) for s in specs], _error_result))
-            wall = time.perf_counter() - t0
-            by_trial = {r.spec.trial: r for r in results}
+            wall, identical = np.inf, True
+            for _ in range(repeat):
+                runner = BatchRunner(env, size)
+                t0 = time.perf_counter()
+                results = list(runner.run([(s, trial_rng(sc, s)) for s in specs], _error_result))
+                wall = min(wall, time.perf_counter() - t0)
+                by_trial = {r.spec.trial: r for r in results}
+                identical = identical and all(_same(r, by_trial[r.spec.trial]) for r in serial)
             us = wall / steps * 1e6
             rows.append(
                 {
@@ -130,7 +139,7 @@ def batch_bench(
                     "steps": steps,
                     "us_per_trial_step": round(us, 2),
                     "x_mj_step": round(us / bare, 2),
-                    "identical": all(_same(r, by_trial[r.spec.trial]) for r in serial),
+                    "identical": identical,
                 }
             )
     return {"mj_step_us": round(float(np.median(mj_us)), 2), "rows": rows}
@@ -142,6 +151,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--arbiters", default=",".join(ARBITERS), help="arbiters, comma-separated")
     ap.add_argument("--participants", type=int, default=16)
     ap.add_argument("--timeout", type=float, default=8.0, help="trial time-out [s]")
+    ap.add_argument("--repeat", type=int, default=1, help="runs of each, the fastest kept")
     ap.add_argument("--json", type=Path, default=None, help="also write the figures here")
     args = ap.parse_args(argv)
     figures = batch_bench(
@@ -149,6 +159,7 @@ def main(argv: list[str] | None = None) -> int:
         tuple(args.arbiters.split(",")),
         args.participants,
         args.timeout,
+        max(1, args.repeat),
     )
     print(f"bare mj_step: {figures['mj_step_us']:.2f} us per control step")
     print(f"{'arbiter':<16} {'mode':<10} {'us/trial-step':>14} {'x mj_step':>10} identical")

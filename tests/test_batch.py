@@ -180,3 +180,28 @@ def test_contacts_guard_and_the_rerun_with_contacts_on(tmp_path: Path) -> None:
         results = sorted(run_batched(env, trials, size, _error_result), key=lambda r: r.spec.trial)
         for a, b in zip(serial, results, strict=True):
             assert_same(a, b)
+
+
+def test_the_linear_blend_is_computed_for_the_batch(monkeypatch: pytest.MonkeyPatch) -> None:
+    """The plain linear blend's command is computed in the batch's kernel (its call skipped),
+    with the serial loop's numbers."""
+    from fittsbench.arbiters.linear_blend import LinearBlend
+
+    sc = parse_scenario(small_scenario_dict(**{**BASE, "arbiters": [{"name": "linear_blend"}]}))
+    env = preflight(sc)
+    specs = expand_trials(sc)[:3]
+    serial = [run_trial(env, spec, trial_rng(sc, spec)) for spec in specs]
+    calls = 0
+    command = LinearBlend.command
+
+    def counted(self: LinearBlend, state: Any) -> Any:
+        nonlocal calls
+        calls += 1
+        return command(self, state)
+
+    monkeypatch.setattr(LinearBlend, "command", counted)
+    trials = [(spec, trial_rng(sc, spec)) for spec in specs]
+    results = sorted(run_batched(env, trials, 2, _error_result), key=lambda r: r.spec.trial)
+    assert calls == 0
+    for a, b in zip(serial, results, strict=True):
+        assert_same(a, b)

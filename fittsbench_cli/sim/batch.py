@@ -2,10 +2,12 @@
 
 A :class:`BatchRunner` holds ``n_slots`` trials of one scenario. Every lock step it runs, for
 each slot, the trial's operator, device, autonomous reference and arbiter through their
-per-trial interfaces (exactly the calls :func:`fittsbench.sim.step.run_steps` makes), then for
-the whole batch: the IK (:class:`fittsbench.sim.ik_batch.BatchIK`, one compiled update for all
-slots), the servo feed-forward, the physics (one :class:`mujoco.batch.Batch` step of every
-slot's simulation), and the view, the effort measures and the reach rule (one compiled call).
+per-trial interfaces (exactly the calls :func:`fittsbench.sim.step.run_steps` makes; the plain
+linear blend arbiter is computed for the batch instead, with its arithmetic), then for the whole
+batch: the IK (:class:`fittsbench.sim.ik_batch.BatchIK`, one compiled update for all slots),
+the IK's checks, the servo feed-forward and the contact guards' bounds (one compiled call), the
+physics (one :class:`mujoco.batch.Batch` step of every slot's simulation), and the view, the
+effort measures and the reach rule (one compiled call).
 A trial that ends (all targets reached, a fault, the time-out) leaves its slot to the next trial
 of the queue.
 
