@@ -36,7 +36,7 @@ import numpy as np
 from fittsbench.arbiters.linear_blend import LinearBlend
 from fittsbench.core import interrupt
 from fittsbench.core.errors import TrialFault
-from fittsbench.core.schema import ReachRecord, TrialResult, TrialSpec, TrialStatus
+from fittsbench.core.schema import TrialResult, TrialSpec, TrialStatus
 from fittsbench.plugin import InputDevice, Observation, StepState
 from fittsbench.sim.ik import Kinematics
 from fittsbench.sim.ik_batch import BatchIK
@@ -49,6 +49,7 @@ from fittsbench.sim.trial import (
     _servo_time_constants,
     _TrajectoryLog,
     make_human,
+    reach_record,
 )
 from numba import njit
 
@@ -978,26 +979,9 @@ class BatchRunner:
         arm, step = sl.arm, sl.step
         assert step is not None
         t_reach = t if self.reach_on_command else n * self.dt
-        end = step.endpoint(point)
         effort = self.effort[s]
-        count = max(effort[3], 1.0)
-        k = step.k
         arm.reaches.append(
-            ReachRecord(
-                *arm.reach_prefix,
-                movement=k,
-                target=int(step.active),
-                t_start_s=step.t_start_s,
-                t_reach_s=t_reach,
-                mt_s=t_reach - step.t_start_s,
-                excluded=bool(arm.first_excluded and k == 1),
-                human_mean_speed_mps=effort[0] / count,
-                human_peak_speed_mps=float(effort[1]),
-                robot_lead_m=effort[2] / count,
-                endpoint_along_m=end.along_m,
-                endpoint_across_m=end.across_m,
-                actual_amplitude_m=end.actual_amplitude_m,
-            )
+            reach_record(arm.reach_prefix, step, t_reach, point, effort, arm.first_excluded)
         )
         sl.state.start_u[:] = self.u_world[s]
         effort[:] = 0.0

@@ -225,6 +225,36 @@ class _TrajectoryLog:
         return out
 
 
+def reach_record(
+    prefix: tuple[Any, ...],
+    step: TrialStep,
+    t_reach: float,
+    point_2d: np.ndarray,
+    effort: np.ndarray,
+    first_excluded: bool,
+) -> ReachRecord:
+    """The movement just completed: its times, the operator's effort sums over it
+    (``effort``: summed speed, peak speed, summed robot lead, step count) and its end point."""
+    end = step.endpoint(point_2d)
+    n = max(effort[3], 1.0)
+    k = step.k
+    return ReachRecord(
+        *prefix,
+        movement=k,
+        target=int(step.active),
+        t_start_s=step.t_start_s,
+        t_reach_s=t_reach,
+        mt_s=t_reach - step.t_start_s,
+        excluded=bool(first_excluded and k == 1),
+        human_mean_speed_mps=effort[0] / n,
+        human_peak_speed_mps=float(effort[1]),
+        robot_lead_m=effort[2] / n,
+        endpoint_along_m=end.along_m,
+        endpoint_across_m=end.across_m,
+        actual_amplitude_m=end.actual_amplitude_m,
+    )
+
+
 class _ArmMix:
     """The mix of a simulated trial: arbiter, IK and MuJoCo physics, the view and the reach
     rule's point (the command or the TCP), the effort measures and the log.
@@ -553,26 +583,7 @@ class _ArmMix:
             """Record the movement just completed; the next target's reference starts at this
             step's command."""
             t_reach = t if reach_on_command else i * dt
-            end = step.endpoint(point_2d)
-            n = max(effort[3], 1.0)
-            k = step.k
-            reaches.append(
-                ReachRecord(
-                    *prefix,
-                    movement=k,
-                    target=int(step.active),
-                    t_start_s=step.t_start_s,
-                    t_reach_s=t_reach,
-                    mt_s=t_reach - step.t_start_s,
-                    excluded=bool(first_excluded and k == 1),
-                    human_mean_speed_mps=effort[0] / n,
-                    human_peak_speed_mps=float(effort[1]),
-                    robot_lead_m=effort[2] / n,
-                    endpoint_along_m=end.along_m,
-                    endpoint_across_m=end.across_m,
-                    actual_amplitude_m=end.actual_amplitude_m,
-                )
-            )
+            reaches.append(reach_record(prefix, step, t_reach, point_2d, effort, first_excluded))
             state.start_u[:] = u_world
             effort[:] = 0.0
             return t_reach
