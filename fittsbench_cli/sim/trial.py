@@ -225,8 +225,13 @@ class _TrajectoryLog:
         return out
 
 
+#: The columns every reach of a trial shares, in :class:`ReachRecord`'s order: scenario,
+#: arbiter, human model, participant, trial, order, ring, radius, width, amplitude, ID, gamma.
+ReachPrefix = tuple[str, str, str, int, int, int, str, float, float, float, float, float]
+
+
 def reach_record(
-    prefix: tuple[Any, ...],
+    prefix: ReachPrefix,
     step: TrialStep,
     t_reach: float,
     point_2d: np.ndarray,
@@ -434,7 +439,7 @@ class _ArmMix:
         a = sc.arbiters[self.spec.arbiter_index]
         spec = self.spec
         # The columns every reach of this trial shares (see ReachRecord).
-        self.reach_prefix = (
+        self.reach_prefix: ReachPrefix = (
             sc.name,
             a.display,
             sc.human.display,
