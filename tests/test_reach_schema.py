@@ -145,3 +145,19 @@ def test_reach_columns_problem_names_what_differs() -> None:
     )
     assert "unexpected ['extra']" in reach_columns_problem([*REACH_COLUMNS, "extra"])
     assert "order" in reach_columns_problem(list(reversed(REACH_COLUMNS)))
+
+
+def test_a_renamed_column_is_refused_where_a_folder_is_scored(run_dir: Path, tmp_path) -> None:
+    from fittsbench.cli import app
+    from fittsbench.core.errors import DataError
+    from typer.testing import CliRunner
+
+    out = tmp_path / "run"
+    shutil.copytree(run_dir, out)
+    _rename_column(out / "reaches.parquet", "width_m", "target_width_m")
+    with pytest.raises(DataError, match=r"missing \['width_m'\].*unexpected \['target_width_m'"):
+        load_table(out)
+    result = CliRunner().invoke(app, ["score", str(out), "--out", str(tmp_path / "s")])
+    assert result.exit_code == 2 and "width_m" in result.output, result.output
+    # The untouched folder is read as before.
+    assert len(load_table(run_dir)[0]) > 0

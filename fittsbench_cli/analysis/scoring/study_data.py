@@ -509,6 +509,35 @@ def _study_units(units: Mapping[str, str], path: Path, kind: str) -> dict[str, s
     return dict(units)
 
 
+def _check_result_folder_columns(folder: Path, name: str) -> None:
+    """A fittsbench result folder's reaches table (one with a manifest) has exactly the
+    declared columns: a renamed one is refused by name, not read as an empty column.
+
+    Raises:
+        DataError: the columns differ from :data:`fittsbench.core.schema.REACH_COLUMNS`.
+    """
+    from fittsbench.core.schema import reach_columns_problem
+
+    if not (folder / "manifest.json").is_file():
+        return  # a lab's own folder of tables: read with its mapping, not held to the schema
+    table = folder / name
+    if name.endswith(".parquet"):
+        import pyarrow.parquet as pq
+
+        try:
+            columns = list(pq.read_schema(table).names)
+        except Exception:  # unreadable: the reader below says so in its own words
+            return
+    else:
+        columns = list(pd.read_csv(table, nrows=0).columns)
+    problem = reach_columns_problem(columns)
+    if problem:
+        raise DataError(
+            f"{table}: not the reaches table of this fittsbench version: {problem}; "
+            "re-run the scenario, or score the table with --column to map its columns"
+        )
+
+
 def load_table(
     path: Path | str,
     column_map: Mapping[str, str] | Sequence[str] | None = None,
@@ -561,6 +590,7 @@ def _load_table(
     if path.is_dir():
         for name in ("reaches.parquet", "reaches.csv"):
             if (path / name).is_file():
+                _check_result_folder_columns(path, name)
                 table, info = load_table(path / name, mapping or None, units=declared)
                 trials = path / "trials.parquet"
                 # per-condition tables (a live study's questionnaires) join as measures
