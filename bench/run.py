@@ -6,6 +6,8 @@ Usage::
     python bench/run.py --wall           # plus `fittsbench run scenarios/arbiters.yaml --jobs 2`
     python bench/run.py --full           # the same at --jobs 1 and 2
     python bench/run.py --memory         # plus the sweep's peak memory at two sizes
+    python bench/run.py --sweep 56       # plus scenarios/sweep.yaml cut to 56 participants
+                                         # (10,080 trials) on a local Dask cluster
     python bench/run.py --json out.json  # also write the figures as JSON
     python bench/run.py --human intermittent  # another shipped operator
 
@@ -138,7 +140,7 @@ _MEASURE = (
 )
 
 
-def run_wall(scenario: Path, jobs: int) -> dict:
+def run_wall(scenario: Path, jobs: int, extra: tuple[str, ...] = ()) -> dict:
     """Wall time and peak memory (the largest process of the run) of a whole `fittsbench run`,
     measured in a fresh wrapper process so earlier runs do not count."""
     out = Path(tempfile.mkdtemp(prefix="fittsbench-bench-")) / "run"
@@ -156,6 +158,7 @@ def run_wall(scenario: Path, jobs: int) -> dict:
         "--jobs",
         str(jobs),
         "--quiet",
+        *extra,
     ]
     proc = subprocess.run(cmd, capture_output=True, text=True, check=False)
     shutil.rmtree(out.parent, ignore_errors=True)
@@ -169,23 +172,41 @@ def run_wall(scenario: Path, jobs: int) -> dict:
     }
 
 
+def _sweep_cut(participants: int, arbiters: list[dict] | None = None) -> tuple[Path, int]:
+    """``scenarios/sweep.yaml`` cut to ``participants`` (and ``arbiters``): its path in a
+    temporary folder and its number of trials."""
+    import yaml
+
+    data = yaml.safe_load((REPO / "scenarios" / "sweep.yaml").read_text())
+    cut = {**data, "human": {**data["human"], "participants": participants}}
+    if arbiters is not None:
+        cut["arbiters"] = arbiters
+    path = Path(tempfile.mkdtemp(prefix="fittsbench-sweep-")) / "sweep.yaml"
+    path.write_text(yaml.safe_dump(cut))
+    n = participants * len(cut["arbiters"]) * len(data["task"]["rings"])
+    return path, n * len(data["autonomy"]["levels"])
+
+
+def dask_sweep(participants: int) -> dict:
+    """Wall time of the sweep cut to ``participants`` through ``--executor dask`` (a local
+    cluster of one worker process per core, started by the run)."""
+    path, trials = _sweep_cut(participants)
+    r = run_wall(path, 1, ("--executor", "dask"))
+    shutil.rmtree(path.parent, ignore_errors=True)
+    r["trials"] = trials
+    r["trials_per_s"] = trials / r["wall_s"]
+    return r
+
+
 def sweep_memory(participants: list[int]) -> list[dict]:
     """Peak memory of the sweep scenario cut to ``participants`` (linear blend only): flat
     memory means the peak does not grow with the number of trials."""
-    import yaml
 
     rows = []
-    data = yaml.safe_load((REPO / "scenarios" / "sweep.yaml").read_text())
     for n in participants:
-        cut = {
-            **data,
-            "arbiters": [{"name": "linear_blend"}],
-            "human": {**data["human"], "participants": n},
-        }
-        path = Path(tempfile.mkdtemp(prefix="fittsbench-sweep-")) / "sweep.yaml"
-        path.write_text(yaml.safe_dump(cut))
+        path, trials = _sweep_cut(n, [{"name": "linear_blend"}])
         r = run_wall(path, 2)
-        r["trials"] = n * len(data["task"]["rings"]) * len(data["autonomy"]["levels"])
+        r["trials"] = trials
         rows.append(r)
         shutil.rmtree(path.parent, ignore_errors=True)
     return rows
@@ -208,6 +229,13 @@ def main() -> None:
         "--memory",
         action="store_true",
         help="also measure the sweep's peak memory at 1 and 3 participants",
+    )
+    parser.add_argument(
+        "--sweep",
+        type=int,
+        metavar="PARTICIPANTS",
+        help="also time scenarios/sweep.yaml cut to this many participants (180 trials each) "
+        "on a local Dask cluster; 56 gives 10,080 trials",
     )
     parser.add_argument("--json", type=Path, help="write the figures to this JSON file")
     parser.add_argument(
@@ -274,6 +302,14 @@ def main() -> None:
                 f"peak RSS {r['peak_rss_mib']:.0f} MiB",
                 flush=True,
             )
+    if args.sweep:
+        r = dask_sweep(args.sweep)
+        figures["dask_sweep"] = r
+        print(
+            f"sweep, {r['trials']} trials on a local Dask cluster: {r['wall_s']:.1f} s wall "
+            f"({r['trials_per_s']:.1f} trials/s), exit {r['exit_code']}",
+            flush=True,
+        )
     figures["peak_rss_self_mib"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
     print(f"peak RSS of this process: {figures['peak_rss_self_mib']:.0f} MiB")
     if args.json:
