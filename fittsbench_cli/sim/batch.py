@@ -40,7 +40,7 @@ from fittsbench.core.schema import TrialResult, TrialSpec, TrialStatus
 from fittsbench.plugin import InputDevice, Observation, StepState
 from fittsbench.sim.ik import Kinematics
 from fittsbench.sim.ik_batch import BatchIK
-from fittsbench.sim.kernels import accumulate_effort, feedforward
+from fittsbench.sim.kernels import accumulate_effort, contact_clear, feedforward
 from fittsbench.sim.step import TrialStep
 from fittsbench.sim.trial import (
     _WARNINGS_CHECKED,
@@ -107,21 +107,20 @@ def _commands(
 
 
 @njit(cache=True, fastmath=False)
-def _clear(
-    q: np.ndarray, q_c: np.ndarray, W: np.ndarray, slack: np.ndarray, d: np.ndarray
+def _near(
+    flags: np.ndarray,
+    s: int,
+    qpos: np.ndarray,
+    g_qc: np.ndarray,
+    g_w: np.ndarray,
+    g_slack: np.ndarray,
 ) -> bool:  # pragma: no cover - compiled
-    """:func:`fittsbench.sim.kernels.contact_clear` with the joints' ``|q - q_c|`` computed once into ``d`` rather than
-    once per pair (the same numbers, so the same answer)."""
-    n = q.shape[0]
-    for j in range(n):
-        d[j] = abs(q[j] - q_c[j])
-    for p in range(W.shape[0]):
-        s = slack[p]
-        for j in range(n):
-            s -= W[p, j] * d[j]
-        if s <= 0.0:
-            return False
-    return True
+    """Slot ``s``'s contact-guard test (:func:`fittsbench.sim.kernels.contact_clear`, the
+    serial loop's): sets its ``_NEAR`` flag, and returns it, where a guarded slot's bound cannot
+    prove a clearance at its posture."""
+    near = bool(flags[_GUARDED, s]) and not contact_clear(qpos[s], g_qc[s], g_w, g_slack[s])
+    flags[_NEAR, s] = 1 if near else 0
+    return near
 
 
 @njit(cache=True, fastmath=False)
@@ -152,11 +151,9 @@ def _to_servo(
     far, and the joint targets from the IK. ``mode & 2``: the blended command in the ring
     plane, the servo command (:func:`feedforward`), ``q_prev`` then taking ``q_ref``, and for a
     slot under a contact guard, the guard's bound at the posture the step starts from
-    (:func:`_clear`; the ``_NEAR`` flag where it cannot prove a clearance). Returns how
-    many slots have a flag."""
+    (:func:`_near`). Returns how many slots have a flag."""
     h, v, oh, ov, fail_err = ipar[_H], ipar[_V], par[_OH], par[_OV], par[_FAIL_ERR]
     nq = q_ref.shape[1]
-    d = np.empty(nq)
     count = 0
     for k in range(slots.shape[0]):
         s = slots[k]
@@ -181,9 +178,7 @@ def _to_servo(
             feedforward(q_ref[s], q_prev[s], tau, ctrl[s])
             for c in range(nq):
                 q_prev[s, c] = q_ref[s, c]
-            flags[_NEAR, s] = 0
-            if flags[_GUARDED, s] and not _clear(qpos[s], g_qc[s], g_w, g_slack[s], d):
-                flags[_NEAR, s] = 1
+            if _near(flags, s, qpos, g_qc, g_w, g_slack):
                 flagged = True
         if flagged:
             count += 1
@@ -199,15 +194,12 @@ def _guards_clear(
     g_w: np.ndarray,
     g_slack: np.ndarray,
 ) -> int:  # pragma: no cover - compiled
-    """The contact guards' bound (:func:`_clear`) for the guarded slots among ``slots``
+    """The contact guards' bound (:func:`_near`) for the guarded slots among ``slots``
     at their posture (the ``_NEAR`` flag where it cannot prove a clearance); how many have it."""
-    d = np.empty(qpos.shape[1])
     count = 0
     for k in range(slots.shape[0]):
         s = slots[k]
-        flags[_NEAR, s] = 0
-        if flags[_GUARDED, s] and not _clear(qpos[s], g_qc[s], g_w, g_slack[s], d):
-            flags[_NEAR, s] = 1
+        if _near(flags, s, qpos, g_qc, g_w, g_slack):
             count += 1
     return count
 
