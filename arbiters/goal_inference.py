@@ -120,7 +120,10 @@ class GoalInference:
             uh = state.u_h
             self._uh0 = (float(uh[0]), float(uh[1]), float(uh[2]))
             for k, (gx, gy, gz) in enumerate(self._targets):
-                self._cost_start[k] = math.sqrt((gx - sx) ** 2 + (gy - sy) ** 2 + (gz - sz) ** 2)
+                # Products, not ** 2: x ** 2 calls pow(), which rounds differently from x * x
+                # now and then, and the batched form (policy_blend) is compiled.
+                dx, dy, dz = gx - sx, gy - sy, gz - sz
+                self._cost_start[k] = math.sqrt(dx * dx + dy * dy + dz * dz)
                 self._mask[k] = k != state.previous
             self._ref_start = self._targets[state.previous] if self._linear else self._start
         self._last_t = state.t_s

@@ -2,10 +2,46 @@
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from typing import Any, ClassVar
 
 import numpy as np
-from fittsbench.plugin import Arbiter, ArbiterContext, StepState
+from fittsbench.plugin import Arbiter, ArbiterContext, BatchArbiter, BatchStepState, StepState
+from numba import njit
+
+
+@njit(cache=True, fastmath=False)
+def blend_rows(
+    slots: np.ndarray, alpha: np.ndarray, u_r: np.ndarray, u_h: np.ndarray, out: np.ndarray
+) -> None:  # pragma: no cover - compiled
+    """``out[s] = alpha[s] * u_r[s] + (1 - alpha[s]) * u_h[s]`` for the rows ``slots``, with
+    :meth:`Arbiter.blend`'s arithmetic."""
+    for k in range(slots.shape[0]):
+        s = slots[k]
+        a = alpha[s]
+        b = 1.0 - a
+        for c in range(3):
+            out[s, c] = a * u_r[s, c] + b * u_h[s, c]
+
+
+class LinearBlendBatch(BatchArbiter):
+    """:class:`LinearBlend` for a lock-step batch: one compiled blend of all its slots."""
+
+    output = "tcp"
+
+    def __init__(self, prototype: Arbiter, state: BatchStepState) -> None:
+        super().__init__(prototype, state)
+        self.gamma = np.zeros(self.n_slots)
+
+    def reset(self, slot: int, ctx: ArbiterContext) -> None:
+        self.gamma[slot] = ctx.gamma
+
+    def command(self, slots: np.ndarray, out: np.ndarray) -> Mapping[int, Exception] | None:
+        blend_rows(slots, self.gamma, self.state.u_r, self.state.u_h, out)
+        return None
+
+    def weight(self, slot: int) -> float:
+        return float(self.gamma[slot])
 
 
 class LinearBlend(Arbiter):
@@ -16,6 +52,7 @@ class LinearBlend(Arbiter):
 
     output = "tcp"
     defaults: ClassVar[dict[str, Any]] = {}
+    batched = LinearBlendBatch
 
     def reset(self, ctx: ArbiterContext) -> None:
         super().reset(ctx)

@@ -2,11 +2,234 @@
 
 from __future__ import annotations
 
+import math
+from collections.abc import Mapping
 from typing import Any, ClassVar
 
 import numpy as np
 from fittsbench.arbiters.goal_inference import GoalInference, confidence_ramp, toward
-from fittsbench.plugin import Arbiter, ArbiterContext, StepState
+from fittsbench.plugin import Arbiter, ArbiterContext, BatchArbiter, BatchStepState, StepState
+from numba import njit
+
+# Columns of the batched form's per-slot floats ...
+_BETA, _T0, _LAST_T, _CONF, _DURATION, _ALPHA, _GAMMA, _MAX_STEP = range(8)
+# ... its per-slot integers, its (3, B, 3) points and its parameters.
+_PREDICTED, _LINEAR, _N = range(3)
+_START, _UH0, _REF_START = range(3)
+_LOW, _HIGH, _CONSTANT, _GOAL_KNOWN = range(4)
+
+
+@njit(cache=True, fastmath=False)
+def _policy_rows(
+    slots: np.ndarray,
+    t_s: np.ndarray,
+    u_h: np.ndarray,
+    u_r: np.ndarray,
+    start_u: np.ndarray,
+    active: np.ndarray,
+    previous: np.ndarray,
+    activated: np.ndarray,
+    targets: np.ndarray,
+    cost_start: np.ndarray,
+    mask: np.ndarray,
+    p: np.ndarray,
+    f: np.ndarray,
+    i: np.ndarray,
+    pts: np.ndarray,
+    par: np.ndarray,
+    out: np.ndarray,
+) -> None:  # pragma: no cover - compiled
+    """:meth:`PolicyBlend.command` (with :meth:`GoalInference.update` and ``robot_command``)
+    for the rows ``slots``: the same operations in the same order."""
+    low, high = par[_LOW], par[_HIGH]
+    constant, goal_known = par[_CONSTANT] != 0.0, par[_GOAL_KNOWN] != 0.0
+    start, uh0, ref_start = pts[_START], pts[_UH0], pts[_REF_START]
+    for k in range(slots.shape[0]):
+        s = slots[k]
+        if goal_known and constant:
+            a = f[s, _GAMMA]
+            b = 1.0 - a
+            for c in range(3):
+                out[s, c] = a * u_r[s, c] + b * u_h[s, c]
+            continue
+        n = i[s, _N]
+        # GoalInference.update
+        if activated[s]:
+            f[s, _T0] = f[s, _LAST_T]
+            sx, sy, sz = start_u[s, 0], start_u[s, 1], start_u[s, 2]
+            start[s, 0], start[s, 1], start[s, 2] = sx, sy, sz
+            uh0[s, 0], uh0[s, 1], uh0[s, 2] = u_h[s, 0], u_h[s, 1], u_h[s, 2]
+            prev = previous[s]
+            for j in range(n):
+                dx = targets[s, j, 0] - sx
+                dy = targets[s, j, 1] - sy
+                dz = targets[s, j, 2] - sz
+                cost_start[s, j] = math.sqrt(dx * dx + dy * dy + dz * dz)
+                mask[s, j] = 1 if j != prev else 0
+            if i[s, _LINEAR]:
+                for c in range(3):
+                    ref_start[s, c] = targets[s, prev, c]
+            else:
+                for c in range(3):
+                    ref_start[s, c] = start[s, c]
+        f[s, _LAST_T] = t_s[s]
+        x = start[s, 0] + (u_h[s, 0] - uh0[s, 0])
+        y = start[s, 1] + (u_h[s, 1] - uh0[s, 1])
+        z = start[s, 2] + (u_h[s, 2] - uh0[s, 2])
+        beta = f[s, _BETA]
+        best = -math.inf
+        arg = 0
+        for j in range(n):
+            if mask[s, j]:
+                dx = targets[s, j, 0] - x
+                dy = targets[s, j, 1] - y
+                dz = targets[s, j, 2] - z
+                logit = -beta * (math.sqrt(dx * dx + dy * dy + dz * dz) - cost_start[s, j])
+                p[s, j] = logit
+                if logit > best:
+                    best, arg = logit, j
+        total = 0.0
+        for j in range(n):
+            if mask[s, j]:
+                w = math.exp(p[s, j] - best)
+                p[s, j] = w
+                total += w
+            else:
+                p[s, j] = 0.0
+        inv = 1.0 / total
+        for j in range(n):
+            p[s, j] *= inv
+        i[s, _PREDICTED] = arg
+        f[s, _CONF] = inv
+        # The robot's command and the confidence.
+        if goal_known:
+            rx, ry, rz = u_r[s, 0], u_r[s, 1], u_r[s, 2]
+            confidence = p[s, active[s]]
+        else:
+            mu = (t_s[s] - f[s, _T0] - 0.0) / f[s, _DURATION]  # AutonomousReference.fraction
+            if mu >= 1.0:
+                frac = 1.0
+            elif mu <= 0.0:
+                frac = 0.0
+            elif i[s, _LINEAR]:
+                frac = mu
+            else:
+                frac = 0.5 * (1.0 - math.cos(math.pi * mu))
+            r0, r1, r2 = ref_start[s, 0], ref_start[s, 1], ref_start[s, 2]
+            rx = r0 + frac * (targets[s, arg, 0] - r0)
+            ry = r1 + frac * (targets[s, arg, 1] - r1)
+            rz = r2 + frac * (targets[s, arg, 2] - r2)
+            confidence = inv
+        if not constant:
+            # confidence_ramp and toward, as Python's min / max pick
+            if confidence <= low:
+                ramp = 0.0
+            elif confidence >= high:
+                ramp = 1.0
+            else:
+                ramp = (confidence - low) / (high - low)
+            target = f[s, _GAMMA] * ramp
+            current, step = f[s, _ALPHA], f[s, _MAX_STEP]
+            lo = current - step
+            v = lo if lo > target else target
+            hi = current + step
+            f[s, _ALPHA] = hi if hi < v else v
+        a = f[s, _ALPHA]
+        b = 1.0 - a
+        out[s, 0] = a * rx + b * u_h[s, 0]
+        out[s, 1] = a * ry + b * u_h[s, 1]
+        out[s, 2] = a * rz + b * u_h[s, 2]
+
+
+class PolicyBlendBatch(BatchArbiter):
+    """:class:`PolicyBlend` for a lock-step batch: the goal inference, the robot's command
+    and the blend of all its slots in one compiled call (:func:`_policy_rows`)."""
+
+    output = "tcp"
+
+    def __init__(self, prototype: Arbiter, state: BatchStepState) -> None:
+        super().__init__(prototype, state)
+        pb = cast_policy(prototype)
+        self.rationality = pb.rationality
+        self.rate = pb.rate
+        self.constant = pb.constant
+        self.par = np.array([pb.low, pb.high, float(pb.constant), float(pb.goal_known)])
+        B = self.n_slots
+        self.f = np.zeros((B, 8))
+        self.i = np.zeros((B, 3), dtype=np.int64)
+        self.pts = np.zeros((3, B, 3))
+        self._grow(0)
+
+    def _grow(self, n: int) -> None:
+        """Room for ``n`` targets a slot (the arrays kept, zero-padded)."""
+        B = self.n_slots
+        self.targets = np.zeros((B, n, 3))
+        self.cost_start = np.zeros((B, n))
+        self.mask = np.zeros((B, n), dtype=np.int8)
+        self.p = np.zeros((B, n))
+
+    def reset(self, slot: int, ctx: ArbiterContext) -> None:
+        # GoalInference.reset_targets and PolicyBlend.reset, for the slot.
+        targets = np.asarray(ctx.targets_world, dtype=float)
+        n = len(targets)
+        if n > self.targets.shape[1]:
+            old = (self.targets, self.cost_start, self.mask, self.p)
+            m = old[0].shape[1]
+            self._grow(n)
+            self.targets[:, :m], self.cost_start[:, :m], self.mask[:, :m], self.p[:, :m] = old
+        self.targets[slot, :n] = targets
+        self.cost_start[slot] = 0.0
+        self.mask[slot] = 0
+        self.mask[slot, :n] = 1
+        self.p[slot] = 0.0
+        self.p[slot, :n] = 1.0 / n
+        f, i = self.f[slot], self.i[slot]
+        f[_BETA] = self.rationality / max(ctx.ring.amplitude_m, 1e-9)
+        f[_T0] = f[_LAST_T] = 0.0
+        f[_CONF] = 1.0 / n
+        f[_DURATION] = ctx.ring.reference_duration_s
+        f[_GAMMA] = ctx.gamma
+        f[_ALPHA] = ctx.gamma if self.constant else 0.0
+        f[_MAX_STEP] = self.rate * ctx.dt_s
+        i[_PREDICTED], i[_LINEAR], i[_N] = 0, ctx.autonomy_profile == "linear", n
+        self.pts[:, slot] = 0.0
+
+    def command(self, slots: np.ndarray, out: np.ndarray) -> Mapping[int, Exception] | None:
+        st = self.state
+        _policy_rows(
+            slots,
+            st.t_s,
+            st.u_h,
+            st.u_r,
+            st.start_u,
+            st.active,
+            st.previous,
+            st.activated,
+            self.targets,
+            self.cost_start,
+            self.mask,
+            self.p,
+            self.f,
+            self.i,
+            self.pts,
+            self.par,
+            out,
+        )
+        return None
+
+    def weight(self, slot: int) -> float:
+        return float(self.f[slot, _ALPHA])
+
+    def probabilities(self, slot: int) -> np.ndarray:
+        """The slot's posterior over its targets (a new array)."""
+        return self.p[slot, : self.i[slot, _N]].copy()
+
+
+def cast_policy(arbiter: Arbiter) -> PolicyBlend:
+    """``arbiter`` as a :class:`PolicyBlend` (the batched form's prototype)."""
+    if not isinstance(arbiter, PolicyBlend):
+        raise TypeError(f"PolicyBlendBatch needs a PolicyBlend, got {type(arbiter).__name__}")
+    return arbiter
 
 
 class PolicyBlend(Arbiter):
@@ -54,6 +277,7 @@ class PolicyBlend(Arbiter):
         "weight_rate_per_s": 5.0,
         "goal_known": False,
     }
+    batched = PolicyBlendBatch
 
     def __init__(self, **params: Any) -> None:
         super().__init__(**params)

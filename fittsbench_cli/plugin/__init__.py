@@ -10,6 +10,7 @@ from __future__ import annotations
 from fittsbench.core.errors import PluginError, TrialFault
 from fittsbench.core.registry import Registry
 from fittsbench.plugin.arbiter import Arbiter, ArbiterContext, StepState
+from fittsbench.plugin.batch import BatchArbiter, BatchStepState, PerTrialArbiters, batch_form
 from fittsbench.plugin.geometry import AutonomousReference, RingGeometry
 from fittsbench.plugin.human import HumanContext, HumanModel, InputDevice, Observation
 from fittsbench.plugin.kinematics import IKSettings, Kinematics, Pose, hand_down_rotation
@@ -18,17 +19,21 @@ __all__ = [
     "Arbiter",
     "ArbiterContext",
     "AutonomousReference",
+    "BatchArbiter",
+    "BatchStepState",
     "HumanContext",
     "HumanModel",
     "IKSettings",
     "InputDevice",
     "Kinematics",
     "Observation",
+    "PerTrialArbiters",
     "PluginError",
     "Pose",
     "Registry",
     "RingGeometry",
     "StepState",
     "TrialFault",
+    "batch_form",
     "hand_down_rotation",
 ]

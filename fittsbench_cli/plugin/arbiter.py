@@ -87,12 +87,17 @@ class Arbiter(ABC):
     A subclass sets ``output`` to ``"tcp"`` (``command`` returns a TCP reference in the base
     frame [m], which fittsbench turns into joint targets with its IK) or ``"joints"``
     (``command`` returns joint position targets [rad]; the arbiter solves IK itself), validates
-    its parameters in ``__init__`` and implements ``command``.
+    its parameters in ``__init__`` and implements ``command``. It may also give a batched form
+    (``batched``, see :mod:`fittsbench.plugin.batch`).
     """
 
     output: ClassVar[Literal["tcp", "joints"]] = "tcp"
     #: Parameters a scenario may set, with their defaults (documented by each subclass).
     defaults: ClassVar[dict[str, Any]] = {}
+    #: The batched form, a :class:`fittsbench.plugin.batch.BatchArbiter` subclass that runs all
+    #: the trials of a lock-step batch in one call; None (the default): the batch wraps this
+    #: per-trial form (:class:`fittsbench.plugin.batch.PerTrialArbiters`).
+    batched: ClassVar[type[Any] | None] = None
 
     def __init__(self, **params: Any) -> None:
         unknown = sorted(set(params) - set(self.defaults))

@@ -1,10 +1,11 @@
 """Lock-step batches: a queue of trials run together, one control step for all of them at a time.
 
 A :class:`BatchRunner` holds ``n_slots`` trials of one scenario. Every lock step it runs, for
-each slot, the trial's operator, device, autonomous reference and arbiter through their
-per-trial interfaces (exactly the calls :func:`fittsbench.sim.step.run_steps` makes; the plain
-linear blend arbiter is computed for the batch instead, with its arithmetic), then for the whole
-batch: the IK (:class:`fittsbench.sim.ik_batch.BatchIK`, one compiled update for all slots),
+each slot, the trial's operator, device and autonomous reference through their per-trial
+interfaces (exactly the calls :func:`fittsbench.sim.step.run_steps` makes); the arbiters through
+their batched forms (:mod:`fittsbench.plugin.batch`: one call per arbiter of the scenario for
+all the slots holding its trials; an arbiter with only the per-trial form is called slot by
+slot); then for the whole batch: the IK (:class:`fittsbench.sim.ik_batch.BatchIK`, one compiled update for all slots),
 the IK's checks, the servo feed-forward and the contact guards' bounds (one compiled call), the
 physics (one :class:`mujoco.batch.Batch` step of every slot's simulation), and the view, the
 effort measures and the reach rule (one compiled call).
@@ -33,11 +34,10 @@ from typing import TYPE_CHECKING, Any, cast
 import mujoco
 import mujoco.batch
 import numpy as np
-from fittsbench.arbiters.linear_blend import LinearBlend
 from fittsbench.core import interrupt
 from fittsbench.core.errors import TrialFault
 from fittsbench.core.schema import TrialResult, TrialSpec, TrialStatus
-from fittsbench.plugin import InputDevice, Observation, StepState
+from fittsbench.plugin import BatchArbiter, BatchStepState, InputDevice, Observation, batch_form
 from fittsbench.sim.ik import Kinematics
 from fittsbench.sim.ik_batch import BatchIK
 from fittsbench.sim.kernels import accumulate_effort, contact_clear, feedforward
@@ -48,6 +48,7 @@ from fittsbench.sim.trial import (
     _ArmMix,
     _servo_time_constants,
     _TrajectoryLog,
+    make_arbiter,
     make_human,
     reach_record,
 )
@@ -70,12 +71,12 @@ _CONTACT_OFF = int(mujoco.mjtDisableBit.mjDSBL_CONTACT)
 _UH, _UR, _U2, _TCP2, _SEEN2, _UH_PREV, _GOAL = range(7)
 # ... of the base-frame (3, B, 3) array ...
 _U_H, _U_R, _U_WORLD = range(3)
-# ... of the (4, B) floats, the (2, B) integers and the (6, B) int8 flags ...
-_HALF_W2, _MAX_IK_ERROR, _NEXT_LOG, _GAMMA = range(4)
+# ... of the (3, B) floats, the (2, B) integers and the (5, B) int8 flags ...
+_HALF_W2, _MAX_IK_ERROR, _NEXT_LOG = range(3)
 _STEPS, _LOG_N = range(2)
-_EVENTS, _IK_FLAG, _NEAR, _IK, _GUARDED, _LINEAR = range(6)
+_EVENTS, _IK_FLAG, _NEAR, _IK, _GUARDED = range(5)
 # ... and the scenario's constants, floats and integers.
-_OH, _OV, _INV_DT, _FAIL_ERR = range(4)
+_OH, _OV, _INV_DT, _FAIL_ERR, _DT = range(5)
 _H, _V, _LOG_MAX, _NEED_TCP2, _OBSERVE_COMMAND, _REACH_ON_COMMAND = range(6)
 
 
@@ -84,26 +85,21 @@ def _commands(
     slots: np.ndarray,
     p2: np.ndarray,
     p3: np.ndarray,
-    f1: np.ndarray,
-    flags: np.ndarray,
+    t_s: np.ndarray,
+    i1: np.ndarray,
     par: np.ndarray,
     ipar: np.ndarray,
 ) -> None:  # pragma: no cover - compiled
-    """The human's and the robot's commands in the base frame (``StepState.u_h``, ``u_r``);
-    for the slots whose arbiter is the plain linear blend, its command (``Arbiter.blend`` with
-    the slot's gamma, the same arithmetic)."""
-    h, v, oh, ov = ipar[_H], ipar[_V], par[_OH], par[_OV]
+    """The human's and the robot's commands in the base frame (``StepState.u_h``, ``u_r``)
+    and the trial time (``StepState.t_s``: steps * dt, the serial loop's arithmetic)."""
+    h, v, oh, ov, dt = ipar[_H], ipar[_V], par[_OH], par[_OV], par[_DT]
     for k in range(slots.shape[0]):
         s = slots[k]
         p3[_U_H, s, h] = oh + p2[_UH, s, 0]
         p3[_U_H, s, v] = ov + p2[_UH, s, 1]
         p3[_U_R, s, h] = oh + p2[_UR, s, 0]
         p3[_U_R, s, v] = ov + p2[_UR, s, 1]
-        if flags[_LINEAR, s]:
-            alpha = f1[_GAMMA, s]
-            beta = 1.0 - alpha
-            for c in range(3):
-                p3[_U_WORLD, s, c] = alpha * p3[_U_R, s, c] + beta * p3[_U_H, s, c]
+        t_s[s] = i1[_STEPS, s] * dt
 
 
 @njit(cache=True, fastmath=False)
@@ -293,9 +289,7 @@ class _Slot:
         "spec",
         "step",
         "obs",
-        "state",
-        "arbiter_command",
-        "weight",
+        "group",
         "human_step",
         "device_command",
         "reference_command",
@@ -309,16 +303,13 @@ class _Slot:
         "info",
         "rng_state",
         "rng",
-        "linear",
     )
 
     arm: _ArmMix
     spec: TrialSpec
     step: TrialStep | None  # None until the trial's step is made (a set-up can raise first)
     obs: Observation
-    state: StepState
-    arbiter_command: Callable[[StepState], np.ndarray]
-    weight: Callable[[], float]
+    group: BatchArbiter  # the batched form of the trial's arbiter (its slot is the trial's)
     human_step: Callable[[Observation], np.ndarray]
     device_command: Callable[[np.ndarray, np.ndarray], np.ndarray]
     reference_command: Callable[[float], np.ndarray]
@@ -332,7 +323,6 @@ class _Slot:
     info: dict[str, Any]
     rng_state: Mapping[str, Any] | None
     rng: np.random.Generator
-    linear: bool  # the arbiter is the plain linear blend (computed for the batch)
 
 
 class BatchRunner:
@@ -408,20 +398,19 @@ class BatchRunner:
         self.u_h = p3[_U_H]  # StepState.u_h
         self.u_r = p3[_U_R]  # StepState.u_r
         self.u_world = p3[_U_WORLD]  # the arbiter's command (the IK's target), base frame
-        self.f1 = f1 = np.zeros((4, B))
+        self.f1 = f1 = np.zeros((3, B))
         self.half_w2 = f1[_HALF_W2]
         self.max_ik_error = f1[_MAX_IK_ERROR]
         self.next_log = f1[_NEXT_LOG]
-        self.gamma = f1[_GAMMA]  # the linear blend's gamma, for the slots it is computed for
         self.i1 = i1 = np.zeros((2, B), dtype=np.int64)
         self.steps = i1[_STEPS]  # control steps each trial completed
         self.log_n = i1[_LOG_N]
-        self.flags = flags = np.zeros((6, B), dtype=np.int8)
+        self.flags = flags = np.zeros((5, B), dtype=np.int8)
         self.events = flags[_EVENTS]
         self.effort = np.zeros((B, 4))
         self.q_ref = np.zeros((B, nq))  # this step's joint targets (StepState.q_ref)
         self.q_prev = np.zeros((B, nq))  # the last step's
-        self.par = np.array([self.oh, self.ov, self.inv_dt, self.fail_err])
+        self.par = np.array([self.oh, self.ov, self.inv_dt, self.fail_err, self.dt])
         self.ipar = np.array(
             [
                 self.h,
@@ -445,6 +434,22 @@ class BatchRunner:
                 g.q_c, g.slack = self.g_qc[s], self.g_slack[s]
                 g.min_distance_m, g.distance_checks = math.inf, 0
         self.tau = _servo_time_constants(model) / self.dt  # per step of q_ref
+        # What the arbiters see (plugin.batch.BatchStepState): the batch's rows, and the
+        # batched form of each of the scenario's arbiters, made when a trial first needs it.
+        self.arb_state = BatchStepState(
+            t_s=np.zeros(B),
+            u_h=self.u_h,
+            u_r=self.u_r,
+            q=self.qpos,
+            dq=self.qvel,
+            q_ref=self.q_ref,
+            tcp=self.tcp,
+            active=np.zeros(B, dtype=np.int64),
+            previous=np.zeros(B, dtype=np.int64),
+            start_u=np.zeros((B, 3)),
+            activated=np.zeros(B, dtype=np.bool_),
+        )
+        self.groups: dict[int, BatchArbiter] = {}
         self.slots: list[_Slot | None] = [None] * B
         self._fresh: list[int] = []  # slots whose step.activated is True
 
@@ -498,16 +503,22 @@ class BatchRunner:
             **arm._condition_options(),
         )
         sl.step = step
-        arm._reset_arbiter()
+        # The arbiter: the slot's trial in its batched form (plugin.batch), with the context
+        # the serial loop gives it (the same calls, in the same order).
+        index = spec.arbiter_index
+        group = self.groups.get(index)
+        if group is None:
+            group = self.groups[index] = batch_form(lambda: make_arbiter(sc, index), self.arb_state)
+        group.reset(s, arm.arbiter_context())
+        arm.joints_out = group.output == "joints"
         arm._prepare_step_buffers()
         # The step's buffers become rows of the batch's arrays (the same values).
-        state = arm.state
+        state, ast = arm.state, self.arb_state
         self.u_h[s] = state.u_h
         self.u_r[s] = state.u_r
-        state.u_h, state.u_r = self.u_h[s], self.u_r[s]
+        ast.start_u[s] = state.start_u
         self.q_ref[s] = q0
         self.q_prev[s] = q0
-        state.q_ref = self.q_ref[s]
         self.u2[s] = arm.blended_2d
         self.tcp2[s] = arm.tcp_2d
         self.uh_prev[s] = step.start_2d
@@ -522,20 +533,14 @@ class BatchRunner:
             step.reference, "bind_output"
         ):
             step.reference.bind_output(ur2)  # the reference writes into the batch's row
-        sl.obs, sl.state = step.obs, state
-        sl.arbiter_command, sl.weight = arm.arbiter.command, arm.arbiter.weight
+        sl.obs, sl.group = step.obs, group
         sl.human_step, sl.device_command = step._human_step, step._device_command
         sl.reference_command = step._reference_command
         sl.limiter, sl.joints_out, sl.kin = arm.limiter, arm.joints_out, self.kins[s]
         sl.uh2, sl.ur2 = self.uh[s], ur2
-        # The plain linear blend is computed for the batch (_commands), its call skipped: it
-        # only reads u_r and u_h (its gamma is its weight).
-        sl.linear = type(arm.arbiter) is LinearBlend
         flags = self.flags
         flags[_IK, s] = not arm.joints_out
-        flags[_LINEAR, s] = sl.linear
         flags[_GUARDED, s] = sl.guard is not None
-        self.gamma[s] = arm.arbiter.weight() if sl.linear else 0.0
         self._fresh.append(s)  # the first target is active from the first step
         if sl.guard is not None:  # contacts off: see _physics
             sl.guard.reset()
@@ -691,7 +696,6 @@ class BatchRunner:
         steps = self.steps.tolist()  # i * dt below: the serial loop's float arithmetic
         # 1-2. The operator sees the display and moves the stick; the robot's reference.
         live: list[int] = []
-        live_t: list[float] = []
         for s in active:
             sl = slots[s]
             assert sl is not None and sl.step is not None  # an active slot holds a started trial
@@ -723,41 +727,18 @@ class BatchRunner:
                 end(s, err)
                 continue
             live.append(s)
-            live_t.append(t)
         if not live:
             return
         ids = np.array(live, dtype=np.int64)
         p2, p3, f1, flags, par, ipar = self.p2, self.p3, self.f1, self.flags, self.par, self.ipar
-        # The commands in the base frame, and the plain linear blends' (their calls skipped).
-        _commands(ids, p2, p3, f1, flags, par, ipar)
-        # 3. The arbiter, per trial; its TCP commands through the IK, all at once.
-        ik_slots: list[int] = []
-        for s, t in zip(live, live_t, strict=True):
-            sl = slots[s]
-            assert sl is not None and sl.step is not None
-            if sl.linear:
-                ik_slots.append(s)
-                continue
-            try:
-                state = sl.state
-                state.t_s = t
-                step = sl.step
-                if step.activated:  # the sequence fields change only when a target activates
-                    state.active, state.previous, state.activated = step.active, step.previous, True
-                elif state.activated:
-                    state.activated = False
-                cmd = sl.arbiter_command(state)
-                if sl.joints_out:
-                    q_ref[s] = cmd
-                    u_world[s] = sl.kin.tcp(cmd)
-                    ik_q[s] = cmd
-                else:
-                    u_world[s] = cmd
-                    ik_slots.append(s)
-            except Exception as err:
-                end(s, err)
-        if ik_slots:
-            for s in ik.solve(np.array(ik_slots, dtype=np.int64), u_world):
+        # The commands in the base frame and the trial times.
+        ast = self.arb_state
+        _commands(ids, p2, p3, ast.t_s, self.i1, par, ipar)
+        # 3. The arbiters, each in one call of its batched form for its slots; the TCP
+        # commands through the IK, all at once.
+        ik_ids = self._arbiters(live, ids)
+        if len(ik_ids):
+            for s in ik.solve(ik_ids, u_world):
                 end(
                     s,
                     TrialFault(
@@ -838,7 +819,9 @@ class BatchRunner:
         events = self.events
         due = _after_physics(ids, self.tcp, p2, self.effort, f1, self.i1, flags, par, ipar)
         fresh, self._fresh = self._fresh, []
+        activated = self.arb_state.activated
         for s in fresh:  # the serial loop clears the flag after the step
+            activated[s] = False
             sl = slots[s]
             if sl is not None and s not in gone:
                 assert sl.step is not None
@@ -846,6 +829,61 @@ class BatchRunner:
         if due:
             for s in ids[events[ids] != 0].tolist():
                 self._events(s, int(events[s]))
+
+    def _arbiters(self, live: list[int], ids: np.ndarray) -> np.ndarray:
+        """Step 3 for the slots ``live`` (``ids``): every arbiter's command through its batched
+        form; a joint-target arbiter's targets and their TCP point set. Returns the slots whose
+        command goes through the IK (in slot order)."""
+        slots, groups, ast = self.slots, self.groups, self.arb_state
+        fresh = self._fresh  # a target activated: the sequence fields
+        for s in fresh:
+            sl = slots[s]
+            if sl is not None and sl.step is not None:
+                ast.active[s], ast.previous[s] = sl.step.active, sl.step.previous
+                ast.activated[s] = True
+        if len(groups) == 1:
+            (group,) = groups.values()
+            return self._arbiter_call(group, ids, live)
+        by_group: dict[int, list[int]] = {}
+        for s in live:
+            sl = slots[s]
+            assert sl is not None
+            by_group.setdefault(sl.spec.arbiter_index, []).append(s)
+        ik: list[np.ndarray] = []
+        for index, members in sorted(by_group.items()):
+            ik.append(self._arbiter_call(groups[index], np.array(members, dtype=np.int64), members))
+        return np.sort(np.concatenate(ik))
+
+    def _arbiter_call(self, group: BatchArbiter, ids: np.ndarray, members: list[int]) -> np.ndarray:
+        """One call of ``group`` for its slots ``ids`` (``members``); the slots among them that
+        go through the IK."""
+        joints = group.output == "joints"
+        out = self.q_ref if joints else self.u_world
+        try:
+            errors = group.command(ids, out)
+        except Exception as err:
+            for s in members:
+                self._end(s, err)
+            return ids[:0]
+        if errors:
+            for s, err in sorted(errors.items()):
+                self._end(s, err)
+        if not joints:
+            if errors:
+                return np.array([s for s in members if s not in errors], dtype=np.int64)
+            return ids
+        q_ref, u_world, ik_q, gone = self.q_ref, self.u_world, self.ik.q, self._gone
+        for s in members:
+            if s in gone:
+                continue
+            try:
+                sl = self.slots[s]
+                assert sl is not None
+                u_world[s] = sl.kin.tcp(q_ref[s])
+                ik_q[s] = q_ref[s]
+            except Exception as err:
+                self._end(s, err)
+        return ids[:0]
 
     def _ik_faults(self, ids: np.ndarray) -> None:
         """The trials among ``ids`` whose IK residual :func:`_to_servo` flagged: a fault."""
@@ -943,7 +981,7 @@ class BatchRunner:
                 cols["u_y"][j], cols["u_z"][j] = u2[0], u2[1]
                 cols["tcp_x"][j], cols["tcp_y"][j], cols["tcp_z"][j] = tcp[0], tcp[1], tcp[2]
                 cols["q_err_rad"][j] = float(np.max(np.abs(self.qpos[s] - self.q_ref[s])))
-                cols["alpha"][j] = sl.weight()
+                cols["alpha"][j] = sl.group.weight(s)
                 log.n += 1
                 self.log_n[s] += 1
                 self.next_log[s] += self.log_every
@@ -975,7 +1013,7 @@ class BatchRunner:
         arm.reaches.append(
             reach_record(arm.reach_prefix, step, t_reach, point, effort, arm.first_excluded)
         )
-        sl.state.start_u[:] = self.u_world[s]
+        self.arb_state.start_u[s] = self.u_world[s]
         effort[:] = 0.0
         return t_reach
 

@@ -372,29 +372,32 @@ class _ArmMix:
             options["reference"] = lambda step: ConditionedReference(sc, self.ring, step, rng, dt)
         return options
 
-    def _reset_arbiter(self) -> None:
+    def arbiter_context(self) -> ArbiterContext:
+        """What the trial's arbiter learns once (a lock-step batch gives it to the arbiter's
+        batched form)."""
         env, ring, sc, robot = self.env, self.ring, self.env.scenario, self.env.robot
         self.targets_world = np.array([ring.to_world(p) for p in ring.targets_2d])
-        arbiter = make_arbiter(sc, self.spec.arbiter_index)
-        arbiter.reset(
-            ArbiterContext(
-                gamma=self.gamma,
-                ring=ring,
-                targets_world=self.targets_world,
-                kinematics=env.kin,
-                dt_s=self.step.dt_s,
-                q_lower=robot.q_lower if self.limiter is None else self.limiter.lower,
-                q_upper=robot.q_upper if self.limiter is None else self.limiter.upper,
-                v_max=robot.v_max if self.limiter is None else self.limiter.v_max,
-                rng=self.rng,
-                q_start=self.q0.copy(),
-                # For arbiters that plan their own reference (policy_blend) or solve IK themselves
-                # (qp_arbitration): once per trial, not per step.
-                autonomy_profile=sc.autonomy.profile,
-                ik=sc.ik.settings(),
-                R_des=env.R_des,
-            )
+        return ArbiterContext(
+            gamma=self.gamma,
+            ring=ring,
+            targets_world=self.targets_world,
+            kinematics=env.kin,
+            dt_s=self.step.dt_s,
+            q_lower=robot.q_lower if self.limiter is None else self.limiter.lower,
+            q_upper=robot.q_upper if self.limiter is None else self.limiter.upper,
+            v_max=robot.v_max if self.limiter is None else self.limiter.v_max,
+            rng=self.rng,
+            q_start=self.q0.copy(),
+            # For arbiters that plan their own reference (policy_blend) or solve IK themselves
+            # (qp_arbitration): once per trial, not per step.
+            autonomy_profile=sc.autonomy.profile,
+            ik=sc.ik.settings(),
+            R_des=env.R_des,
         )
+
+    def _reset_arbiter(self) -> None:
+        arbiter = make_arbiter(self.env.scenario, self.spec.arbiter_index)
+        arbiter.reset(self.arbiter_context())
         self.arbiter = arbiter
         self.joints_out = arbiter.output == "joints"
 

@@ -1,0 +1,188 @@
+"""The batched form of an arbiter: one call for all the trials of a lock-step batch.
+
+A lock-step batch (``fittsbench run --batch-size B``, :mod:`fittsbench.sim.batch`) runs B
+trials together, one control step for all of them at a time. Each trial sits in a *slot*
+(0 .. B - 1); what the trials see is held in rows of shared arrays (:class:`BatchStepState`).
+
+An arbiter class may give a batched form: a :class:`BatchArbiter` subclass named by its class
+attribute ``batched``. Every lock step, the batch makes one call of it for all the slots that
+hold its trials (a compiled loop over the slots instead of B Python calls; see
+``fittsbench.arbiters.linear_blend`` and ``fittsbench.arbiters.policy_blend``). An arbiter that
+gives only the per-trial form (``Arbiter.command``) needs nothing more: it is wrapped
+(:class:`PerTrialArbiters`, one instance per trial, called in turn), and that is what a batch
+does for it automatically (:func:`batch_form`).
+
+The contract: a batched form computes, per slot, exactly what its per-trial form computes, bit
+for bit (the same floating-point operations in the same order), so that a run's results do not
+depend on the batch size. ``tests/test_batch.py`` checks it for every shipped arbiter against
+the one-trial-at-a-time loop; a plug-in author can run the same check
+(``fittsbench run --batch-size 1`` against ``--batch-size 8`` of a scenario: the same
+``reaches.csv`` and ``trajectories.parquet``).
+"""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
+from typing import ClassVar, Literal
+
+import numpy as np
+from fittsbench.plugin.arbiter import Arbiter, ArbiterContext, StepState
+
+__all__ = ["BatchArbiter", "BatchStepState", "PerTrialArbiters", "batch_form"]
+
+
+@dataclass
+class BatchStepState:
+    """What a batched arbiter sees every lock step: :class:`StepState`'s fields, a row per slot.
+
+    Filled in place by the batch: read the rows of the slots a call is given (the other rows
+    belong to other arbiters' trials or to none), and never keep references across steps.
+
+    Attributes:
+        t_s: (B,) trial time [s].
+        u_h, u_r: (B, 3) the human's command and the robot's autonomous command, base frame [m].
+        q, dq: (B, nq) measured joint positions [rad] and velocities [rad/s].
+        q_ref: (B, nq) last joint reference sent to the servos [rad].
+        tcp: (B, 3) measured TCP position, base frame [m].
+        active, previous: (B,) the active target and the target reached last (indices into
+            the trial's ``targets_world``); goal-inferring arbiters must not read ``active``.
+        start_u: (B, 3) the blended command when the active target activated, base frame [m].
+        activated: (B,) True in the first step after a target activated.
+    """
+
+    t_s: np.ndarray
+    u_h: np.ndarray
+    u_r: np.ndarray
+    q: np.ndarray
+    dq: np.ndarray
+    q_ref: np.ndarray
+    tcp: np.ndarray
+    active: np.ndarray
+    previous: np.ndarray
+    start_u: np.ndarray
+    activated: np.ndarray
+
+    @property
+    def n_slots(self) -> int:
+        """How many slots the batch has."""
+        return int(self.t_s.shape[0])
+
+    def row(self, s: int) -> StepState:
+        """A per-trial :class:`StepState` whose arrays are slot ``s``'s rows (views: they follow
+        the batch); its scalars (time, targets, activation) are the caller's to copy in."""
+        return StepState(
+            u_h=self.u_h[s],
+            u_r=self.u_r[s],
+            q=self.q[s],
+            dq=self.dq[s],
+            q_ref=self.q_ref[s],
+            tcp=self.tcp[s],
+            start_u=self.start_u[s],
+        )
+
+
+class BatchArbiter(ABC):
+    """An arbiter's batched form (see the module docstring).
+
+    Args:
+        prototype: an instance of the per-trial class, made with the scenario's parameters
+            (validated there): the batched form reads its parameters from it.
+        state: the batch's state; its rows are the slots.
+    """
+
+    #: ``"tcp"``: ``command`` writes TCP references, base frame [m], rows of a (B, 3) array;
+    #: ``"joints"``: joint targets [rad], rows of a (B, nq) array. Set to the per-trial class's.
+    output: ClassVar[Literal["tcp", "joints"]] = "tcp"
+
+    def __init__(self, prototype: Arbiter, state: BatchStepState) -> None:
+        self.prototype = prototype
+        self.state = state
+        self.n_slots = state.n_slots
+
+    @abstractmethod
+    def reset(self, slot: int, ctx: ArbiterContext) -> None:
+        """Start a trial in ``slot`` (as the per-trial ``Arbiter.reset``)."""
+
+    @abstractmethod
+    def command(self, slots: np.ndarray, out: np.ndarray) -> Mapping[int, Exception] | None:
+        """This step's commands of the trials in ``slots`` (int64 slot indices) into their rows
+        of ``out``. Returns the slots whose command failed, with the error (their trials end
+        with it; the others go on), or None. An exception raised here ends every trial of the
+        call with it."""
+
+    @abstractmethod
+    def weight(self, slot: int) -> float:
+        """The robot's share of the command in ``slot``'s last step (``Arbiter.weight``)."""
+
+
+class PerTrialArbiters(BatchArbiter):
+    """The batched form of an arbiter that has only the per-trial one: a new instance per
+    trial (as the serial loop makes it), called slot by slot with its :class:`StepState`.
+
+    Args:
+        make: makes a new per-trial instance with the scenario's parameters.
+        prototype: one made by ``make`` (the first trial's instance is a new one).
+        state: the batch's state.
+    """
+
+    def __init__(
+        self, make: Callable[[], Arbiter], prototype: Arbiter, state: BatchStepState
+    ) -> None:
+        super().__init__(prototype, state)
+        self.make = make
+        self.output = prototype.output  # type: ignore[misc]
+        self.arbiters: list[Arbiter | None] = [None] * self.n_slots
+        self.states = [state.row(s) for s in range(self.n_slots)]
+        self._commands: list[Callable[[StepState], np.ndarray] | None] = [None] * self.n_slots
+
+    def reset(self, slot: int, ctx: ArbiterContext) -> None:
+        arbiter = self.make()
+        arbiter.reset(ctx)
+        self.arbiters[slot] = arbiter
+        self._commands[slot] = arbiter.command
+
+    def command(self, slots: np.ndarray, out: np.ndarray) -> Mapping[int, Exception] | None:
+        st, states, commands = self.state, self.states, self._commands
+        t_s, active, previous, activated = st.t_s, st.active, st.previous, st.activated
+        errors: dict[int, Exception] | None = None
+        for s in slots.tolist():
+            state = states[s]
+            state.t_s = float(t_s[s])
+            if activated[s]:  # the sequence fields change only when a target activates
+                state.active, state.previous, state.activated = (
+                    int(active[s]),
+                    int(previous[s]),
+                    True,
+                )
+            elif state.activated:
+                state.activated = False
+            try:
+                out[s] = commands[s](state)  # type: ignore[misc]
+            except Exception as err:
+                if errors is None:
+                    errors = {}
+                errors[s] = err
+        return errors
+
+    def weight(self, slot: int) -> float:
+        arbiter = self.arbiters[slot]
+        assert arbiter is not None
+        return arbiter.weight()
+
+
+def batch_form(make: Callable[[], Arbiter], state: BatchStepState) -> BatchArbiter:
+    """The batched form of the arbiter ``make`` makes: its class's own (``batched``) or the
+    per-trial instances wrapped (:class:`PerTrialArbiters`)."""
+    prototype = make()
+    cls: type[BatchArbiter] | None = getattr(type(prototype), "batched", None)
+    if cls is None:
+        return PerTrialArbiters(make, prototype, state)
+    form = cls(prototype, state)
+    if form.output != prototype.output:
+        raise TypeError(
+            f"{cls.__name__}.output is {form.output!r} but "
+            f"{type(prototype).__name__}.output is {prototype.output!r}"
+        )
+    return form
