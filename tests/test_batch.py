@@ -11,11 +11,19 @@ shared a generator, would change the numbers.
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Any
+from typing import Any, ClassVar
 
+import numpy as np
 import pytest
 from fittsbench.config.scenario import parse_scenario
 from fittsbench.core.schema import TrialResult
+from fittsbench.plugin import (
+    BatchHumanModel,
+    BatchObservation,
+    HumanContext,
+    HumanModel,
+    Observation,
+)
 from fittsbench.runner.executor import (
     ExecutorOptions,
     _error_result,
@@ -24,6 +32,8 @@ from fittsbench.runner.executor import (
     run_trials,
     trial_rng,
 )
+from fittsbench.sim import batch as batch_module
+from fittsbench.sim import trial as trial_module
 from fittsbench.sim.batch import BatchRunner, run_batched
 from fittsbench.sim.robot import build_robot
 from fittsbench.sim.trial import TrialEnvironment, run_trial
@@ -205,3 +215,75 @@ def test_the_linear_blend_is_computed_for_the_batch(monkeypatch: pytest.MonkeyPa
     assert calls == 0
     for a, b in zip(serial, results, strict=True):
         assert_same(a, b)
+
+
+class _Stepper(HumanModel):
+    """A test operator: at each activation it draws an aim offset from the trial's generator,
+    then moves the stick a fixed fraction of the seen error a step."""
+
+    def reset(self, ctx: HumanContext) -> None:
+        super().reset(ctx)
+        self.hand = ctx.hand_start_2d.copy()
+        self.aim = np.zeros(2)
+        self.scale = ctx.device.scale
+
+    def step(self, obs: Observation) -> np.ndarray:
+        assert self.ctx is not None
+        if obs.activated:
+            self.aim = 0.002 * self.ctx.rng.standard_normal(2)
+        for c in range(2):
+            self.hand[c] += 0.02 * (obs.target_2d[c] + self.aim[c] - obs.seen_2d[c]) / self.scale
+        return self.hand
+
+
+class _StepperBatch(BatchHumanModel):
+    """_Stepper's batched form (the same arithmetic), counting the slots of each call."""
+
+    calls: ClassVar[list[int]] = []
+
+    def __init__(self, prototype: HumanModel, obs: BatchObservation) -> None:
+        super().__init__(prototype, obs)
+        self.rngs: list[Any] = [None] * self.n_slots
+        self.aim = np.zeros((self.n_slots, 2))
+        self.scale = np.zeros(self.n_slots)
+
+    def reset(self, slot: int, ctx: HumanContext) -> None:
+        self.rngs[slot] = ctx.rng
+        self.obs.hand_2d[slot] = ctx.hand_start_2d
+        self.aim[slot] = 0.0
+        self.scale[slot] = ctx.device.scale
+
+    def step(self, slots: np.ndarray, out: np.ndarray) -> dict[int, Exception] | None:
+        type(self).calls.append(len(slots))
+        o = self.obs
+        for s in slots.tolist():
+            if o.activated[s]:
+                self.aim[s] = 0.002 * self.rngs[s].standard_normal(2)
+            for c in range(2):
+                out[s, c] += (
+                    0.02 * (o.target_2d[s, c] + self.aim[s, c] - o.seen_2d[s, c]) / (self.scale[s])
+                )
+        return None
+
+
+_Stepper.batched = _StepperBatch
+
+
+@pytest.mark.parametrize("overrides", [BASE, CONDITIONS], ids=["base", "conditions"])
+def test_an_operators_batched_form_gives_its_per_trial_forms_results(
+    monkeypatch: pytest.MonkeyPatch, overrides: dict[str, Any]
+) -> None:
+    """An operator with a batched form is stepped in one call for the batch (slot by slot
+    behind the delay lines of ``conditions``), with the per-trial form's results exactly."""
+    monkeypatch.setattr(trial_module, "make_human", lambda _sc: _Stepper())
+    monkeypatch.setattr(batch_module, "make_human", lambda _sc: _Stepper())
+    _StepperBatch.calls.clear()
+    serial, batched = serial_and_batched(overrides, (5,))
+    assert len(serial) > 5 and all(r.reaches for r in serial)  # slots refilled, trials moved
+    for a, b in zip(serial, batched[5], strict=True):
+        assert_same(a, b)
+    calls = _StepperBatch.calls
+    if overrides is BASE:
+        assert max(calls) == 5  # the batch's slots in one call
+    else:
+        assert max(calls) == 1  # delayed view and command: each slot behind its delay lines

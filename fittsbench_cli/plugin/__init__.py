@@ -10,7 +10,15 @@ from __future__ import annotations
 from fittsbench.core.errors import PluginError, TrialFault
 from fittsbench.core.registry import Registry
 from fittsbench.plugin.arbiter import Arbiter, ArbiterContext, StepState
-from fittsbench.plugin.batch import BatchArbiter, BatchStepState, PerTrialArbiters, batch_form
+from fittsbench.plugin.batch import (
+    BatchArbiter,
+    BatchHumanModel,
+    BatchObservation,
+    BatchStepState,
+    PerTrialArbiters,
+    batch_form,
+    human_batch_form,
+)
 from fittsbench.plugin.geometry import AutonomousReference, RingGeometry
 from fittsbench.plugin.human import HumanContext, HumanModel, InputDevice, Observation
 from fittsbench.plugin.kinematics import IKSettings, Kinematics, Pose, hand_down_rotation
@@ -20,6 +28,8 @@ __all__ = [
     "ArbiterContext",
     "AutonomousReference",
     "BatchArbiter",
+    "BatchHumanModel",
+    "BatchObservation",
     "BatchStepState",
     "HumanContext",
     "HumanModel",
@@ -36,4 +46,5 @@ __all__ = [
     "TrialFault",
     "batch_form",
     "hand_down_rotation",
+    "human_batch_form",
 ]

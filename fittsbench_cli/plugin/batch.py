@@ -1,4 +1,5 @@
-"""The batched form of an arbiter: one call for all the trials of a lock-step batch.
+"""The batched forms of an arbiter and an operator: one call for all the trials of a lock-step
+batch.
 
 A lock-step batch (``fittsbench run --batch-size B``, :mod:`fittsbench.sim.batch`) runs B
 trials together, one control step for all of them at a time. Each trial sits in a *slot*
@@ -11,6 +12,12 @@ hold its trials (a compiled loop over the slots instead of B Python calls; see
 gives only the per-trial form (``Arbiter.command``) needs nothing more: it is wrapped
 (:class:`PerTrialArbiters`, one instance per trial, called in turn), and that is what a batch
 does for it automatically (:func:`batch_form`).
+
+An operator class (:class:`fittsbench.plugin.HumanModel`) may likewise name a
+:class:`BatchHumanModel` subclass in ``batched``: the batch then calls it once a step for all
+its slots with a :class:`BatchObservation` (where the scenario delays the operator's view or
+command, the batch calls it slot by slot behind the delay lines). An operator without one is
+called trial by trial, as in the serial loop.
 
 The contract: a batched form computes, per slot, exactly what its per-trial form computes, bit
 for bit (the same floating-point operations in the same order), so that a run's results do not
@@ -29,8 +36,17 @@ from typing import ClassVar, Literal
 
 import numpy as np
 from fittsbench.plugin.arbiter import Arbiter, ArbiterContext, StepState
+from fittsbench.plugin.human import HumanContext, HumanModel
 
-__all__ = ["BatchArbiter", "BatchStepState", "PerTrialArbiters", "batch_form"]
+__all__ = [
+    "BatchArbiter",
+    "BatchHumanModel",
+    "BatchObservation",
+    "BatchStepState",
+    "PerTrialArbiters",
+    "batch_form",
+    "human_batch_form",
+]
 
 
 @dataclass
@@ -186,3 +202,78 @@ def batch_form(make: Callable[[], Arbiter], state: BatchStepState) -> BatchArbit
             f"{type(prototype).__name__}.output is {prototype.output!r}"
         )
     return form
+
+
+@dataclass
+class BatchObservation:
+    """What a batched operator perceives every lock step: :class:`Observation`'s fields, a row
+    per slot (ring-plane offsets [m]). Filled in place by the batch: read the rows of the slots
+    a call is given, never keep references across steps.
+
+    Attributes:
+        t_s: (B,) trial time [s].
+        seen_2d: (B, 2) the arm's point on the display.
+        target_2d: (B, 2) the active target's centre.
+        active: (B,) index of the active target; activated: (B,) it became active this step.
+        hand_2d: (B, 2) the operator's stick position of the last step (proprioception) [m].
+    """
+
+    t_s: np.ndarray
+    seen_2d: np.ndarray
+    target_2d: np.ndarray
+    active: np.ndarray
+    activated: np.ndarray
+    hand_2d: np.ndarray
+
+    @classmethod
+    def zeros(cls, n_slots: int) -> BatchObservation:
+        """A batch's observation rows, all zero."""
+        return cls(
+            t_s=np.zeros(n_slots),
+            seen_2d=np.zeros((n_slots, 2)),
+            target_2d=np.zeros((n_slots, 2)),
+            active=np.zeros(n_slots, dtype=np.int64),
+            activated=np.zeros(n_slots, dtype=np.bool_),
+            hand_2d=np.zeros((n_slots, 2)),
+        )
+
+    @property
+    def n_slots(self) -> int:
+        """How many slots the batch has."""
+        return int(self.t_s.shape[0])
+
+
+class BatchHumanModel(ABC):
+    """An operator's batched form (see the module docstring): the same contract as
+    :class:`BatchArbiter`, bit for bit the per-trial form's stick positions.
+
+    Args:
+        prototype: an instance of the per-trial class, made with the scenario's options.
+        obs: the batch's observation rows.
+    """
+
+    def __init__(self, prototype: HumanModel, obs: BatchObservation) -> None:
+        self.prototype = prototype
+        self.obs = obs
+        self.n_slots = obs.n_slots
+
+    @abstractmethod
+    def reset(self, slot: int, ctx: HumanContext) -> None:
+        """Start a trial in ``slot`` (as the per-trial ``HumanModel.reset``; ``ctx.rng`` is the
+        trial's generator, to be drawn from in the per-trial form's order)."""
+
+    @abstractmethod
+    def step(self, slots: np.ndarray, out: np.ndarray) -> Mapping[int, Exception] | None:
+        """The stick positions [m] of the trials in ``slots`` for this step into their rows of
+        ``out`` (B, 2). Returns the slots whose step failed, with the error, or None; an
+        exception raised here ends every trial of the call."""
+
+
+def human_batch_form(
+    make: Callable[[], HumanModel], obs: BatchObservation
+) -> BatchHumanModel | None:
+    """The batched form of the operator ``make`` makes (its class's ``batched``), or None when
+    it has only the per-trial form."""
+    prototype = make()
+    cls: type[BatchHumanModel] | None = getattr(type(prototype), "batched", None)
+    return None if cls is None else cls(prototype, obs)

@@ -86,6 +86,9 @@ class HumanModel(ABC):
     population_defaults: ClassVar[dict[str, tuple[float, float, float, float]]] = {}
     #: Correlations between parameters: (name_a, name_b) -> rho.
     population_correlations: ClassVar[dict[tuple[str, str], float]] = {}
+    #: The batched form, a :class:`fittsbench.plugin.batch.BatchHumanModel` subclass that steps
+    #: all the trials of a lock-step batch in one call; None (the default): called per trial.
+    batched: ClassVar[type[Any] | None] = None
 
     def __init__(self, **options: Any) -> None:
         if options:

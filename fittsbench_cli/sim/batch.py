@@ -37,7 +37,18 @@ import numpy as np
 from fittsbench.core import interrupt
 from fittsbench.core.errors import TrialFault
 from fittsbench.core.schema import TrialResult, TrialSpec, TrialStatus
-from fittsbench.plugin import BatchArbiter, BatchStepState, InputDevice, Observation, batch_form
+from fittsbench.plugin import (
+    BatchArbiter,
+    BatchHumanModel,
+    BatchObservation,
+    BatchStepState,
+    HumanContext,
+    HumanModel,
+    InputDevice,
+    Observation,
+    batch_form,
+    human_batch_form,
+)
 from fittsbench.sim.ik import Kinematics
 from fittsbench.sim.ik_batch import BatchIK
 from fittsbench.sim.kernels import accumulate_effort, contact_clear, feedforward
@@ -277,6 +288,32 @@ class _SlotEnv:
         self.data = data
 
 
+class _SlotHuman(HumanModel):
+    """A slot's operator, for its :class:`TrialStep`, when the operator has a batched form: the
+    step's set-up resets the form's slot; a step through this object (only where delay lines
+    wrap the operator) is a call of the form for the one slot."""
+
+    def __init__(self, form: BatchHumanModel, slot: int) -> None:
+        super().__init__()
+        self.form, self.slot = form, slot
+        self.ids = np.array([slot], dtype=np.int64)
+
+    def reset(self, ctx: HumanContext) -> None:
+        super().reset(ctx)
+        self.form.reset(self.slot, ctx)
+
+    def step(self, obs: Observation) -> np.ndarray:
+        o, s = self.form.obs, self.slot
+        o.t_s[s] = obs.t_s
+        o.seen_2d[s] = obs.seen_2d
+        o.target_2d[s] = obs.target_2d
+        o.active[s], o.activated[s] = obs.active, obs.activated
+        errors = self.form.step(self.ids, o.hand_2d)
+        if errors:
+            raise errors[s]
+        return o.hand_2d[s]
+
+
 class _ContactPossible(Exception):
     """The slot's contact guard could not rule a contact out (simulate it with contacts on)."""
 
@@ -291,6 +328,7 @@ class _Slot:
         "obs",
         "group",
         "human_step",
+        "batched_human",
         "device_command",
         "reference_command",
         "limiter",
@@ -311,6 +349,7 @@ class _Slot:
     obs: Observation
     group: BatchArbiter  # the batched form of the trial's arbiter (its slot is the trial's)
     human_step: Callable[[Observation], np.ndarray]
+    batched_human: bool  # the operator's batched form steps this slot with the others
     device_command: Callable[[np.ndarray, np.ndarray], np.ndarray]
     reference_command: Callable[[float], np.ndarray]
     limiter: JointLimiter | None
@@ -450,6 +489,17 @@ class BatchRunner:
             activated=np.zeros(B, dtype=np.bool_),
         )
         self.groups: dict[int, BatchArbiter] = {}
+        # What a batched operator sees (plugin.batch.BatchObservation): the display, the
+        # target, its index and activation are the batch's own rows; the hands its output.
+        self.human_obs = BatchObservation(
+            t_s=np.zeros(B),
+            seen_2d=self.seen2,
+            target_2d=self.goal,
+            active=self.arb_state.active,
+            activated=self.arb_state.activated,
+            hand_2d=np.zeros((B, 2)),
+        )
+        self._human: BatchHumanModel | None | bool = False  # False: not looked up yet
         self.slots: list[_Slot | None] = [None] * B
         self._fresh: list[int] = []  # slots whose step.activated is True
 
@@ -489,8 +539,10 @@ class BatchRunner:
         # The operator (reset with the trial's generator first), the device and the reference
         # (as _ArmMix._make_step, with the batch's rows as the display and command buffers).
         device = InputDevice(sc.human.input_scale, sc.human.workspace_m)
+        form = self._human_form()
+        human = make_human(sc) if form is None else _SlotHuman(form, s)
         arm.step = step = TrialStep(
-            make_human(sc),
+            human,
             dict(spec.params),
             device,
             ring,
@@ -535,6 +587,9 @@ class BatchRunner:
             step.reference.bind_output(ur2)  # the reference writes into the batch's row
         sl.obs, sl.group = step.obs, group
         sl.human_step, sl.device_command = step._human_step, step._device_command
+        # Undelayed, a batched operator is stepped with the batch's others (its rows of
+        # self.human_obs: the display and the target are the batch's own rows).
+        sl.batched_human = isinstance(human, _SlotHuman) and step._human_step == human.step
         sl.reference_command = step._reference_command
         sl.limiter, sl.joints_out, sl.kin = arm.limiter, arm.joints_out, self.kins[s]
         sl.uh2, sl.ur2 = self.uh[s], ur2
@@ -544,6 +599,13 @@ class BatchRunner:
         self._fresh.append(s)  # the first target is active from the first step
         if sl.guard is not None:  # contacts off: see _physics
             sl.guard.reset()
+
+    def _human_form(self) -> BatchHumanModel | None:
+        """The scenario operator's batched form (made once), or None: it has none."""
+        if self._human is False:
+            sc = self.env.scenario
+            self._human = human_batch_form(lambda: make_human(sc), self.human_obs)
+        return cast("BatchHumanModel | None", self._human)
 
     def _result(self, s: int, status: TrialStatus, reason: str) -> TrialResult:
         sl = self.slots[s]
@@ -694,8 +756,16 @@ class BatchRunner:
         q_ref, u_world, ik = self.q_ref, self.u_world, self.ik
         ik_q = ik.q
         steps = self.steps.tolist()  # i * dt below: the serial loop's float arithmetic
+        ast = self.arb_state
+        for s in self._fresh:  # a target activated: the sequence fields of the batch's rows
+            sl = slots[s]
+            if sl is not None and sl.step is not None:
+                ast.active[s], ast.previous[s] = sl.step.active, sl.step.previous
+                ast.activated[s] = True
         # 1-2. The operator sees the display and moves the stick; the robot's reference.
         live: list[int] = []
+        batched: list[int] = []  # slots whose operator's batched form steps them together
+        human_t = self.human_obs.t_s
         for s in active:
             sl = slots[s]
             assert sl is not None and sl.step is not None  # an active slot holds a started trial
@@ -710,6 +780,10 @@ class BatchRunner:
                         "movements",
                     ),
                 )
+                continue
+            if sl.batched_human:
+                batched.append(s)
+                human_t[s] = t
                 continue
             try:
                 obs = sl.obs
@@ -727,12 +801,13 @@ class BatchRunner:
                 end(s, err)
                 continue
             live.append(s)
+        if batched:
+            live = sorted(live + self._operators(batched))
         if not live:
             return
         ids = np.array(live, dtype=np.int64)
         p2, p3, f1, flags, par, ipar = self.p2, self.p3, self.f1, self.flags, self.par, self.ipar
         # The commands in the base frame and the trial times.
-        ast = self.arb_state
         _commands(ids, p2, p3, ast.t_s, self.i1, par, ipar)
         # 3. The arbiters, each in one call of its batched form for its slots; the TCP
         # commands through the IK, all at once.
@@ -834,13 +909,7 @@ class BatchRunner:
         """Step 3 for the slots ``live`` (``ids``): every arbiter's command through its batched
         form; a joint-target arbiter's targets and their TCP point set. Returns the slots whose
         command goes through the IK (in slot order)."""
-        slots, groups, ast = self.slots, self.groups, self.arb_state
-        fresh = self._fresh  # a target activated: the sequence fields
-        for s in fresh:
-            sl = slots[s]
-            if sl is not None and sl.step is not None:
-                ast.active[s], ast.previous[s] = sl.step.active, sl.step.previous
-                ast.activated[s] = True
+        slots, groups = self.slots, self.groups
         if len(groups) == 1:
             (group,) = groups.values()
             return self._arbiter_call(group, ids, live)
@@ -853,6 +922,39 @@ class BatchRunner:
         for index, members in sorted(by_group.items()):
             ik.append(self._arbiter_call(groups[index], np.array(members, dtype=np.int64), members))
         return np.sort(np.concatenate(ik))
+
+    def _operators(self, batched: list[int]) -> list[int]:
+        """Steps 1-2 for the slots ``batched``: their operator's batched form in one call, then
+        per slot the device and the robot's reference. Returns the slots that go on."""
+        form = self._human_form()
+        assert form is not None
+        slots, end, hands = self.slots, self._end, self.human_obs.hand_2d
+        t_s = self.human_obs.t_s
+        try:
+            errors = form.step(np.array(batched, dtype=np.int64), hands)
+        except Exception as err:
+            for s in batched:
+                end(s, err)
+            return []
+        going: list[int] = []
+        for s in batched:
+            if errors and s in errors:
+                end(s, errors[s])
+                continue
+            sl = slots[s]
+            assert sl is not None
+            try:
+                sl.device_command(hands[s], sl.uh2)
+                ur = sl.reference_command(float(t_s[s]))
+                ur2 = sl.ur2
+                if ur is not ur2:
+                    ur2[0] = ur[0]
+                    ur2[1] = ur[1]
+            except Exception as err:
+                end(s, err)
+                continue
+            going.append(s)
+        return going
 
     def _arbiter_call(self, group: BatchArbiter, ids: np.ndarray, members: list[int]) -> np.ndarray:
         """One call of ``group`` for its slots ``ids`` (``members``); the slots among them that
