@@ -54,9 +54,193 @@ from the literature above, not fitted to the assisted (held-out) trials.
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 
 import numpy as np
-from fittsbench.plugin import HumanContext, HumanModel, Observation
+from fittsbench.plugin import (
+    BatchHumanModel,
+    BatchObservation,
+    HumanContext,
+    HumanModel,
+    Observation,
+)
+from numba import njit
+
+# Columns of the batched form's per-slot floats, its flags and its (4, B, 2) points.
+(_A, _B, _REACTION, _CORR_DELAY, _K_NOISE, _MIN_D, _ETA, _T0, _DURATION, _PLAN_AT, _SCALE,
+ _HALF_W, _GAIN, _SMALL2) = range(14)  # fmt: skip
+_MOVING, _PRIMARY, _WATCHING, _WATCHED, _PLAN = range(5)
+_H0, _H1, _SEEN0, _HAND_W0 = range(4)
+#: MinJerk.GAIN_RANGE (module constants: the compiled code reads them).
+_GAIN_LO, _GAIN_HI = 0.1, 2.0
+
+
+@njit(cache=True, fastmath=False)
+def _learn_row(
+    s: int, f: np.ndarray, i: np.ndarray, v: np.ndarray, seen: np.ndarray, hand: np.ndarray
+) -> None:  # pragma: no cover - compiled
+    """:meth:`MinJerk._learn` for slot ``s``."""
+    if not i[s, _WATCHING] or f[s, _ETA] <= 0.0:
+        return
+    i[s, _WATCHING] = 0
+    scale = f[s, _SCALE]
+    dhx = scale * (hand[s, 0] - v[_HAND_W0, s, 0])
+    dhy = scale * (hand[s, 1] - v[_HAND_W0, s, 1])
+    d2 = dhx * dhx + dhy * dhy
+    if d2 < f[s, _SMALL2]:
+        return
+    ratio = ((seen[s, 0] - v[_SEEN0, s, 0]) * dhx + (seen[s, 1] - v[_SEEN0, s, 1]) * dhy) / d2
+    ratio = _GAIN_LO if ratio < _GAIN_LO else _GAIN_HI if ratio > _GAIN_HI else ratio
+    f[s, _GAIN] += f[s, _ETA] * (ratio - f[s, _GAIN])
+
+
+@njit(cache=True, fastmath=False)
+def _before_plan(
+    slots: np.ndarray,
+    t_s: np.ndarray,
+    activated: np.ndarray,
+    seen: np.ndarray,
+    hand: np.ndarray,
+    f: np.ndarray,
+    i: np.ndarray,
+    v: np.ndarray,
+) -> int:  # pragma: no cover - compiled
+    """The first half of :meth:`MinJerk.step` for ``slots``, up to a planning decision: the
+    ``_PLAN`` flag where one is due (:meth:`MinJerkBatch._plan` makes it); how many."""
+    count = 0
+    for k in range(slots.shape[0]):
+        s = slots[k]
+        t = t_s[s]
+        if activated[s]:
+            _learn_row(s, f, i, v, seen, hand)
+            i[s, _WATCHED] = 1
+            f[s, _PLAN_AT] = t + f[s, _REACTION]
+            i[s, _PRIMARY] = 1
+        if t >= f[s, _PLAN_AT]:
+            _learn_row(s, f, i, v, seen, hand)
+            i[s, _PLAN] = 1
+            count += 1
+        else:
+            i[s, _PLAN] = 0
+    return count
+
+
+@njit(cache=True, fastmath=False)
+def _after_plan(
+    slots: np.ndarray,
+    t_s: np.ndarray,
+    activated: np.ndarray,
+    seen: np.ndarray,
+    target: np.ndarray,
+    hand: np.ndarray,
+    f: np.ndarray,
+    i: np.ndarray,
+    v: np.ndarray,
+    watch_from: float,
+) -> None:  # pragma: no cover - compiled
+    """The rest of :meth:`MinJerk.step` for ``slots``: the submovement's progress."""
+    for k in range(slots.shape[0]):
+        s = slots[k]
+        t = t_s[s]
+        half_w = f[s, _HALF_W]
+        if i[s, _MOVING]:
+            tau = (t - f[s, _T0]) / f[s, _DURATION]
+            if tau >= watch_from and not i[s, _WATCHED] and tau < 1.0:
+                i[s, _WATCHING] = i[s, _WATCHED] = 1
+                v[_SEEN0, s, 0], v[_SEEN0, s, 1] = seen[s, 0], seen[s, 1]
+                v[_HAND_W0, s, 0], v[_HAND_W0, s, 1] = hand[s, 0], hand[s, 1]
+            if tau >= 1.0:
+                hand[s, 0], hand[s, 1] = v[_H1, s, 0], v[_H1, s, 1]
+                i[s, _MOVING] = 0
+                _learn_row(s, f, i, v, seen, hand)
+                ex = target[s, 0] - seen[s, 0]
+                ey = target[s, 1] - seen[s, 1]
+                if ex * ex + ey * ey >= half_w * half_w:
+                    f[s, _PLAN_AT] = t + f[s, _CORR_DELAY]
+            else:
+                sm = tau * tau * tau * (10.0 - 15.0 * tau + 6.0 * tau * tau)
+                h0x, h0y = v[_H0, s, 0], v[_H0, s, 1]
+                hand[s, 0] = (v[_H1, s, 0] - h0x) * sm + h0x
+                hand[s, 1] = (v[_H1, s, 1] - h0y) * sm + h0y
+        elif f[s, _PLAN_AT] == math.inf and not activated[s]:
+            ex = target[s, 0] - seen[s, 0]
+            ey = target[s, 1] - seen[s, 1]
+            if ex * ex + ey * ey >= half_w * half_w:
+                f[s, _PLAN_AT] = t + f[s, _CORR_DELAY]
+
+
+class MinJerkBatch(BatchHumanModel):
+    """:class:`MinJerk` for a lock-step batch: the per-step arithmetic of all its slots in two
+    compiled calls (:func:`_before_plan`, :func:`_after_plan`), the planning decisions between
+    them (a few per movement) in Python with the trial's generator, as :meth:`MinJerk._plan`."""
+
+    def __init__(self, prototype: HumanModel, obs: BatchObservation) -> None:
+        super().__init__(prototype, obs)
+        B = self.n_slots
+        self.f = np.zeros((B, 14))
+        self.i = np.zeros((B, 5), dtype=np.int8)
+        self.v = np.zeros((4, B, 2))
+        self.rngs: list[np.random.Generator | None] = [None] * B
+
+    def reset(self, slot: int, ctx: HumanContext) -> None:
+        p = ctx.params
+        f = self.f[slot]
+        f[_A], f[_B] = p["fitts_a_s"], p["fitts_b_s"]
+        f[_REACTION], f[_CORR_DELAY] = p["reaction_s"], p["correction_delay_s"]
+        f[_K_NOISE], f[_MIN_D], f[_ETA] = (
+            p["endpoint_sd_s"],
+            p["min_duration_s"],
+            p["gain_learning_rate"],
+        )
+        f[_T0], f[_DURATION], f[_PLAN_AT] = 0.0, 1.0, math.inf
+        f[_SCALE] = ctx.device.scale
+        f[_HALF_W] = half_w = 0.5 * ctx.width_m
+        f[_GAIN] = 1.0
+        f[_SMALL2] = (0.25 * half_w) ** 2  # MinJerk._learn's threshold, its arithmetic
+        self.i[slot] = 0
+        self.i[slot, _PRIMARY] = 1
+        self.v[:, slot] = 0.0
+        self.v[_H0, slot] = self.v[_H1, slot] = ctx.hand_start_2d
+        self.obs.hand_2d[slot] = ctx.hand_start_2d
+        self.rngs[slot] = ctx.rng
+
+    def step(self, slots: np.ndarray, out: np.ndarray) -> Mapping[int, Exception] | None:
+        o, f, i, v = self.obs, self.f, self.i, self.v
+        if _before_plan(slots, o.t_s, o.activated, o.seen_2d, out, f, i, v):
+            for s in slots[i[slots, _PLAN] != 0].tolist():
+                self._plan(s, out)
+        _after_plan(
+            slots, o.t_s, o.activated, o.seen_2d, o.target_2d, out, f, i, v, MinJerk.WATCH_FROM
+        )
+        return None
+
+    def _plan(self, s: int, hand: np.ndarray) -> None:
+        """:meth:`MinJerk._plan` for slot ``s`` (the same arithmetic, Python's math)."""
+        o, f, i, v = self.obs, self.f[s], self.i[s], self.v
+        err = o.target_2d[s] - o.seen_2d[s]
+        corrective = not i[_PRIMARY]
+        i[_PRIMARY] = 0
+        gain = float(f[_GAIN])
+        g = gain if corrective else 1.0
+        scale, half_w = float(f[_SCALE]), float(f[_HALF_W])
+        hx, hy = float(hand[s, 0]), float(hand[s, 1])
+        v[_H0, s, 0], v[_H0, s, 1] = hx, hy
+        step_x = float(err[0]) / (scale * g)
+        step_y = float(err[1]) / (scale * g)
+        hand_dist = math.hypot(step_x, step_y)
+        motor_id = math.log2(gain * scale * hand_dist / (2.0 * half_w) + 1.0)
+        duration = max(float(f[_A]) + float(f[_B]) * motor_id, float(f[_MIN_D]))
+        f[_DURATION] = duration
+        sd = float(f[_K_NOISE]) * hand_dist / duration
+        rng = self.rngs[s]
+        assert rng is not None
+        noise = rng.standard_normal(2)
+        v[_H1, s, 0] = hx + step_x + sd * noise[0]
+        v[_H1, s, 1] = hy + step_y + sd * noise[1]
+        f[_T0] = o.t_s[s]
+        i[_MOVING] = 1
+        i[_WATCHING] = i[_WATCHED] = 0
+        f[_PLAN_AT] = math.inf
 
 
 class MinJerk(HumanModel):
@@ -93,13 +277,14 @@ class MinJerk(HumanModel):
         "gain_learning_rate": (0.5, 0.0, 0.0, 1.0),
     }
     population_correlations = {("fitts_a_s", "fitts_b_s"): -0.6}
+    batched = MinJerkBatch
     #: The two parameters ``fittsbench calibrate`` fits per participant (intercept, slope).
     calibration_parameters = ("fitts_a_s", "fitts_b_s")
     #: Grid ranges of the calibration [s, s/bit].
     calibration_ranges = {"fitts_a_s": (-0.6, 1.4), "fitts_b_s": (0.05, 0.7)}
     #: Bounds of one observed gain ratio [-] (a clipped hand or a drifting display gives
     #: outliers; an operator does not believe its hand has no effect or reverses).
-    GAIN_RANGE = (0.1, 2.0)
+    GAIN_RANGE = (_GAIN_LO, _GAIN_HI)
     #: Fraction of a submovement's duration after which its effect on the display is watched
     #: (the late, visually controlled homing phase; Woodworth 1899, Elliott et al. 2001).
     WATCH_FROM = 0.5

@@ -303,6 +303,8 @@ class _SlotHuman(HumanModel):
         self.form.reset(self.slot, ctx)
 
     def step(self, obs: Observation) -> np.ndarray:
+        # The slot's rows take what the delay lines show: its display row (the batch's live
+        # display, which the delay line has read) is written again after the physics.
         o, s = self.form.obs, self.slot
         o.t_s[s] = obs.t_s
         o.seen_2d[s] = obs.seen_2d
