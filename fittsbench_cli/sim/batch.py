@@ -38,6 +38,7 @@ from fittsbench.core import interrupt
 from fittsbench.core.errors import TrialFault
 from fittsbench.core.schema import TrialResult, TrialSpec, TrialStatus
 from fittsbench.plugin import (
+    AutonomousReference,
     BatchArbiter,
     BatchHumanModel,
     BatchObservation,
@@ -89,6 +90,8 @@ _EVENTS, _IK_FLAG, _NEAR, _IK, _GUARDED = range(5)
 # ... and the scenario's constants, floats and integers.
 _OH, _OV, _INV_DT, _FAIL_ERR, _DT = range(5)
 _H, _V, _LOG_MAX, _NEED_TCP2, _OBSERVE_COMMAND, _REACH_ON_COMMAND = range(6)
+# Columns of the slots' reference state (an AutonomousReference's, copied at each activation).
+_R_T0, _R_DURATION, _R_COSINE, _R_SX, _R_SY, _R_DX, _R_DY = range(7)
 
 
 @njit(cache=True, fastmath=False)
@@ -265,6 +268,37 @@ def _after_physics(
     return count
 
 
+@njit(cache=True, fastmath=False)
+def _drive(
+    slots: np.ndarray,
+    t_s: np.ndarray,
+    hands: np.ndarray,
+    dev: np.ndarray,
+    ref: np.ndarray,
+    p2: np.ndarray,
+) -> None:  # pragma: no cover - compiled
+    """The device (:meth:`InputDevice.command`) and the robot's reference
+    (:meth:`AutonomousReference.command`) of ``slots``, with their arithmetic: the human's
+    command and the reference into their ring-plane rows."""
+    for k in range(slots.shape[0]):
+        s = slots[k]
+        w, scale = dev[s, 1], dev[s, 0]
+        for c in range(2):
+            x = hands[s, c]
+            p2[_UH, s, c] = scale * (w if x > w else -w if x < -w else x)
+        mu = (t_s[s] - ref[s, _R_T0]) / ref[s, _R_DURATION]
+        if mu >= 1.0:
+            frac = 1.0
+        elif mu <= 0.0:
+            frac = 0.0
+        elif ref[s, _R_COSINE] != 0.0:
+            frac = 0.5 * (1.0 - math.cos(math.pi * mu))
+        else:
+            frac = mu
+        p2[_UR, s, 0] = ref[s, _R_SX] + frac * ref[s, _R_DX]
+        p2[_UR, s, 1] = ref[s, _R_SY] + frac * ref[s, _R_DY]
+
+
 class _SlotData:
     """What the serial set-up reads of an ``MjData``: a slot's rows of the batch."""
 
@@ -331,6 +365,7 @@ class _Slot:
         "group",
         "human_step",
         "batched_human",
+        "plain_io",
         "device_command",
         "reference_command",
         "limiter",
@@ -352,6 +387,7 @@ class _Slot:
     group: BatchArbiter  # the batched form of the trial's arbiter (its slot is the trial's)
     human_step: Callable[[Observation], np.ndarray]
     batched_human: bool  # the operator's batched form steps this slot with the others
+    plain_io: bool  # the plain device and reference: computed for the batch (_drive)
     device_command: Callable[[np.ndarray, np.ndarray], np.ndarray]
     reference_command: Callable[[float], np.ndarray]
     limiter: JointLimiter | None
@@ -502,6 +538,9 @@ class BatchRunner:
             hand_2d=np.zeros((B, 2)),
         )
         self._human: BatchHumanModel | None | bool = False  # False: not looked up yet
+        # The plain device's gain and workspace, and the plain reference's state (_drive).
+        self.dev = np.zeros((B, 2))
+        self.ref = np.zeros((B, 7))
         self.slots: list[_Slot | None] = [None] * B
         self._fresh: list[int] = []  # slots whose step.activated is True
 
@@ -592,6 +631,17 @@ class BatchRunner:
         # Undelayed, a batched operator is stepped with the batch's others (its rows of
         # self.human_obs: the display and the target are the batch's own rows).
         sl.batched_human = isinstance(human, _SlotHuman) and step._human_step == human.step
+        reference = step.reference
+        sl.plain_io = (
+            sl.batched_human
+            and type(device) is InputDevice
+            and step._device_command == device.command
+            and type(reference) is AutonomousReference
+            and step._reference_command == reference.command
+        )
+        if sl.plain_io:
+            self.dev[s] = device.scale, device.workspace_m
+            self._reference_row(s)
         sl.reference_command = step._reference_command
         sl.limiter, sl.joints_out, sl.kin = arm.limiter, arm.joints_out, self.kins[s]
         sl.uh2, sl.ur2 = self.uh[s], ur2
@@ -601,6 +651,21 @@ class BatchRunner:
         self._fresh.append(s)  # the first target is active from the first step
         if sl.guard is not None:  # contacts off: see _physics
             sl.guard.reset()
+
+    def _reference_row(self, s: int) -> None:
+        """Slot ``s``'s reference state into its row (at the start and each activation)."""
+        sl = self.slots[s]
+        assert sl is not None and sl.step is not None
+        r = cast("AutonomousReference", sl.step.reference)
+        self.ref[s] = (
+            r._t0,
+            r.duration_s,
+            float(r._cosine),
+            r._start[0],
+            r._start[1],
+            r._delta[0],
+            r._delta[1],
+        )
 
     def _human_form(self) -> BatchHumanModel | None:
         """The scenario operator's batched form (made once), or None: it has none."""
@@ -939,12 +1004,16 @@ class BatchRunner:
                 end(s, err)
             return []
         going: list[int] = []
+        plain: list[int] = []
         for s in batched:
             if errors and s in errors:
                 end(s, errors[s])
                 continue
             sl = slots[s]
             assert sl is not None
+            if sl.plain_io:
+                plain.append(s)
+                continue
             try:
                 sl.device_command(hands[s], sl.uh2)
                 ur = sl.reference_command(float(t_s[s]))
@@ -956,6 +1025,9 @@ class BatchRunner:
                 end(s, err)
                 continue
             going.append(s)
+        if plain:
+            _drive(np.array(plain, dtype=np.int64), t_s, hands, self.dev, self.ref, self.p2)
+            going += plain
         return going
 
     def _arbiter_call(self, group: BatchArbiter, ids: np.ndarray, members: list[int]) -> np.ndarray:
@@ -1103,6 +1175,8 @@ class BatchRunner:
                 self.slots[s] = None
                 return
             self.goal[s] = step.goal_2d
+            if sl.plain_io:
+                self._reference_row(s)
             self._fresh.append(s)
         except Exception as err:
             self._end(s, err)
