@@ -10,6 +10,7 @@ Usage::
                                          # (10,080 trials) on a local Dask cluster
     python bench/run.py --json out.json  # also write the figures as JSON
     python bench/run.py --human intermittent  # another shipped operator
+    python bench/run.py --batch-sizes 8,32,64  # the lock-step loop at these batch sizes
 
 Every figure is measured in this run, on this machine, trial by trial and back to back, on the
 same model with the same options (contacts as the trial runs them): the closed loop, then bare
@@ -21,6 +22,10 @@ same model with the same options (contacts as the trial runs them): the closed l
   physics sees the arm move as it did in the trial (the replay sets ``ctrl`` each step);
 
 and each arbiter's cost ratio is the median over trials of closed loop / bare, against both.
+
+Then the lock-step loop (``fittsbench run --batch-size B``) per arbiter and batch size: its cost
+per trial-step over ``--batch-trials`` trials, against bare ``mj_step`` in motion measured right
+after each batch run (``batched`` in the JSON).
 """
 
 from __future__ import annotations
@@ -39,7 +44,8 @@ from pathlib import Path
 import mujoco
 import numpy as np
 from fittsbench.config.scenario import parse_scenario
-from fittsbench.runner.executor import expand_trials, preflight, trial_rng
+from fittsbench.runner.executor import _error_result, expand_trials, preflight, trial_rng
+from fittsbench.sim.batch import BatchRunner
 from fittsbench.sim.trial import run_trial
 
 REPO = Path(__file__).resolve().parents[1]
@@ -131,6 +137,45 @@ def closed_loop_rate(scenario_data: dict, arbiter: dict, n_trials: int) -> dict:
         "steps": steps,
         "contacts": env.robot.contacts,
     }
+
+
+def batched_loop_rates(
+    scenario_data: dict, arbiter: dict, n_trials: int, sizes: tuple[int, ...]
+) -> list[dict]:
+    """The lock-step loop (``fittsbench run --batch-size B``) per batch size: its cost per
+    trial-step over ``n_trials`` trials, and bare ``mj_step`` in motion measured right after
+    each batch run (the servo commands of the first three trials replayed), so that both see
+    the same machine load."""
+    sc = parse_scenario({**scenario_data, "arbiters": [arbiter]}, base_dir=REPO / "scenarios")
+    env = preflight(sc)
+    specs = expand_trials(sc)[:n_trials]
+    model = env.robot.model
+    substeps = max(1, int(round(1.0 / sc.rates.control_hz / sc.robot.timestep_s)))
+    # Warm-up (untimed): the compiled kernels of the batch and of the arbiter's batched form.
+    list(BatchRunner(env, 2).run([(s, trial_rng(sc, s)) for s in specs[:2]], _error_result))
+    replays = [(env.start_posture(s.ring_index), recorded_ctrl(env, s, sc)) for s in specs[:3]]
+    rows = []
+    for size in sizes:
+        runner = BatchRunner(env, size)
+        t = time.perf_counter()
+        results = list(runner.run([(s, trial_rng(sc, s)) for s in specs], _error_result))
+        loop_s = time.perf_counter() - t
+        steps = sum(r.steps for r in results)
+        bare_s = sum(len(c) / bare_motion_rate(model, q0, c) for q0, c in replays)
+        bare_us = 1e6 * substeps * bare_s / sum(len(c) for _, c in replays)
+        us = 1e6 * loop_s / steps
+        rows.append(
+            {
+                "batch_size": size,
+                "trials": len(specs),
+                "steps": steps,
+                "us_per_trial_step": us,
+                "bare_mj_step_in_motion_us": bare_us,
+                "ratio_in_motion": us / bare_us,
+                "failed": sum(r.status != "ok" for r in results),
+            }
+        )
+    return rows
 
 
 _MEASURE = (
@@ -237,6 +282,15 @@ def main() -> None:
         help="also time scenarios/sweep.yaml cut to this many participants (180 trials each) "
         "on a local Dask cluster; 56 gives 10,080 trials",
     )
+    parser.add_argument(
+        "--batch-sizes",
+        default="8,32",
+        help="batch sizes of the lock-step loop measured per arbiter (comma-separated; "
+        "'' skips it)",
+    )
+    parser.add_argument(
+        "--batch-trials", type=int, default=64, help="trials per arbiter for the lock-step loop"
+    )
     parser.add_argument("--json", type=Path, help="write the figures to this JSON file")
     parser.add_argument(
         "--human",
@@ -281,6 +335,25 @@ def main() -> None:
             f"{f['ratio_in_motion']:>6.2f}  ({f['steps']}, contacts {f['contacts']})",
             flush=True,
         )
+    sizes = tuple(int(x) for x in args.batch_sizes.split(",") if x.strip())
+    if sizes:
+        figures["batched"] = {}
+        print(
+            f"\nlock-step batches ({args.batch_trials} trials each): "
+            f"{'arbiter':<16} {'B':>4} {'us/trial-step':>14} {'bare moving':>12} {'ratio':>6}"
+        )
+        for arb in arbiters:
+            if arb.get("label"):
+                continue  # the QP's other paths: serial only
+            rows = batched_loop_rates(base, arb, args.batch_trials, sizes)
+            figures["batched"][arb["name"]] = rows
+            for r in rows:
+                print(
+                    f"{'':<38}{arb['name']:<16} {r['batch_size']:>4} "
+                    f"{r['us_per_trial_step']:>14.2f} {r['bare_mj_step_in_motion_us']:>12.2f} "
+                    f"{r['ratio_in_motion']:>6.2f}",
+                    flush=True,
+                )
     if args.full or args.wall:
         scenario = (
             ARBITERS_SCENARIO if ARBITERS_SCENARIO.exists() else REPO / "scenarios" / "pan2025.yaml"

@@ -51,9 +51,17 @@ were read.
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 
 import numpy as np
-from fittsbench.plugin import HumanContext, HumanModel, Observation
+from fittsbench.plugin import (
+    BatchHumanModel,
+    BatchObservation,
+    HumanContext,
+    HumanModel,
+    Observation,
+)
+from numba import njit
 
 #: Reference command distance of ``primary_time_s`` [m].
 REFERENCE_DISTANCE_M = 0.1
@@ -295,3 +303,264 @@ class Intermittent(HumanModel):
         hand[0] = hx
         hand[1] = hy
         return hand
+
+
+# The batched form's per-slot floats, integers and stroke columns.
+(_T_REF, _CV, _REACTION, _REACTION_TAIL, _INTERVAL, _INTERVAL_SIGMA, _INTERVAL_TAIL, _OVERLAP,
+ _UNDERSHOOT, _ACROSS, _FLOOR, _EXPONENT, _MIN_D, _CURVATURE, _SCALE, _BASE_X, _BASE_Y,
+ _IBASE_X, _IBASE_Y, _DECIDE_AT, _GAIN, _GAIN_VAR) = range(22)  # fmt: skip
+_N_BUF, _SLOT, _N_STROKES, _PRIMARY, _ANCHOR_VALID, _DUE = range(6)
+
+
+@njit(cache=True, fastmath=False)
+def _view(
+    slots: np.ndarray,
+    t_s: np.ndarray,
+    seen: np.ndarray,
+    activated: np.ndarray,
+    f: np.ndarray,
+    i: np.ndarray,
+    seen_buf: np.ndarray,
+) -> int:  # pragma: no cover - compiled
+    """The start of :meth:`Intermittent.step` for ``slots``: the seen point into the delay
+    buffer; the ``_DUE`` flag where the step has a decision to consider (an activation, or a
+    decision time passed); how many."""
+    count = 0
+    for k in range(slots.shape[0]):
+        s = slots[k]
+        b = i[s, _SLOT] + 1
+        if b == i[s, _N_BUF]:
+            b = 0
+        i[s, _SLOT] = b
+        seen_buf[s, b, 0] = seen[s, 0]
+        seen_buf[s, b, 1] = seen[s, 1]
+        due = activated[s] or t_s[s] >= f[s, _DECIDE_AT]
+        i[s, _DUE] = 1 if due else 0
+        if due:
+            count += 1
+    return count
+
+
+@njit(cache=True, fastmath=False)
+def _strokes(
+    slots: np.ndarray,
+    t_s: np.ndarray,
+    f: np.ndarray,
+    i: np.ndarray,
+    strokes: np.ndarray,
+    int_buf: np.ndarray,
+    hand: np.ndarray,
+) -> None:  # pragma: no cover - compiled
+    """The end of :meth:`Intermittent.step` for ``slots``: the live strokes superposed (the
+    finished ones folded into the base, in order), the intended hand into its buffer."""
+    for k in range(slots.shape[0]):
+        s = slots[k]
+        t = t_s[s]
+        hx, hy = f[s, _BASE_X], f[s, _BASE_Y]
+        ix, iy = f[s, _IBASE_X], f[s, _IBASE_Y]
+        n = i[s, _N_STROKES]
+        live = 0
+        for j in range(n):
+            st = strokes[s, j]
+            tau = (t - st[0]) / st[1]
+            if tau >= 1.0:
+                f[s, _BASE_X] += st[4]
+                f[s, _BASE_Y] += st[5]
+                f[s, _IBASE_X] += st[2]
+                f[s, _IBASE_Y] += st[3]
+                hx += st[4]
+                hy += st[5]
+                ix += st[2]
+                iy += st[3]
+                continue
+            if live != j:
+                for c in range(8):
+                    strokes[s, live, c] = st[c]
+            live += 1
+            if tau > 0.0:
+                tau2 = tau * tau
+                m = tau2 * tau * (10.0 - 15.0 * tau + 6.0 * tau2)
+                one = 1.0 - tau
+                bell = 16.0 * tau2 * one * one
+                hx += st[4] * m + st[6] * bell
+                hy += st[5] * m + st[7] * bell
+                ix += st[2] * m
+                iy += st[3] * m
+        i[s, _N_STROKES] = live
+        b = i[s, _SLOT]
+        int_buf[s, b, 0] = ix
+        int_buf[s, b, 1] = iy
+        hand[s, 0] = hx
+        hand[s, 1] = hy
+
+
+class IntermittentBatch(BatchHumanModel):
+    """:class:`Intermittent` for a lock-step batch: the delay buffers and the strokes'
+    superposition of all its slots in two compiled calls (:func:`_view`, :func:`_strokes`),
+    the decisions between them (a few per movement) in Python with each trial's generator, as
+    :meth:`Intermittent._decide` makes them (the same arithmetic, Python's math)."""
+
+    def __init__(self, prototype: HumanModel, obs: BatchObservation) -> None:
+        super().__init__(prototype, obs)
+        B = self.n_slots
+        self.f = np.zeros((B, 22))
+        self.i = np.zeros((B, 6), dtype=np.int64)
+        self.seen_buf = np.zeros((B, 1, 2))
+        self.int_buf = np.zeros((B, 1, 2))
+        self.strokes = np.zeros((B, 4, 8))
+        self.anchor = np.zeros((B, 4))  # seen x, y, intended x, y at the last decision
+        self.rngs: list[np.random.Generator | None] = [None] * B
+
+    def reset(self, slot: int, ctx: HumanContext) -> None:
+        p = ctx.params
+        f = self.f[slot]
+        for col, name in (
+            (_T_REF, "primary_time_s"),
+            (_CV, "endpoint_cv"),
+            (_REACTION, "reaction_s"),
+            (_REACTION_TAIL, "reaction_tail_s"),
+            (_INTERVAL, "interval_s"),
+            (_INTERVAL_SIGMA, "interval_sigma"),
+            (_INTERVAL_TAIL, "interval_tail_s"),
+            (_OVERLAP, "overlap_from"),
+            (_UNDERSHOOT, "undershoot"),
+            (_ACROSS, "across_ratio"),
+            (_FLOOR, "noise_floor_m"),
+            (_EXPONENT, "amp_exponent"),
+            (_MIN_D, "min_duration_s"),
+            (_CURVATURE, "curvature"),
+        ):
+            f[col] = p[name]
+        scale = ctx.device.scale
+        f[_SCALE] = scale
+        n = max(int(round(p["visual_delay_s"] / ctx.dt_s)), 0) + 1
+        if n > self.seen_buf.shape[1]:
+            self.seen_buf = _wider(self.seen_buf, n)
+            self.int_buf = _wider(self.int_buf, n)
+        self.seen_buf[slot, :n] = ctx.hand_start_2d * scale
+        self.int_buf[slot, :n] = ctx.hand_start_2d
+        hand = ctx.hand_start_2d.copy()
+        self.obs.hand_2d[slot] = hand
+        f[_BASE_X] = f[_IBASE_X] = float(hand[0])
+        f[_BASE_Y] = f[_IBASE_Y] = float(hand[1])
+        f[_DECIDE_AT] = math.inf
+        f[_GAIN] = 1.0
+        f[_GAIN_VAR] = p["gain_prior_sd"] ** 2
+        self.i[slot] = 0
+        self.i[slot, _N_BUF] = n
+        self.anchor[slot] = 0.0
+        self.rngs[slot] = ctx.rng
+
+    def step(self, slots: np.ndarray, out: np.ndarray) -> Mapping[int, Exception] | None:
+        o, f, i = self.obs, self.f, self.i
+        if _view(slots, o.t_s, o.seen_2d, o.activated, f, i, self.seen_buf):
+            for s in slots[i[slots, _DUE] != 0].tolist():
+                self._consider(s)
+        _strokes(slots, o.t_s, f, i, self.strokes, self.int_buf, out)
+        return None
+
+    def _consider(self, s: int) -> None:
+        """The middle of :meth:`Intermittent.step` for slot ``s``: an activation's reaction
+        time, and a decision when one is due."""
+        o, f, i = self.obs, self.f[s], self.i[s]
+        rng = self.rngs[s]
+        assert rng is not None
+        t = float(o.t_s[s])
+        if o.activated[s]:
+            i[_PRIMARY] = 1
+            f[_DECIDE_AT] = (
+                t + float(f[_REACTION]) + float(f[_REACTION_TAIL]) * rng.standard_exponential()
+            )
+        if t >= f[_DECIDE_AT] and self._ready(s, t):
+            self._decide(s, t, rng)
+            dt = float(f[_INTERVAL]) * math.exp(float(f[_INTERVAL_SIGMA]) * rng.standard_normal())
+            tail = float(f[_INTERVAL_TAIL])
+            if tail > 0.0:
+                dt += tail * rng.standard_exponential()
+            f[_DECIDE_AT] = t + dt
+
+    def _ready(self, s: int, t: float) -> bool:
+        """:meth:`Intermittent._ready` for slot ``s``."""
+        if self.i[s, _PRIMARY]:
+            return True
+        overlap = float(self.f[s, _OVERLAP])
+        for j in range(int(self.i[s, _N_STROKES])):
+            st = self.strokes[s, j]
+            if (t - float(st[0])) < overlap * float(st[1]):
+                return False
+        return True
+
+    def _decide(self, s: int, t: float, rng: np.random.Generator) -> None:
+        """:meth:`Intermittent._decide` (with ``_learn_gain``) for slot ``s``."""
+        f, i, a = self.f[s], self.i[s], self.anchor[s]
+        oldest = (int(i[_SLOT]) + 1) % int(i[_N_BUF])
+        sx, sy = (float(x) for x in self.seen_buf[s, oldest])
+        ix, iy = (float(x) for x in self.int_buf[s, oldest])
+        scale, cv, floor = float(f[_SCALE]), float(f[_CV]), float(f[_FLOOR])
+        primary = bool(i[_PRIMARY])
+        gain, gain_var = float(f[_GAIN]), float(f[_GAIN_VAR])
+        # _learn_gain
+        if i[_ANCHOR_VALID] and gain_var > 0.0:
+            cx = scale * (ix - float(a[2]))
+            cy = scale * (iy - float(a[3]))
+            d = math.hypot(cx, cy)
+            if d > 1e-9:
+                m = ((sx - float(a[0])) * cx + (sy - float(a[1])) * cy) / d
+                noise_var = (cv * d) ** 2 + floor**2
+                k = gain_var * d / (d * d * gain_var + noise_var)
+                g_new = gain + k * (m - d * gain)
+                gain = min(max(g_new, GAIN_BOUNDS[0]), GAIN_BOUNDS[1])
+                gain_var *= 1.0 - k * d
+                f[_GAIN], f[_GAIN_VAR] = gain, gain_var
+        a[0], a[1], a[2], a[3] = sx, sy, ix, iy
+        i[_ANCHOR_VALID] = not primary
+        # the stroke
+        fx, fy = float(f[_IBASE_X]), float(f[_IBASE_Y])
+        n = int(i[_N_STROKES])
+        for j in range(n):
+            fx += float(self.strokes[s, j, 2])
+            fy += float(self.strokes[s, j, 3])
+        g = self.obs.target_2d[s]
+        kg = scale * gain
+        ex = float(g[0]) - (sx + kg * (fx - ix))
+        ey = float(g[1]) - (sy + kg * (fy - iy))
+        err = math.hypot(ex, ey)
+        if err < 1e-6:
+            return
+        ux, uy = ex / err, ey / err
+        dist = err * (1.0 - float(f[_UNDERSHOOT])) if primary else err / gain
+        duration = max(
+            float(f[_T_REF]) * (dist / REFERENCE_DISTANCE_M) ** float(f[_EXPONENT]),
+            float(f[_MIN_D]),
+        )
+        nz = rng.standard_normal(3)
+        sd_along = math.hypot(cv * dist, floor)
+        sd_across = math.hypot(float(f[_ACROSS]) * cv * dist, floor)
+        along = (dist + sd_along * nz[0]) / scale
+        across = sd_across * nz[1] / scale
+        bulge = float(f[_CURVATURE]) * dist * nz[2] / scale if primary else 0.0
+        d = dist / scale
+        if n == self.strokes.shape[1]:
+            self.strokes = _wider(self.strokes, 2 * n)
+        self.strokes[s, n] = (
+            t,
+            duration,
+            ux * d,
+            uy * d,
+            ux * along - uy * across,
+            uy * along + ux * across,
+            -uy * bulge,
+            ux * bulge,
+        )
+        i[_N_STROKES] = n + 1
+        i[_PRIMARY] = 0
+
+
+def _wider(a: np.ndarray, n: int) -> np.ndarray:
+    """``a`` (B, m, ...) with room for ``n`` >= m entries along its second axis (kept)."""
+    out = np.zeros((a.shape[0], n, *a.shape[2:]), dtype=a.dtype)
+    out[:, : a.shape[1]] = a
+    return out
+
+
+Intermittent.batched = IntermittentBatch

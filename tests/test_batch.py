@@ -99,7 +99,21 @@ def serial_and_batched(
     return serial, batched
 
 
-@pytest.mark.parametrize("overrides", [BASE, CONDITIONS], ids=["base", "conditions"])
+#: The base with the intermittent operator (its batched form: delay buffers, overlapping strokes,
+#: the learnt gain) on the study's smaller rings, where it makes several corrections.
+INTERMITTENT: dict[str, Any] = {
+    **BASE,
+    "human": {"participants": 3, "name": "intermittent"},
+    "task": {
+        "trial_timeout_s": 11,
+        "rings": [{"radius_m": 0.06, "width_m": 0.01, "reference_duration_s": 0.8}],
+    },
+}
+
+
+@pytest.mark.parametrize(
+    "overrides", [BASE, CONDITIONS, INTERMITTENT], ids=["base", "conditions", "intermittent"]
+)
 def test_batches_reproduce_the_serial_loop_bit_for_bit(overrides: dict[str, Any]) -> None:
     serial, batched = serial_and_batched(overrides, (2, 5, 32))
     statuses = {r.status for r in serial}
