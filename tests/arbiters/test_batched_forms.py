@@ -179,3 +179,54 @@ def test_a_batched_form_whose_output_differs_from_its_arbiters_is_refused() -> N
 
     with pytest.raises(TypeError, match="output"):
         batch_form(Odd, _state(2))
+
+
+class _HalfBlendBatch(BatchArbiter):
+    """The batched form of docs/arbiters.md's example, as written there (NumPy on the rows)."""
+
+    output = "tcp"
+
+    def __init__(self, prototype: Arbiter, state: BatchStepState) -> None:
+        super().__init__(prototype, state)
+        self.alpha = np.zeros(self.n_slots)
+
+    def reset(self, slot: int, ctx: ArbiterContext) -> None:
+        self.alpha[slot] = 0.5 * ctx.gamma
+
+    def command(self, slots: np.ndarray, out: np.ndarray) -> Mapping[int, Exception] | None:
+        st = self.state
+        a = self.alpha[slots, None]
+        out[slots] = a * st.u_r[slots] + (1.0 - a) * st.u_h[slots]
+        return None
+
+    def weight(self, slot: int) -> float:
+        return float(self.alpha[slot])
+
+
+class _HalfBlend(Arbiter):
+    batched = _HalfBlendBatch
+
+    def reset(self, ctx: ArbiterContext) -> None:
+        super().reset(ctx)
+        self._alpha = 0.5 * ctx.gamma
+        self._out = np.zeros(3)
+
+    def command(self, state: StepState) -> np.ndarray:
+        return self.blend(self._alpha, state.u_r, state.u_h, self._out)
+
+    def weight(self) -> float:
+        return self._alpha
+
+
+def test_the_documented_example_of_a_batched_form_holds_its_contract(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    recs = {}
+    for slot, gamma in ((1, 0.8), (0, 0.4)):
+        sc = parse_scenario(small_scenario_dict(autonomy={"levels": [gamma]}))
+        result, rec = recorded_trial(monkeypatch, sc, _HalfBlend())
+        assert result.status == "ok", result.reason
+        recs[slot] = rec
+    form = batch_form(_HalfBlend, _state(2))
+    assert isinstance(form, _HalfBlendBatch)
+    _replay(form, recs)
