@@ -56,6 +56,7 @@ from fittsbench.sim.kernels import accumulate_effort, contact_clear, feedforward
 from fittsbench.sim.step import TrialStep
 from fittsbench.sim.trial import (
     _WARNINGS_CHECKED,
+    TRAJECTORY_COLUMNS,
     TrialEnvironment,
     _ArmMix,
     _servo_time_constants,
@@ -88,7 +89,7 @@ _HALF_W2, _MAX_IK_ERROR, _NEXT_LOG = range(3)
 _STEPS, _LOG_N = range(2)
 _EVENTS, _IK_FLAG, _NEAR, _IK, _GUARDED = range(5)
 # ... and the scenario's constants, floats and integers.
-_OH, _OV, _INV_DT, _FAIL_ERR, _DT = range(5)
+_OH, _OV, _INV_DT, _FAIL_ERR, _DT, _LOG_EVERY = range(6)
 _H, _V, _LOG_MAX, _NEED_TCP2, _OBSERVE_COMMAND, _REACH_ON_COMMAND = range(6)
 # Columns of the slots' reference state (an AutonomousReference's, copied at each activation).
 _R_T0, _R_DURATION, _R_COSINE, _R_SX, _R_SY, _R_DX, _R_DY = range(7)
@@ -299,6 +300,85 @@ def _drive(
         p2[_UR, s, 1] = ref[s, _R_SY] + frac * ref[s, _R_DY]
 
 
+# Columns of the batch's log rows (sim.trial.TRAJECTORY_COLUMNS's order).
+(_L_T, _L_TARGET, _L_UH_Y, _L_UH_Z, _L_UR_Y, _L_UR_Z, _L_U_Y, _L_U_Z, _L_TCP_X, _L_TCP_Y,
+ _L_TCP_Z, _L_Q_ERR, _L_ALPHA) = range(13)  # fmt: skip
+_LOG_COLUMNS = ("t_s", "target", "uh_y", "uh_z", "ur_y", "ur_z", "u_y", "u_z", "tcp_x", "tcp_y",
+                "tcp_z", "q_err_rad", "alpha")  # fmt: skip
+assert set(_LOG_COLUMNS) == set(TRAJECTORY_COLUMNS) and len(_LOG_COLUMNS) == 13
+
+
+@njit(cache=True, fastmath=False)
+def _log_and_check(
+    slots: np.ndarray,
+    flags: np.ndarray,
+    i1: np.ndarray,
+    f1: np.ndarray,
+    par: np.ndarray,
+    p2: np.ndarray,
+    tcp: np.ndarray,
+    qpos: np.ndarray,
+    qvel: np.ndarray,
+    q_ref: np.ndarray,
+    active: np.ndarray,
+    warning: np.ndarray,
+    checked: np.ndarray,
+    logbuf: np.ndarray,
+    bad: np.ndarray,
+) -> int:  # pragma: no cover - compiled
+    """For the slots with events (:func:`_after_physics`'s flags): the stability check (1:
+    ``bad`` 1 for a non-finite state, 2 + w for MuJoCo warning w; such a slot gets no log row)
+    and the log row (2: all its columns but the arbiter's weight), as the serial loop writes
+    them. Returns how many slots are ``bad``."""
+    dt, log_every = par[_DT], par[_LOG_EVERY]
+    u2 = p2[_U2]
+    count = 0
+    for k in range(slots.shape[0]):
+        s = slots[k]
+        e = flags[_EVENTS, s]
+        bad[s] = 0
+        if e & 1:
+            finite = True
+            for c in range(qpos.shape[1]):
+                if not np.isfinite(qpos[s, c]):
+                    finite = False
+            for c in range(qvel.shape[1]):
+                if not np.isfinite(qvel[s, c]):
+                    finite = False
+            if not finite:
+                bad[s] = 1
+            else:
+                for w in checked:
+                    if warning[s, w, 1]:
+                        bad[s] = 2 + w
+                        break
+            if bad[s]:
+                count += 1
+                continue
+        if e & 2:
+            n = i1[_STEPS, s]
+            j = i1[_LOG_N, s]
+            row = logbuf[s, j]
+            row[_L_T] = (n - 1) * dt
+            row[_L_TARGET] = active[s]
+            row[_L_UH_Y], row[_L_UH_Z] = p2[_UH, s, 0], p2[_UH, s, 1]
+            row[_L_UR_Y], row[_L_UR_Z] = p2[_UR, s, 0], p2[_UR, s, 1]
+            row[_L_U_Y], row[_L_U_Z] = u2[s, 0], u2[s, 1]
+            row[_L_TCP_X], row[_L_TCP_Y], row[_L_TCP_Z] = tcp[s, 0], tcp[s, 1], tcp[s, 2]
+            m = 0.0  # np.max(np.abs(qpos - q_ref)): nan if any is
+            for c in range(qpos.shape[1]):
+                d = abs(qpos[s, c] - q_ref[s, c])
+                if d != d:
+                    m = d
+                    break
+                if d > m:
+                    m = d
+            row[_L_Q_ERR] = m
+            i1[_LOG_N, s] = j + 1
+            f1[_NEXT_LOG, s] += log_every
+    return count
+
+
 class _SlotData:
     """What the serial set-up reads of an ``MjData``: a slot's rows of the batch."""
 
@@ -485,9 +565,14 @@ class BatchRunner:
         self.flags = flags = np.zeros((5, B), dtype=np.int8)
         self.events = flags[_EVENTS]
         self.effort = np.zeros((B, 4))
+        # The log rows of every slot (copied into the trial's log when it ends) and the
+        # stability check's verdicts.
+        self.logbuf = np.zeros((B, self.log_max, 13))
+        self.bad = np.zeros(B, dtype=np.int64)
+        self.checked = np.array([int(w) for w in _WARNINGS_CHECKED], dtype=np.int64)
         self.q_ref = np.zeros((B, nq))  # this step's joint targets (StepState.q_ref)
         self.q_prev = np.zeros((B, nq))  # the last step's
-        self.par = np.array([self.oh, self.ov, self.inv_dt, self.fail_err, self.dt])
+        self.par = np.array([self.oh, self.ov, self.inv_dt, self.fail_err, self.dt, self.log_every])
         self.ipar = np.array(
             [
                 self.h,
@@ -681,6 +766,11 @@ class BatchRunner:
         if sl.step is not None:
             sl.step.steps = int(self.steps[s])
         arm.max_ik_error = float(self.max_ik_error[s])
+        log, n = arm.log, int(self.log_n[s])
+        rows = self.logbuf[s, :n]
+        for k, col in enumerate(_LOG_COLUMNS):
+            log.cols[col][:n] = rows[:, k]
+        log.n = n
         return TrialResult(
             spec=sl.spec,
             status=status,
@@ -958,7 +1048,6 @@ class BatchRunner:
             ids = np.array(live, dtype=np.int64)
         # 4. The view, the effort, the step count and the reach rule, all at once; then, per
         # trial where due, the stability check, a row of the log and the next target.
-        events = self.events
         due = _after_physics(ids, self.tcp, p2, self.effort, f1, self.i1, flags, par, ipar)
         fresh, self._fresh = self._fresh, []
         activated = self.arb_state.activated
@@ -969,8 +1058,7 @@ class BatchRunner:
                 assert sl.step is not None
                 sl.step.activated = False
         if due:
-            for s in ids[events[ids] != 0].tolist():
-                self._events(s, int(events[s]))
+            self._after_events(ids)
 
     def _arbiters(self, live: list[int], ids: np.ndarray) -> np.ndarray:
         """Step 3 for the slots ``live`` (``ids``): every arbiter's command through its batched
@@ -1125,49 +1213,70 @@ class BatchRunner:
             for s in err.ids.tolist():
                 self._end(int(s), RuntimeError(self.batch.error(int(s))))
 
-    def _events(self, s: int, e: int) -> None:
-        """What slot ``s``'s trial does after this step (``e``: :func:`_after_physics`'s flags):
-        the stability check, a row of the log, the reached target."""
-        sl = self.slots[s]
-        assert sl is not None
+    def _after_events(self, ids: np.ndarray) -> None:
+        """The slots among ``ids`` whose step has events (:func:`_after_physics`'s flags): the
+        stability check and the log rows for all of them in one call (:func:`_log_and_check`),
+        then per slot the arbiter's weight in its row, a fault, a reached target."""
+        events = self.events
+        due = ids[events[ids] != 0]
+        ast = self.arb_state
+        n_bad = _log_and_check(
+            due,
+            self.flags,
+            self.i1,
+            self.f1,
+            self.par,
+            self.p2,
+            self.tcp,
+            self.qpos,
+            self.qvel,
+            self.q_ref,
+            ast.active,
+            self.warning,
+            self.checked,
+            self.logbuf,
+            self.bad,
+        )
+        logbuf, log_n, bad, slots = self.logbuf, self.log_n, self.bad, self.slots
+        for s in due.tolist():
+            e = int(events[s])
+            sl = slots[s]
+            assert sl is not None
+            if n_bad and bad[s]:
+                self._unstable(s, sl, int(bad[s]))
+                continue
+            if e & 2:
+                try:
+                    logbuf[s, log_n[s] - 1, _L_ALPHA] = sl.group.weight(s)
+                except Exception as err:
+                    log_n[s] -= 1  # the row is not kept, the step not counted (serial loop)
+                    self.steps[s] -= 1
+                    self._end(s, err)
+                    continue
+            if e & 4:
+                self._reached(s, sl)
+
+    def _unstable(self, s: int, sl: _Slot, bad: int) -> None:
+        """Slot ``s``'s stability check failed (``bad``: see :func:`_log_and_check`)."""
         n = int(self.steps[s])
         t = (n - 1) * self.dt
-        step, arm = sl.step, sl.arm
+        sl.arm.checked_steps = n
+        if bad == 1:
+            err = TrialFault("unstable", f"non-finite simulation state at t = {t:.3f} s")
+        else:
+            name = mujoco.mjtWarning(bad - 2).name
+            err = TrialFault("unstable", f"MuJoCo warning {name} at t = {t:.3f} s")
+        self.steps[s] = n - 1  # the serial loop counts the step after its log
+        self._end(s, err)
+
+    def _reached(self, s: int, sl: _Slot) -> None:
+        """Slot ``s``'s active target was reached this step: the movement recorded, the next
+        target activated (or the trial's result, after its last)."""
+        step = sl.step
         assert step is not None
+        n = int(self.steps[s])
+        t = (n - 1) * self.dt
         try:
-            if e & 1:  # every 25 steps: a non-finite state or a MuJoCo warning is a fault
-                arm.checked_steps = n
-                if not np.isfinite(self.qpos[s]).all() or not np.isfinite(self.qvel[s]).all():
-                    raise TrialFault("unstable", f"non-finite simulation state at t = {t:.3f} s")
-                warning = self.warning
-                for w in _WARNINGS_CHECKED:
-                    if warning[s, w, 1]:
-                        raise TrialFault(
-                            "unstable",
-                            f"MuJoCo warning {mujoco.mjtWarning(w).name} at t = {t:.3f} s",
-                        )
-            if e & 2:  # a row of the log-rate trajectory
-                log = arm.log
-                j = log.n
-                cols, uh2, ur2, u2, tcp = log.cols, sl.uh2, sl.ur2, self.u2[s], self.tcp[s]
-                cols["t_s"][j] = t
-                cols["target"][j] = step.active
-                cols["uh_y"][j], cols["uh_z"][j] = uh2[0], uh2[1]
-                cols["ur_y"][j], cols["ur_z"][j] = ur2[0], ur2[1]
-                cols["u_y"][j], cols["u_z"][j] = u2[0], u2[1]
-                cols["tcp_x"][j], cols["tcp_y"][j], cols["tcp_z"][j] = tcp[0], tcp[1], tcp[2]
-                cols["q_err_rad"][j] = float(np.max(np.abs(self.qpos[s] - self.q_ref[s])))
-                cols["alpha"][j] = sl.group.weight(s)
-                log.n += 1
-                self.log_n[s] += 1
-                self.next_log[s] += self.log_every
-        except Exception as err:
-            self.steps[s] = n - 1  # the serial loop counts the step after its log
-            self._end(s, err)
-            return
-        if not e & 4:
-            return
-        try:  # the active target reached: the movement recorded, the next target activated
             point = self.u2[s] if self.reach_on_command else self.tcp2[s]
             t_reach = self._on_reach(s, sl, t, n, point)
             if not step.advance(t_reach, point, self.u2[s]):
