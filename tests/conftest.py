@@ -34,6 +34,27 @@ def small_scenario_dict(**overrides: Any) -> dict[str, Any]:
     return data
 
 
+def stiff_fr3_model(folder: Path) -> Path:
+    """An FR3 whose servos are a million times too stiff for the 2 ms step (a real MuJoCo
+    blow-up within a few steps), written as MJCF into ``folder``."""
+    from fittsbench.config.scenario import RobotSpec
+    from fittsbench.sim.robot import _fr3_spec
+
+    spec = _fr3_spec(RobotSpec())
+    for act in spec.actuators:
+        act.gainprm[0] *= 1e6
+        act.biasprm[1] *= 1e6
+        act.biasprm[2] = 0.0
+        act.forcerange = [-1e12, 1e12]
+    for j in spec.joints:
+        j.actfrcrange = [-1e12, 1e12]
+        j.frictionloss = 0.0
+        j.damping = [0.0, 0.0, 0.0]
+    mjcf = folder / "stiff_fr3.xml"
+    mjcf.write_text(spec.to_xml())
+    return mjcf
+
+
 @pytest.fixture
 def small_scenario() -> Scenario:
     return parse_scenario(small_scenario_dict())

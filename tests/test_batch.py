@@ -38,7 +38,7 @@ from fittsbench.sim.batch import BatchRunner, run_batched
 from fittsbench.sim.robot import build_robot
 from fittsbench.sim.trial import TrialEnvironment, run_trial
 
-from .conftest import small_scenario_dict
+from .conftest import small_scenario_dict, stiff_fr3_model
 from .test_contacts import _obstacle_scenario
 
 #: Three arbiters (TCP commands through the IK, a goal-inferring blend, joint targets from a QP),
@@ -306,21 +306,7 @@ def test_an_operators_batched_form_gives_its_per_trial_forms_results(
 def test_an_unstable_simulation_fails_the_same_way_in_a_batch(tmp_path: Path) -> None:
     """A real MuJoCo blow-up (servos a million times too stiff for the 2 ms step): the
     batch's compiled stability check finds it at the serial loop's step, with its reason."""
-    from fittsbench.config.scenario import RobotSpec
-    from fittsbench.sim.robot import _fr3_spec
-
-    spec = _fr3_spec(RobotSpec())
-    for act in spec.actuators:
-        act.gainprm[0] *= 1e6
-        act.biasprm[1] *= 1e6
-        act.biasprm[2] = 0.0
-        act.forcerange = [-1e12, 1e12]
-    for j in spec.joints:
-        j.actfrcrange = [-1e12, 1e12]
-        j.frictionloss = 0.0
-        j.damping = [0.0, 0.0, 0.0]
-    mjcf = tmp_path / "stiff_fr3.xml"
-    mjcf.write_text(spec.to_xml())
+    mjcf = stiff_fr3_model(tmp_path)
     serial, batched = serial_and_batched({"robot": {"model": str(mjcf)}}, (2,))
     assert all(r.reason.startswith("unstable") for r in serial), [r.reason for r in serial]
     for a, b in zip(serial, batched[2], strict=True):

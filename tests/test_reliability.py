@@ -15,17 +15,16 @@ import mujoco
 import pandas as pd
 import pytest
 from fittsbench.cli import app
-from fittsbench.config.scenario import RobotSpec, parse_scenario
+from fittsbench.config.scenario import parse_scenario
 from fittsbench.core.errors import DataError, ResultsError
 from fittsbench.pipelines import run_scenario, score_file
 from fittsbench.runner.executor import ExecutorOptions
 from fittsbench.runner.results import read_manifest
-from fittsbench.sim.robot import _fr3_spec
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from typer.testing import CliRunner
 
-from .conftest import REPO, small_scenario_dict
+from .conftest import REPO, small_scenario_dict, stiff_fr3_model
 
 runner = CliRunner()
 
@@ -71,18 +70,7 @@ def test_timeouts_are_recorded(write_scenario, tmp_path) -> None:
 
 def test_simulation_instability_is_recorded(write_scenario, tmp_path) -> None:
     """A real MuJoCo blow-up: servos a million times too stiff for the 2 ms step."""
-    spec = _fr3_spec(RobotSpec())
-    for act in spec.actuators:
-        act.gainprm[0] *= 1e6
-        act.biasprm[1] *= 1e6
-        act.biasprm[2] = 0.0
-        act.forcerange = [-1e12, 1e12]
-    for j in spec.joints:
-        j.actfrcrange = [-1e12, 1e12]
-        j.frictionloss = 0.0
-        j.damping = [0.0, 0.0, 0.0]
-    mjcf = tmp_path / "stiff_fr3.xml"
-    mjcf.write_text(spec.to_xml())
+    mjcf = stiff_fr3_model(tmp_path)
     data = small_scenario_dict(robot={"model": str(mjcf)})
     out = tmp_path / "run"
     result = _run_cli(write_scenario(data), out)

@@ -482,6 +482,17 @@ class _Slot:
     rng: np.random.Generator
 
 
+def _device_and_reference(sl: _Slot, hand: np.ndarray, t: float) -> None:
+    """Slot ``sl``'s device (the human's command from the stick) and the robot's reference at
+    ``t``, through their per-trial calls, into the slot's rows."""
+    sl.device_command(hand, sl.uh2)
+    ur = sl.reference_command(t)
+    ur2 = sl.ur2
+    if ur is not ur2:
+        ur2[0] = ur[0]
+        ur2[1] = ur[1]
+
+
 class BatchRunner:
     """``n_slots`` trials of one scenario in lock step (see the module docstring).
 
@@ -948,12 +959,7 @@ class BatchRunner:
                 obs.activated = sl.step.activated
                 hand = sl.human_step(obs)
                 obs.hand_2d = hand
-                sl.device_command(hand, sl.uh2)
-                ur = sl.reference_command(t)
-                ur2 = sl.ur2
-                if ur is not ur2:
-                    ur2[0] = ur[0]
-                    ur2[1] = ur[1]
+                _device_and_reference(sl, hand, t)
             except Exception as err:
                 end(s, err)
                 continue
@@ -1103,12 +1109,7 @@ class BatchRunner:
                 plain.append(s)
                 continue
             try:
-                sl.device_command(hands[s], sl.uh2)
-                ur = sl.reference_command(float(t_s[s]))
-                ur2 = sl.ur2
-                if ur is not ur2:
-                    ur2[0] = ur[0]
-                    ur2[1] = ur[1]
+                _device_and_reference(sl, hands[s], float(t_s[s]))
             except Exception as err:
                 end(s, err)
                 continue
