@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import math
 from ctypes import c_int
 from typing import Any, ClassVar
 
@@ -11,7 +10,7 @@ import numpy as np
 import qpsolvers
 import scipy.sparse as spa
 from fittsbench.arbiters.goal_inference import GoalInference, confidence_ramp, toward
-from fittsbench.arbiters.qp_kernels import apply_velocity, dls_qp_terms, equality_qp
+from fittsbench.arbiters.qp_kernels import apply_velocity, equality_qp, qp_step_terms
 from fittsbench.plugin import Arbiter, ArbiterContext, StepState, TrialFault
 
 
@@ -164,7 +163,6 @@ class QPArbitration(Arbiter):
         self.upper = np.asarray(ctx.q_upper, dtype=float)
         self.v_max = np.asarray(ctx.v_max, dtype=float)
         self._w_o = ctx.ik.orientation_weight
-        self._neg_v_max = -self.v_max
         self._normal = ctx.ring.normal_axis
         self._plane_value = float(ctx.ring.origin[ctx.ring.normal_axis])
         self._gamma = ctx.gamma
@@ -174,11 +172,14 @@ class QPArbitration(Arbiter):
             self._alpha = 0.0
         # Work arrays (no per-step allocation where numpy allows it).
         self._u = np.zeros(3)
-        self._e = np.zeros(3)
         self._P = np.zeros((n, n))
-        self._qv = np.zeros(n)
-        self._lb = np.zeros(n)
-        self._ub = np.zeros(n)
+        # The linear term and the bounds, rows of one array (qp_step_terms fills them).
+        self._terms = np.zeros((3, n))
+        self._qv, self._lb, self._ub = self._terms
+        self._limits = np.array([self.rest, self.lower, self.upper, self.v_max])
+        self._par = np.array(
+            [self._w_o, self.lam2, self.k_post, self.dt, self.tol, self._plane_value]
+        )
         self._A = np.zeros((1, n))
         self._b = np.zeros(1)
         self._v = np.zeros(n)
@@ -210,46 +211,30 @@ class QPArbitration(Arbiter):
         is already within tolerance (nothing solved)."""
         kin = self.kin
         J = kin.jacobian(q)
-        M = kin.last_pose()
-        p = M.translation
-        e = self._e
-        e[0] = u[0] - p[0]
-        e[1] = u[1] - p[1]
-        e[2] = u[2] - p[2]
-        if math.sqrt(e[0] * e[0] + e[1] * e[1] + e[2] * e[2]) < self.tol:
-            return False
-        dt = self.dt
         # Cost 1/2 v^T P v + qv^T v, scaled by 1 / dt^2 (v in rad/s keeps the numbers O(1)):
         # P = Jw^T Jw + lambda^2 I, qv = -(Jw^T ew + lambda^2 k_p (q_rest - q)) / dt, the same
-        # damped least-squares step as the IK's (one compiled call builds the terms).
+        # damped least-squares step as the IK's; and the plane's row: one compiled call.
         P, qv, lb, ub = self._P, self._qv, self._lb, self._ub
-        dls_qp_terms(
+        if not qp_step_terms(
             J,
-            e[0],
-            e[1],
-            e[2],
+            u,
+            kin.last_pose().homogeneous,
             self.R_des,
-            M.rotation,
             q,
-            self.rest,
-            self.lower,
-            self.upper,
-            self.v_max,
-            self._w_o,
-            self.lam2,
-            self.k_post,
-            dt,
+            self._limits,
+            self._par,
+            self._normal,
+            self.plane,
             P,
-            qv,
-            lb,
-            ub,
-        )
+            self._terms,
+            self._A[0],
+            self._b,
+        ):
+            return False
+        dt = self.dt
         A = b = None
         if self.plane:
-            A = self._A
-            A[0, :] = J[self._normal]
-            b = self._b
-            b[0] = (self._plane_value - p[self._normal]) / dt
+            A, b = self._A, self._b
         v: np.ndarray | None = None
         if self.shortcut and equality_qp(
             P, qv, self._A[0], 0.0 if b is None else b[0], A is not None, self._v

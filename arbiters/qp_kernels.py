@@ -66,6 +66,65 @@ def dls_qp_terms(
 
 
 @njit(cache=True, fastmath=False)
+def qp_step_terms(
+    J: np.ndarray,
+    u: np.ndarray,
+    T: np.ndarray,
+    R_des: np.ndarray,
+    q: np.ndarray,
+    limits: np.ndarray,
+    par: np.ndarray,
+    normal: int,
+    plane: bool,
+    P: np.ndarray,
+    terms: np.ndarray,
+    a: np.ndarray,
+    b: np.ndarray,
+) -> bool:  # pragma: no cover - compiled
+    """One QP step's terms from the TCP pose ``T`` (4 x 4) at ``q`` toward the blended point
+    ``u``, in one call: False when the TCP is within the tolerance of ``u`` (nothing to solve);
+    else :func:`dls_qp_terms` into ``P`` and the rows of ``terms`` (the linear term, the lower
+    and the upper bounds), and, with ``plane``, the plane's row ``a = J[normal]`` and
+    ``b = (plane value - p[normal]) / dt``.
+
+    ``limits`` rows: the rest posture, the lower and upper joint limits, the speed limits;
+    ``par``: the orientation weight, lambda^2, the posture gain, dt, the tolerance [m] and the
+    plane's value [m]."""
+    e0 = u[0] - T[0, 3]
+    e1 = u[1] - T[1, 3]
+    e2 = u[2] - T[2, 3]
+    if math.sqrt(e0 * e0 + e1 * e1 + e2 * e2) < par[4]:
+        return False
+    dt = par[3]
+    dls_qp_terms(
+        J,
+        e0,
+        e1,
+        e2,
+        R_des,
+        T[:3, :3],
+        q,
+        limits[0],
+        limits[1],
+        limits[2],
+        limits[3],
+        par[0],
+        par[1],
+        par[2],
+        dt,
+        P,
+        terms[0],
+        terms[1],
+        terms[2],
+    )
+    if plane:
+        for c in range(J.shape[1]):
+            a[c] = J[normal, c]
+        b[0] = (par[5] - T[normal, 3]) / dt
+    return True
+
+
+@njit(cache=True, fastmath=False)
 def apply_velocity(
     q: np.ndarray, v: np.ndarray, lb: np.ndarray, ub: np.ndarray, dt: float
 ) -> float:  # pragma: no cover - compiled
