@@ -12,7 +12,8 @@
 from __future__ import annotations
 
 import json
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
+from concurrent.futures import Executor
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -42,7 +43,13 @@ from fittsbench.analysis.scoring.units import describe_units
 from fittsbench.core.errors import DataError
 from fittsbench.core.io import write_csv_atomic, write_json_atomic, write_text_atomic
 from fittsbench.core.schema import COEFFICIENTS_SCHEMA_VERSION
-from fittsbench.report.figures import check_error_bars, error_label, parse_figure_formats
+from fittsbench.report.figures import (
+    check_error_bars,
+    error_label,
+    parse_figure_formats,
+    render_figures,
+    write_rendered,
+)
 from fittsbench.report.html_report import write_html_report
 from fittsbench.report.markdown import (
     PLOTS_DIR,
@@ -220,6 +227,7 @@ def score_tables(
     data_info: Mapping[str, Any] | None = None,
     figure_formats: Sequence[str] = ("png",),
     error_bars: str = "se",
+    executor: Executor | None = None,
 ) -> ScoreSummary:
     """Score a reaches table and write the result files into ``out_dir``.
 
@@ -244,6 +252,8 @@ def score_tables(
         data_info: What was read, for ``coefficients.json`` (``data``).
         figure_formats: Formats of every plot besides PNG (``"pdf"``, ``"svg"``).
         error_bars: ``"se"`` (one SE over participants) or ``"ci95"`` (95 % t interval).
+        executor: Worker processes for the mixed models and the plots (pure functions of the
+            condition means, collected in order: the same files as without); ``None``: here.
 
     Returns:
         A :class:`ScoreSummary`.
@@ -271,9 +281,23 @@ def score_tables(
     anova_parts, posthoc_parts, normality_parts = [], [], []
     not_computed: list[str] = []
     lines = fitts_lines(means, MT_COLUMN)
+    blocks = {group: means[means["group"] == group] for group in result.groups}
+    plot_calls = _plot_calls(
+        means, lines, result.groups, measures, out_dir / PLOTS_DIR, error_bars, figure_formats
+    )
+    # The mixed models (most of the scoring's time) and the plots depend on the means only:
+    # with an executor they run in its workers meanwhile and are collected in order below.
+    fits = {}
+    rendered = None
+    if executor is not None:
+        fits = {g: executor.submit(fit_adapted_fitts, blocks[g], MT_COLUMN) for g in blocks}
+        rendered = [
+            executor.submit(render_figures, plot, *args, **kwargs)
+            for _, _, plot, args, kwargs in plot_calls
+        ]
     for group in result.groups:
-        block = means[means["group"] == group]
-        fit = fit_adapted_fitts(block, MT_COLUMN)
+        block = blocks[group]
+        fit = fits[group].result() if fits else fit_adapted_fitts(block, MT_COLUMN)
         if not fit.converged:
             warnings_list.append(
                 f"{group}: no mixed model converged; OLS coefficients reported "
@@ -368,23 +392,12 @@ def score_tables(
         written.append("learning.csv")
 
     plots: dict[str, str] = {}
-    plot_dir = out_dir / PLOTS_DIR
-    plot_mt_vs_id(
-        means,
-        lines,
-        plot_dir / "mt_vs_id.png",
-        MT_COLUMN,
-        error_bars=error_bars,
-        formats=figure_formats,
-    )
-    plots["mt_vs_id"] = f"{PLOTS_DIR}/mt_vs_id.png"
-    for group in result.groups:
-        for measure in measures:
-            if _empty_measure(means[means["group"] == group], measure):
-                continue
-            name = f"box_{slug(group)}_{slug(measure)}.png"
-            plot_box(means, group, measure, plot_dir / name, formats=figure_formats)
-            plots[f"box:{measure} — {group}"] = f"{PLOTS_DIR}/{name}"
+    for i, (key, link, plot, args, kwargs) in enumerate(plot_calls):
+        if rendered is None:
+            plot(*args, **kwargs)
+        else:
+            write_rendered(rendered[i].result()[1])
+        plots[key] = link
     written += list(dict.fromkeys(plots.values()))
     written += [
         str(Path(link).with_suffix(f".{fmt}"))
@@ -435,6 +448,42 @@ def score_tables(
         first_movement=result.first_movement,
         warnings=tuple(warnings_list),
     )
+
+
+def _plot_calls(
+    means: pd.DataFrame,
+    lines: pd.DataFrame,
+    groups: Sequence[str],
+    measures: Sequence[str],
+    plot_dir: Path,
+    error_bars: str,
+    figure_formats: Sequence[str],
+) -> list[tuple[str, str, Callable[..., Any], tuple[Any, ...], dict[str, Any]]]:
+    """The report's plots: ``(key, link, plot function, args, kwargs)`` each, in order."""
+    calls: list[tuple[str, str, Callable[..., Any], tuple[Any, ...], dict[str, Any]]] = [
+        (
+            "mt_vs_id",
+            f"{PLOTS_DIR}/mt_vs_id.png",
+            plot_mt_vs_id,
+            (means, lines, plot_dir / "mt_vs_id.png", MT_COLUMN),
+            {"error_bars": error_bars, "formats": figure_formats},
+        )
+    ]
+    for group in groups:
+        for measure in measures:
+            if _empty_measure(means[means["group"] == group], measure):
+                continue
+            name = f"box_{slug(group)}_{slug(measure)}.png"
+            calls.append(
+                (
+                    f"box:{measure} — {group}",
+                    f"{PLOTS_DIR}/{name}",
+                    plot_box,
+                    (means, group, measure, plot_dir / name),
+                    {"formats": figure_formats},
+                )
+            )
+    return calls
 
 
 #: Columns of ``fixed_effects.csv`` and ``random_effects.csv``.
@@ -718,6 +767,13 @@ def score_run(run: RunTables) -> None:
     ]
     if failures:
         lines += ["## Failed trials", ""] + [f"- {f}" for f in failures] + [""]
+    verdict = None
+    if len(scenario.arbiters) > 1 and run.executor is not None:
+        # The verdict reads the assembled tables only: computed in a worker beside the scoring,
+        # written after it (as without a worker).
+        from fittsbench.report.comparison import compute_run_verdict
+
+        verdict = run.executor.submit(compute_run_verdict, out_dir)
     try:
         score_tables(
             reaches,
@@ -727,11 +783,12 @@ def score_run(run: RunTables) -> None:
             reach_rule=scenario.task.reach_rule,
             title=scenario.name,
             preamble="\n".join(lines),
+            executor=run.executor,
         )
         if len(scenario.arbiters) > 1:  # one model over the arbiters: the comparison section
             from fittsbench.report.comparison import write_run_verdict
 
-            write_run_verdict(out_dir)
+            write_run_verdict(out_dir, computed=None if verdict is None else verdict.result())
     except DataError as err:
         # Nothing scoreable (e.g. every trial failed): the run's tables stay, the report says why.
         lines += ["## Scoring", "", f"Not scored: {err}", ""]

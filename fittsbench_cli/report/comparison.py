@@ -10,6 +10,7 @@ plot (the reference first).
 from __future__ import annotations
 
 from collections.abc import Sequence
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -17,7 +18,7 @@ import numpy as np
 import pandas as pd
 from fittsbench.analysis.verdicts import RANDOM_EFFECTS, TERM_UNITS, Verdict
 from fittsbench.core.io import write_csv_atomic, write_text_atomic
-from fittsbench.report.figures import save_figure_atomic
+from fittsbench.report.figures import render_figures, save_figure_atomic, write_rendered
 from fittsbench.report.markdown import PLOTS_DIR, REPORT_NAME, append_section, fmt, fmt_p, md_table
 from matplotlib.figure import Figure
 
@@ -269,18 +270,35 @@ def _tost(p: Any) -> str:
     return f"{'equivalent' if v < 0.05 else 'not shown'} ({fmt_p(v)})"
 
 
-def write_verdict_files(out_dir: Path, verdict: Verdict, means: pd.DataFrame) -> dict[str, str]:
-    """``verdict.json``, the CSV tables and the plots; returns the plots' relative links."""
-    write_text_atomic(out_dir / "verdict.json", verdict.to_json() + "\n")
-    write_csv_atomic(out_dir / "verdict_differences.csv", verdict.differences)
-    write_csv_atomic(out_dir / "verdict_cells.csv", verdict.cells)
-    write_csv_atomic(out_dir / "verdict_ranking.csv", verdict.ranking)
+def _verdict_plots(out_dir: Path, verdict: Verdict, means: pd.DataFrame) -> dict[str, str]:
     plot_dir = out_dir / PLOTS_DIR
     plot_mt_vs_id_by_gamma(verdict, means, plot_dir / "comparison_mt_vs_id.png")
     plots = {"mt_vs_id": f"{PLOTS_DIR}/comparison_mt_vs_id.png"}
     if len(verdict.cells):
         plot_cell_differences(verdict, plot_dir / "comparison_cells.png")
         plots["cells"] = f"{PLOTS_DIR}/comparison_cells.png"
+    return plots
+
+
+def write_verdict_files(
+    out_dir: Path,
+    verdict: Verdict,
+    means: pd.DataFrame,
+    rendered: tuple[dict[str, str], list[tuple[Path, bytes]]] | None = None,
+) -> dict[str, str]:
+    """``verdict.json``, the CSV tables and the plots; returns the plots' relative links.
+
+    ``rendered``: the plots already drawn (the links and files of
+    :func:`~fittsbench.report.figures.render_figures`), written as they are.
+    """
+    write_text_atomic(out_dir / "verdict.json", verdict.to_json() + "\n")
+    write_csv_atomic(out_dir / "verdict_differences.csv", verdict.differences)
+    write_csv_atomic(out_dir / "verdict_cells.csv", verdict.cells)
+    write_csv_atomic(out_dir / "verdict_ranking.csv", verdict.ranking)
+    if rendered is None:
+        return _verdict_plots(out_dir, verdict, means)
+    plots, files = rendered
+    write_rendered(files)
     return plots
 
 
@@ -450,14 +468,53 @@ def write_comparison(out_dir: Path | str, comparison: Any) -> Path:
     return write_html_report(out_dir)
 
 
-def write_run_verdict(out_dir: Path, options: Any = None) -> Path:
-    """The comparison section of a scored run with several arbiters (verdict over all of them,
-    the scenario's first arbiter the reference), or a line saying why there is none."""
+@dataclass(frozen=True)
+class RunVerdict:
+    """The comparison of a run computed in a worker process, for :func:`write_run_verdict`:
+    the verdict, its means and its plots drawn (links, files), or why there is none."""
+
+    verdict: Verdict | None
+    means: pd.DataFrame | None
+    problem: str = ""
+    plots: tuple[dict[str, str], list[tuple[Path, bytes]]] = field(default_factory=lambda: ({}, []))
+
+
+def compute_run_verdict(out_dir: Path, options: Any = None) -> RunVerdict:
+    """The verdict of a run folder with its plots drawn, nothing written (it reads the
+    folder's reaches and trials tables only, so it can run beside the scoring)."""
     from fittsbench.analysis.verdicts import verdict_from_folders
     from fittsbench.core.errors import DataError
 
     try:
         verdict, means = verdict_from_folders([Path(out_dir)], options)
     except DataError as err:
-        return append_section(out_dir, f"## Arbiter comparison\n\nNot computed: {err}\n")
-    return append_run_comparison(Path(out_dir), verdict, means)
+        return RunVerdict(None, None, str(err))
+    return RunVerdict(
+        verdict, means, "", render_figures(_verdict_plots, Path(out_dir), verdict, means)
+    )
+
+
+def write_run_verdict(
+    out_dir: Path, options: Any = None, computed: RunVerdict | None = None
+) -> Path:
+    """The comparison section of a scored run with several arbiters (verdict over all of them,
+    the scenario's first arbiter the reference), or a line saying why there is none.
+
+    ``computed``: the result of :func:`compute_run_verdict` for this folder (run in a worker
+    process meanwhile); written as it is.
+    """
+    if computed is None:
+        from fittsbench.analysis.verdicts import verdict_from_folders
+        from fittsbench.core.errors import DataError
+
+        try:
+            verdict, means = verdict_from_folders([Path(out_dir)], options)
+        except DataError as err:
+            return append_section(out_dir, f"## Arbiter comparison\n\nNot computed: {err}\n")
+        return append_run_comparison(Path(out_dir), verdict, means)
+    if computed.verdict is None or computed.means is None:
+        return append_section(
+            out_dir, f"## Arbiter comparison\n\nNot computed: {computed.problem}\n"
+        )
+    plots = write_verdict_files(Path(out_dir), computed.verdict, computed.means, computed.plots)
+    return append_section(out_dir, verdict_markdown(computed.verdict, plots))

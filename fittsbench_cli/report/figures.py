@@ -2,14 +2,17 @@
 every plot shares: one colour per autonomy level, one marker per ring, labelled error bars.
 
 A figure is saved as PNG (linked from the reports) and, on request, also as PDF and SVG beside
-it (vector formats for a paper).
+it (vector formats for a paper). :func:`render_figures` runs a plot function in a worker
+process keeping the bytes it would write, and :func:`write_rendered` writes them in the main
+process: the same files, byte for byte, as calling the plot function there.
 """
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+import io
+from collections.abc import Callable, Sequence
 from pathlib import Path
-from typing import Any
+from typing import IO, Any
 
 import numpy as np
 from fittsbench.core.errors import DataError
@@ -42,10 +45,43 @@ def save_figure_atomic(
         def write(handle: Any, fmt: str = fmt) -> None:
             figure.savefig(handle, format=fmt, bbox_inches="tight")
 
-        write_with_atomic(path.with_suffix(f".{fmt}"), write)
-    return write_with_atomic(
+        _save(path.with_suffix(f".{fmt}"), write)
+    return _save(
         path, lambda handle: figure.savefig(handle, format="png", dpi=dpi, bbox_inches="tight")
     )
+
+
+#: The files kept by :func:`render_figures` while it runs (``None``: write them).
+_RENDERED: list[tuple[Path, bytes]] | None = None
+
+
+def _save(path: Path, writer: Callable[[IO[bytes]], None]) -> Path:
+    if _RENDERED is None:
+        return write_with_atomic(path, writer)
+    buffer = io.BytesIO()
+    writer(buffer)
+    _RENDERED.append((path, buffer.getvalue()))
+    return path
+
+
+def render_figures(
+    plot: Callable[..., Any], *args: Any, **kwargs: Any
+) -> tuple[Any, list[tuple[Path, bytes]]]:
+    """Call a plot function that saves through :func:`save_figure_atomic`, keeping each file
+    it would write as ``(path, bytes)`` instead (in order); returns its value and the files."""
+    global _RENDERED
+    previous, _RENDERED = _RENDERED, []
+    try:
+        value = plot(*args, **kwargs)
+        return value, _RENDERED
+    finally:
+        _RENDERED = previous
+
+
+def write_rendered(files: Sequence[tuple[Path, bytes]]) -> None:
+    """Write the files of :func:`render_figures`, each atomically, in their order."""
+    for path, data in files:
+        write_with_atomic(path, lambda handle, data=data: handle.write(data))
 
 
 def parse_figure_formats(items: Sequence[str] | str | None) -> tuple[str, ...]:

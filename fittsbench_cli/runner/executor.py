@@ -18,6 +18,7 @@ import time
 from collections.abc import Callable, Iterator
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
+from contextlib import contextmanager
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
@@ -449,6 +450,43 @@ def _pool_results(
             # An interrupt or an error: the running trials are dropped at once (a resume runs
             # them again), the queued ones cancelled.
             kill_workers()
+            pool.shutdown(wait=True, cancel_futures=True)
+            raise
+        pool.shutdown(wait=True)
+
+
+@contextmanager
+def worker_pool(jobs: int, folder: Path | None = None) -> Iterator[ProcessPoolExecutor | None]:
+    """``jobs`` local worker processes for the work after the trials (the trajectories table,
+    the per-arbiter fits, the plots, the verdict), or ``None`` for ``jobs <= 1`` (all of it in
+    this process). What runs there is a pure function of its arguments and is collected in
+    the order it was submitted, so the outputs do not depend on ``jobs``.
+
+    The workers are forked at the first submission; on an error or an interrupt the queued
+    work is cancelled (the running work finishes). A second signal kills the workers and
+    removes the temporary files they left in ``folder``.
+    """
+    if jobs <= 1:
+        yield None
+        return
+    pool = ProcessPoolExecutor(max_workers=jobs, initializer=_worker_init, initargs=(os.getpid(),))
+
+    def kill_workers() -> None:
+        procs = list((getattr(pool, "_processes", None) or {}).values())
+        for proc in procs:
+            try:
+                proc.kill()
+                proc.join(timeout=2.0)
+            except (OSError, ValueError, AssertionError, AttributeError):
+                pass
+        if folder is not None:
+            for tmp in stale_temps(folder):
+                tmp.unlink(missing_ok=True)
+
+    with interrupt.on_hard_exit(kill_workers):
+        try:
+            yield pool
+        except BaseException:
             pool.shutdown(wait=True, cancel_futures=True)
             raise
         pool.shutdown(wait=True)

@@ -157,16 +157,33 @@ def finished_trials(folder: Path) -> set[int]:
     return done
 
 
-def assemble(folder: Path, trials: Iterable[int]) -> tuple[pd.DataFrame, pd.DataFrame]:
+def _read_part(path: Path) -> pa.Table:
+    """One part's table: the table ``pq.read_table`` gives, read without its dataset layer
+    (whose per-file cost was most of the time of reading a part's small tables)."""
+    with pq.ParquetFile(path) as handle:
+        return handle.read()
+
+
+def assemble(
+    folder: Path, trials: Iterable[int], *, trajectories: bool = True
+) -> tuple[pd.DataFrame, pd.DataFrame]:
     """Concatenate the parts, in trial order, into the run's tables (streamed for the
-    trajectories, so memory does not grow with the number of trials)."""
+    trajectories, so memory does not grow with the number of trials).
+
+    Args:
+        folder: the result folder.
+        trials: the trials to assemble.
+        trajectories: also write ``trajectories.parquet``; ``False`` leaves it to the caller
+            (:func:`write_trajectories`, which a run calls in a worker process beside the
+            scoring).
+    """
     trials = sorted(trials)
     rows = []
     reach_tables = []
     for t in trials:
         stem = part_stem(folder, t)
         rows.append(json.loads(stem.with_suffix(".json").read_text(encoding="utf-8")))
-        table = pq.read_table(stem.with_suffix(".reaches.parquet"))
+        table = _read_part(stem.with_suffix(".reaches.parquet"))
         problem = reach_columns_problem(table.column_names)
         if problem:
             raise ResultsError(
@@ -180,16 +197,19 @@ def assemble(folder: Path, trials: Iterable[int]) -> tuple[pd.DataFrame, pd.Data
     write_csv(folder / "reaches.csv", reaches)
     write_parquet(folder / "trials.parquet", pa.Table.from_pandas(trials_df, preserve_index=False))
     write_csv(folder / "trials.csv", trials_df)
-    _stream_trajectories(folder, trials)
+    if trajectories:
+        write_trajectories(folder, trials)
     return reaches, trials_df
 
 
-def _stream_trajectories(folder: Path, trials: list[int]) -> None:
+def write_trajectories(folder: Path, trials: Iterable[int]) -> None:
+    """``trajectories.parquet``: the parts' trajectories in trial order, one row group per
+    part, streamed (memory does not grow with the number of trials)."""
     with atomic_path(folder / "trajectories.parquet", ".tmp") as tmp:
         writer = None
         try:
-            for t in trials:
-                table = pq.read_table(part_stem(folder, t).with_suffix(".traj.parquet"))
+            for t in sorted(trials):
+                table = _read_part(part_stem(folder, t).with_suffix(".traj.parquet"))
                 if writer is None:
                     writer = pq.ParquetWriter(tmp, table.schema)
                 writer.write_table(table)

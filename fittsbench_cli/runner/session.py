@@ -11,6 +11,7 @@ import json
 import math
 import time
 from collections.abc import Callable
+from concurrent.futures import Executor
 from dataclasses import dataclass
 from datetime import datetime, timezone
 from pathlib import Path
@@ -35,6 +36,7 @@ from fittsbench.runner.executor import (
     expand_trials,
     preflight,
     run_trials,
+    worker_pool,
 )
 from fittsbench.runner.inputs import input_pins
 from fittsbench.runner.resume import check_resume
@@ -62,6 +64,7 @@ class RunTables:
         trials: one row per trial.
         manifest: the manifest as written so far.
         failures: one sentence per failed trial.
+        executor: worker processes the hook may hand pure work to (``None``: do it here).
     """
 
     out_dir: Path
@@ -70,6 +73,7 @@ class RunTables:
     trials: pd.DataFrame
     manifest: dict[str, Any]
     failures: tuple[str, ...]
+    executor: Executor | None = None
 
 
 @dataclass(frozen=True)
@@ -254,16 +258,30 @@ def run_scenario(
                     f"once fixed, continue with: fittsbench run --resume {out_dir}"
                 ) from None
             raise
+    # The tail (tables, scoring, plots, reports) uses the trials' number of local workers; the
+    # trajectories table, which nothing after it reads, is written in one of them meanwhile.
+    tail_jobs = options.jobs if options.executor == "local" else 1
     try:
-        reaches, trials = results.assemble(out_dir, [s.trial for s in specs])
-        n_failed = int((trials["status"] != TrialStatus.OK.value).sum())
-        all_failures = tuple(
-            f"trial {r.trial} ({r.arbiter}, participant {r.participant}, {r.ring}, gamma {r.gamma:g}): {r.reason}"
-            for r in trials.itertuples()
-            if r.status != TrialStatus.OK.value
-        )
-        if finish is not None:
-            finish(RunTables(out_dir, scenario, reaches, trials, manifest, all_failures))
+        with worker_pool(tail_jobs, out_dir) as pool:
+            trial_ids = [s.trial for s in specs]
+            trajectories = (
+                None
+                if pool is None
+                else pool.submit(results.write_trajectories, out_dir, trial_ids)
+            )
+            reaches, trials = results.assemble(
+                out_dir, trial_ids, trajectories=trajectories is None
+            )
+            n_failed = int((trials["status"] != TrialStatus.OK.value).sum())
+            all_failures = tuple(
+                f"trial {r.trial} ({r.arbiter}, participant {r.participant}, {r.ring}, gamma {r.gamma:g}): {r.reason}"
+                for r in trials.itertuples()
+                if r.status != TrialStatus.OK.value
+            )
+            if finish is not None:
+                finish(RunTables(out_dir, scenario, reaches, trials, manifest, all_failures, pool))
+            if trajectories is not None:
+                trajectories.result()
     except BaseException:
         mark_interrupted()  # every trial is saved: a resume assembles and scores again
         raise
