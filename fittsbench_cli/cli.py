@@ -283,10 +283,10 @@ def run(
         typer.Option(
             "--batch-size",
             min=1,
-            help="Trials each local worker runs in lock step, one control step for all at a "
-            "time (the same results at any size; 1: one trial after another).",
+            help="Trials each worker runs in lock step, one control step for all at a time "
+            "(the same results at any size; 1: one trial after another).",
         ),
-    ] = 1,
+    ] = 16,
     force: ForceOption = False,
     plugin_path: PluginPathOption = None,
 ) -> None:

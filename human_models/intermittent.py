@@ -77,234 +77,6 @@ GAIN_PRIOR_SD = math.sqrt(((1.0 - 1.0) ** 2 + (1.0 - 0.6) ** 2 + (1.0 - 0.2) ** 
 GAIN_BOUNDS = (0.05, 3.0)
 
 
-class Intermittent(HumanModel):
-    """Intermittent control with superposed minimum-jerk submovements and delayed vision.
-
-    Per-participant parameters (population mean, SD, lower, upper; the calibrated population
-    ships in ``human_models/populations/intermittent.yaml``):
-        primary_time_s: duration of a stroke over 0.1 m of command [s]. Calibrated.
-        endpoint_cv: end-point SD along a stroke per unit of its amplitude [-].
-        reaction_s: Gaussian part of the reaction to a new target [s].
-        reaction_tail_s: mean of the exponential part of that reaction time [s].
-        interval_s: median open-loop interval between two decisions [s].
-        interval_sigma: log-SD of that interval [-].
-        interval_tail_s: mean of an exponential part added to each interval [s] (0: none).
-        overlap_from: a correction may start once the last stroke is this far through [-].
-        undershoot: the primary stroke aims short by this fraction of the distance [-].
-        across_ratio: end-point SD across a stroke over the SD along it [-].
-        noise_floor_m: amplitude-independent end-point SD, command space [m]. Calibrated.
-        amp_exponent: exponent of a stroke's duration in its distance [-].
-        min_duration_s: shortest stroke [s].
-        curvature: SD of the primary stroke's sideways bulge per unit of its length [-].
-        visual_delay_s: delay of the operator's view of the display [s].
-        gain_prior_sd: prior SD of the operator's estimate of the display's gain [-] (0: no
-            learning, the gain is taken as 1).
-    """
-
-    population_defaults = {
-        "primary_time_s": (0.69, 0.15, 0.2, 2.5),
-        "endpoint_cv": (0.136, 0.0, 0.0, 0.6),
-        "reaction_s": (0.184, 0.0, 0.0, 1.0),
-        "reaction_tail_s": (0.104, 0.0, 0.0, 2.0),
-        "interval_s": (0.259, 0.0, 0.02, 2.0),
-        "interval_sigma": (0.022, 0.0, 0.0, 2.0),
-        "interval_tail_s": (0.08, 0.0, 0.0, 2.0),
-        "overlap_from": (0.807, 0.0, 0.0, 1.0),
-        "undershoot": (0.376, 0.0, 0.0, 0.9),
-        "across_ratio": (0.677, 0.0, 0.0, 5.0),
-        "noise_floor_m": (0.008, 0.0, 0.0, 0.05),
-        "amp_exponent": (0.68, 0.0, 0.0, 1.5),
-        "min_duration_s": (0.209, 0.0, 0.02, 2.0),
-        "curvature": (0.026, 0.0, 0.0, 1.0),
-        "visual_delay_s": (0.10, 0.0, 0.0, 0.5),
-        "gain_prior_sd": (GAIN_PRIOR_SD, 0.0, 0.0, 5.0),
-    }
-    #: The two parameters ``fittsbench calibrate`` fits: the strokes' speed (mostly the
-    #: amplitude effect) and their accuracy floor (mostly the width effect).
-    calibration_parameters = ("primary_time_s", "noise_floor_m")
-
-    def reset(self, ctx: HumanContext) -> None:
-        super().reset(ctx)
-        p = ctx.params
-        self.t_ref = p["primary_time_s"]
-        self.cv = p["endpoint_cv"]
-        self.reaction = p["reaction_s"]
-        self.reaction_tail = p["reaction_tail_s"]
-        self.interval = p["interval_s"]
-        self.interval_sigma = p["interval_sigma"]
-        self.interval_tail = p["interval_tail_s"]
-        self.overlap = p["overlap_from"]
-        self.undershoot = p["undershoot"]
-        self.across = p["across_ratio"]
-        self.floor = p["noise_floor_m"]
-        self.exponent = p["amp_exponent"]
-        self.min_d = p["min_duration_s"]
-        self.curvature = p["curvature"]
-        self.scale = ctx.device.scale
-        self.rng = ctx.rng
-        # Delayed view: ring buffers of the seen point and of the intended hand, one slot per
-        # control step of the delay (plus the current one).
-        n = max(int(round(p["visual_delay_s"] / ctx.dt_s)), 0) + 1
-        self.n_buf = n
-        self.seen_buf = np.empty((n, 2))
-        self.seen_buf[:] = ctx.hand_start_2d * self.scale
-        self.int_buf = np.empty((n, 2))
-        self.int_buf[:] = ctx.hand_start_2d
-        self.slot = 0
-        self.hand = ctx.hand_start_2d.copy()
-        # Finished strokes folded into a base (actual and intended); live strokes as lists:
-        # [t0, duration, intended dx, dy, actual dx, dy, bulge x, y].
-        self.base_x, self.base_y = float(self.hand[0]), float(self.hand[1])
-        self.ibase_x, self.ibase_y = self.base_x, self.base_y
-        self.strokes: list[list[float]] = []
-        self.decide_at = math.inf
-        self.primary = False
-        # Learnt gain (scalar Kalman filter) and the view at the last correction decision.
-        self.gain = 1.0
-        self.gain_var = p["gain_prior_sd"] ** 2
-        self.anchor_seen = np.zeros(2)
-        self.anchor_int = np.zeros(2)
-        self.anchor_valid = False
-
-    def _learn_gain(self, seen: np.ndarray, intended: np.ndarray) -> None:
-        """Update the learnt gain from the display's motion since the last correction decision.
-
-        The measurement is the seen displacement along the commanded one; the model is
-        ``seen = gain * commanded + noise`` with the operator's own motor noise over that
-        distance as the noise SD.
-        """
-        if self.anchor_valid and self.gain_var > 0.0:
-            cx = self.scale * (intended[0] - self.anchor_int[0])
-            cy = self.scale * (intended[1] - self.anchor_int[1])
-            d = math.hypot(cx, cy)
-            if d > 1e-9:
-                s = (
-                    (seen[0] - self.anchor_seen[0]) * cx + (seen[1] - self.anchor_seen[1]) * cy
-                ) / d
-                noise_var = (self.cv * d) ** 2 + self.floor**2
-                k = self.gain_var * d / (d * d * self.gain_var + noise_var)
-                gain = self.gain + k * (s - d * self.gain)
-                self.gain = min(max(gain, GAIN_BOUNDS[0]), GAIN_BOUNDS[1])
-                self.gain_var *= 1.0 - k * d
-        self.anchor_seen[:] = seen
-        self.anchor_int[:] = intended
-        # The interval after a primary decision spans the primary stroke: not learnt from.
-        self.anchor_valid = not self.primary
-
-    def _decide(self, obs: Observation) -> None:
-        """Add a stroke toward the target from the predicted end of the live strokes."""
-        oldest = (self.slot + 1) % self.n_buf
-        seen = self.seen_buf[oldest]
-        intended = self.int_buf[oldest]
-        self._learn_gain(seen, intended)
-        fx, fy = self.ibase_x, self.ibase_y
-        for s in self.strokes:
-            fx += s[2]
-            fy += s[3]
-        g = obs.target_2d
-        k = self.scale * self.gain
-        ex = g[0] - (seen[0] + k * (fx - intended[0]))
-        ey = g[1] - (seen[1] + k * (fy - intended[1]))
-        err = math.hypot(ex, ey)
-        if err < 1e-6:
-            return
-        ux, uy = ex / err, ey / err
-        # Command-space distance [m]: the primary aims short in the stick's workspace; a
-        # correction commands the seen error through the learnt gain.
-        dist = err * (1.0 - self.undershoot) if self.primary else err / self.gain
-        duration = max(self.t_ref * (dist / REFERENCE_DISTANCE_M) ** self.exponent, self.min_d)
-        n = self.rng.standard_normal(3)
-        sd_along = math.hypot(self.cv * dist, self.floor)
-        sd_across = math.hypot(self.across * self.cv * dist, self.floor)
-        along = (dist + sd_along * n[0]) / self.scale
-        across = sd_across * n[1] / self.scale
-        bulge = self.curvature * dist * n[2] / self.scale if self.primary else 0.0
-        d = dist / self.scale
-        self.strokes.append(
-            [
-                obs.t_s,
-                duration,
-                ux * d,
-                uy * d,
-                ux * along - uy * across,
-                uy * along + ux * across,
-                -uy * bulge,
-                ux * bulge,
-            ]
-        )
-        self.primary = False
-
-    def _interval(self) -> float:
-        """The next open-loop interval: log-normal, plus an exponential tail when set [s]."""
-        dt = self.interval * math.exp(self.interval_sigma * self.rng.standard_normal())
-        if self.interval_tail > 0.0:
-            dt += self.interval_tail * self.rng.standard_exponential()
-        return dt
-
-    def _ready(self, t: float) -> bool:
-        """A decision may add a stroke once every live stroke is far enough through."""
-        if self.primary:
-            return True
-        for s in self.strokes:
-            if (t - s[0]) < self.overlap * s[1]:
-                return False
-        return True
-
-    def step(self, obs: Observation) -> np.ndarray:
-        t = obs.t_s
-        slot = self.slot + 1
-        if slot == self.n_buf:
-            slot = 0
-        self.slot = slot
-        seen = obs.seen_2d
-        buf = self.seen_buf[slot]
-        buf[0] = seen[0]
-        buf[1] = seen[1]
-        if obs.activated:
-            self.primary = True
-            self.decide_at = (
-                t + self.reaction + self.reaction_tail * self.rng.standard_exponential()
-            )
-        if t >= self.decide_at and self._ready(t):
-            self._decide(obs)
-            self.decide_at = t + self._interval()
-        hx, hy = self.base_x, self.base_y
-        ix, iy = self.ibase_x, self.ibase_y
-        if self.strokes:
-            live = []
-            for s in self.strokes:
-                tau = (t - s[0]) / s[1]
-                if tau >= 1.0:
-                    self.base_x += s[4]
-                    self.base_y += s[5]
-                    self.ibase_x += s[2]
-                    self.ibase_y += s[3]
-                    hx += s[4]
-                    hy += s[5]
-                    ix += s[2]
-                    iy += s[3]
-                    continue
-                live.append(s)
-                if tau > 0.0:
-                    tau2 = tau * tau
-                    m = tau2 * tau * (10.0 - 15.0 * tau + 6.0 * tau2)  # minimum jerk
-                    one = 1.0 - tau
-                    bell = 16.0 * tau2 * one * one
-                    hx += s[4] * m + s[6] * bell
-                    hy += s[5] * m + s[7] * bell
-                    ix += s[2] * m
-                    iy += s[3] * m
-            if len(live) != len(self.strokes):
-                self.strokes = live
-        ib = self.int_buf[slot]
-        ib[0] = ix
-        ib[1] = iy
-        hand = self.hand
-        hand[0] = hx
-        hand[1] = hy
-        return hand
-
-
 # The batched form's per-slot floats, integers and stroke columns.
 (_T_REF, _CV, _REACTION, _REACTION_TAIL, _INTERVAL, _INTERVAL_SIGMA, _INTERVAL_TAIL, _OVERLAP,
  _UNDERSHOOT, _ACROSS, _FLOOR, _EXPONENT, _MIN_D, _CURVATURE, _SCALE, _BASE_X, _BASE_Y,
@@ -563,4 +335,230 @@ def _wider(a: np.ndarray, n: int) -> np.ndarray:
     return out
 
 
-Intermittent.batched = IntermittentBatch
+class Intermittent(HumanModel):
+    """Intermittent control with superposed minimum-jerk submovements and delayed vision.
+
+    Per-participant parameters (population mean, SD, lower, upper; the calibrated population
+    ships in ``human_models/populations/intermittent.yaml``):
+        primary_time_s: duration of a stroke over 0.1 m of command [s]. Calibrated.
+        endpoint_cv: end-point SD along a stroke per unit of its amplitude [-].
+        reaction_s: Gaussian part of the reaction to a new target [s].
+        reaction_tail_s: mean of the exponential part of that reaction time [s].
+        interval_s: median open-loop interval between two decisions [s].
+        interval_sigma: log-SD of that interval [-].
+        interval_tail_s: mean of an exponential part added to each interval [s] (0: none).
+        overlap_from: a correction may start once the last stroke is this far through [-].
+        undershoot: the primary stroke aims short by this fraction of the distance [-].
+        across_ratio: end-point SD across a stroke over the SD along it [-].
+        noise_floor_m: amplitude-independent end-point SD, command space [m]. Calibrated.
+        amp_exponent: exponent of a stroke's duration in its distance [-].
+        min_duration_s: shortest stroke [s].
+        curvature: SD of the primary stroke's sideways bulge per unit of its length [-].
+        visual_delay_s: delay of the operator's view of the display [s].
+        gain_prior_sd: prior SD of the operator's estimate of the display's gain [-] (0: no
+            learning, the gain is taken as 1).
+    """
+
+    population_defaults = {
+        "primary_time_s": (0.69, 0.15, 0.2, 2.5),
+        "endpoint_cv": (0.136, 0.0, 0.0, 0.6),
+        "reaction_s": (0.184, 0.0, 0.0, 1.0),
+        "reaction_tail_s": (0.104, 0.0, 0.0, 2.0),
+        "interval_s": (0.259, 0.0, 0.02, 2.0),
+        "interval_sigma": (0.022, 0.0, 0.0, 2.0),
+        "interval_tail_s": (0.08, 0.0, 0.0, 2.0),
+        "overlap_from": (0.807, 0.0, 0.0, 1.0),
+        "undershoot": (0.376, 0.0, 0.0, 0.9),
+        "across_ratio": (0.677, 0.0, 0.0, 5.0),
+        "noise_floor_m": (0.008, 0.0, 0.0, 0.05),
+        "amp_exponent": (0.68, 0.0, 0.0, 1.5),
+        "min_duration_s": (0.209, 0.0, 0.02, 2.0),
+        "curvature": (0.026, 0.0, 0.0, 1.0),
+        "visual_delay_s": (0.10, 0.0, 0.0, 0.5),
+        "gain_prior_sd": (GAIN_PRIOR_SD, 0.0, 0.0, 5.0),
+    }
+    #: The two parameters ``fittsbench calibrate`` fits: the strokes' speed (mostly the
+    #: amplitude effect) and their accuracy floor (mostly the width effect).
+    calibration_parameters = ("primary_time_s", "noise_floor_m")
+    batched = IntermittentBatch
+
+    def reset(self, ctx: HumanContext) -> None:
+        super().reset(ctx)
+        p = ctx.params
+        self.t_ref = p["primary_time_s"]
+        self.cv = p["endpoint_cv"]
+        self.reaction = p["reaction_s"]
+        self.reaction_tail = p["reaction_tail_s"]
+        self.interval = p["interval_s"]
+        self.interval_sigma = p["interval_sigma"]
+        self.interval_tail = p["interval_tail_s"]
+        self.overlap = p["overlap_from"]
+        self.undershoot = p["undershoot"]
+        self.across = p["across_ratio"]
+        self.floor = p["noise_floor_m"]
+        self.exponent = p["amp_exponent"]
+        self.min_d = p["min_duration_s"]
+        self.curvature = p["curvature"]
+        self.scale = ctx.device.scale
+        self.rng = ctx.rng
+        # Delayed view: ring buffers of the seen point and of the intended hand, one slot per
+        # control step of the delay (plus the current one).
+        n = max(int(round(p["visual_delay_s"] / ctx.dt_s)), 0) + 1
+        self.n_buf = n
+        self.seen_buf = np.empty((n, 2))
+        self.seen_buf[:] = ctx.hand_start_2d * self.scale
+        self.int_buf = np.empty((n, 2))
+        self.int_buf[:] = ctx.hand_start_2d
+        self.slot = 0
+        self.hand = ctx.hand_start_2d.copy()
+        # Finished strokes folded into a base (actual and intended); live strokes as lists:
+        # [t0, duration, intended dx, dy, actual dx, dy, bulge x, y].
+        self.base_x, self.base_y = float(self.hand[0]), float(self.hand[1])
+        self.ibase_x, self.ibase_y = self.base_x, self.base_y
+        self.strokes: list[list[float]] = []
+        self.decide_at = math.inf
+        self.primary = False
+        # Learnt gain (scalar Kalman filter) and the view at the last correction decision.
+        self.gain = 1.0
+        self.gain_var = p["gain_prior_sd"] ** 2
+        self.anchor_seen = np.zeros(2)
+        self.anchor_int = np.zeros(2)
+        self.anchor_valid = False
+
+    def _learn_gain(self, seen: np.ndarray, intended: np.ndarray) -> None:
+        """Update the learnt gain from the display's motion since the last correction decision.
+
+        The measurement is the seen displacement along the commanded one; the model is
+        ``seen = gain * commanded + noise`` with the operator's own motor noise over that
+        distance as the noise SD.
+        """
+        if self.anchor_valid and self.gain_var > 0.0:
+            cx = self.scale * (intended[0] - self.anchor_int[0])
+            cy = self.scale * (intended[1] - self.anchor_int[1])
+            d = math.hypot(cx, cy)
+            if d > 1e-9:
+                s = (
+                    (seen[0] - self.anchor_seen[0]) * cx + (seen[1] - self.anchor_seen[1]) * cy
+                ) / d
+                noise_var = (self.cv * d) ** 2 + self.floor**2
+                k = self.gain_var * d / (d * d * self.gain_var + noise_var)
+                gain = self.gain + k * (s - d * self.gain)
+                self.gain = min(max(gain, GAIN_BOUNDS[0]), GAIN_BOUNDS[1])
+                self.gain_var *= 1.0 - k * d
+        self.anchor_seen[:] = seen
+        self.anchor_int[:] = intended
+        # The interval after a primary decision spans the primary stroke: not learnt from.
+        self.anchor_valid = not self.primary
+
+    def _decide(self, obs: Observation) -> None:
+        """Add a stroke toward the target from the predicted end of the live strokes."""
+        oldest = (self.slot + 1) % self.n_buf
+        seen = self.seen_buf[oldest]
+        intended = self.int_buf[oldest]
+        self._learn_gain(seen, intended)
+        fx, fy = self.ibase_x, self.ibase_y
+        for s in self.strokes:
+            fx += s[2]
+            fy += s[3]
+        g = obs.target_2d
+        k = self.scale * self.gain
+        ex = g[0] - (seen[0] + k * (fx - intended[0]))
+        ey = g[1] - (seen[1] + k * (fy - intended[1]))
+        err = math.hypot(ex, ey)
+        if err < 1e-6:
+            return
+        ux, uy = ex / err, ey / err
+        # Command-space distance [m]: the primary aims short in the stick's workspace; a
+        # correction commands the seen error through the learnt gain.
+        dist = err * (1.0 - self.undershoot) if self.primary else err / self.gain
+        duration = max(self.t_ref * (dist / REFERENCE_DISTANCE_M) ** self.exponent, self.min_d)
+        n = self.rng.standard_normal(3)
+        sd_along = math.hypot(self.cv * dist, self.floor)
+        sd_across = math.hypot(self.across * self.cv * dist, self.floor)
+        along = (dist + sd_along * n[0]) / self.scale
+        across = sd_across * n[1] / self.scale
+        bulge = self.curvature * dist * n[2] / self.scale if self.primary else 0.0
+        d = dist / self.scale
+        self.strokes.append(
+            [
+                obs.t_s,
+                duration,
+                ux * d,
+                uy * d,
+                ux * along - uy * across,
+                uy * along + ux * across,
+                -uy * bulge,
+                ux * bulge,
+            ]
+        )
+        self.primary = False
+
+    def _interval(self) -> float:
+        """The next open-loop interval: log-normal, plus an exponential tail when set [s]."""
+        dt = self.interval * math.exp(self.interval_sigma * self.rng.standard_normal())
+        if self.interval_tail > 0.0:
+            dt += self.interval_tail * self.rng.standard_exponential()
+        return dt
+
+    def _ready(self, t: float) -> bool:
+        """A decision may add a stroke once every live stroke is far enough through."""
+        if self.primary:
+            return True
+        for s in self.strokes:
+            if (t - s[0]) < self.overlap * s[1]:
+                return False
+        return True
+
+    def step(self, obs: Observation) -> np.ndarray:
+        t = obs.t_s
+        slot = self.slot + 1
+        if slot == self.n_buf:
+            slot = 0
+        self.slot = slot
+        seen = obs.seen_2d
+        buf = self.seen_buf[slot]
+        buf[0] = seen[0]
+        buf[1] = seen[1]
+        if obs.activated:
+            self.primary = True
+            self.decide_at = (
+                t + self.reaction + self.reaction_tail * self.rng.standard_exponential()
+            )
+        if t >= self.decide_at and self._ready(t):
+            self._decide(obs)
+            self.decide_at = t + self._interval()
+        hx, hy = self.base_x, self.base_y
+        ix, iy = self.ibase_x, self.ibase_y
+        if self.strokes:
+            live = []
+            for s in self.strokes:
+                tau = (t - s[0]) / s[1]
+                if tau >= 1.0:
+                    self.base_x += s[4]
+                    self.base_y += s[5]
+                    self.ibase_x += s[2]
+                    self.ibase_y += s[3]
+                    hx += s[4]
+                    hy += s[5]
+                    ix += s[2]
+                    iy += s[3]
+                    continue
+                live.append(s)
+                if tau > 0.0:
+                    tau2 = tau * tau
+                    m = tau2 * tau * (10.0 - 15.0 * tau + 6.0 * tau2)  # minimum jerk
+                    one = 1.0 - tau
+                    bell = 16.0 * tau2 * one * one
+                    hx += s[4] * m + s[6] * bell
+                    hy += s[5] * m + s[7] * bell
+                    ix += s[2] * m
+                    iy += s[3] * m
+            if len(live) != len(self.strokes):
+                self.strokes = live
+        ib = self.int_buf[slot]
+        ib[0] = ix
+        ib[1] = iy
+        hand = self.hand
+        hand[0] = hx
+        hand[1] = hy
+        return hand

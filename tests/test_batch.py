@@ -178,7 +178,7 @@ def test_the_runner_batches(jobs: int) -> None:
     sc = parse_scenario(small_scenario_dict(**{**BASE, "arbiters": [{"name": "linear_blend"}]}))
     specs = expand_trials(sc)
     serial: list[TrialResult] = []
-    run_trials(sc, specs, ExecutorOptions(jobs=1), serial.append)
+    run_trials(sc, specs, ExecutorOptions(jobs=1, batch_size=1), serial.append)
     batched: list[TrialResult] = []
     run_trials(sc, specs, ExecutorOptions(jobs=jobs, batch_size=2), batched.append)
     batched.sort(key=lambda r: r.spec.trial)
@@ -207,26 +207,31 @@ def test_contacts_guard_and_the_rerun_with_contacts_on(tmp_path: Path) -> None:
 
 
 def test_the_linear_blend_is_computed_for_the_batch(monkeypatch: pytest.MonkeyPatch) -> None:
-    """The plain linear blend's command is computed in the batch's kernel (its call skipped),
-    with the serial loop's numbers."""
-    from fittsbench.arbiters.linear_blend import LinearBlend
+    """The plain linear blend goes through its batched form, one call a lock step for both
+    slots (its per-trial command is not called), with the serial loop's numbers."""
+    from fittsbench.arbiters.linear_blend import LinearBlend, LinearBlendBatch
 
     sc = parse_scenario(small_scenario_dict(**{**BASE, "arbiters": [{"name": "linear_blend"}]}))
     env = preflight(sc)
     specs = expand_trials(sc)[:3]
     serial = [run_trial(env, spec, trial_rng(sc, spec)) for spec in specs]
-    calls = 0
-    command = LinearBlend.command
+    sizes: list[int] = []
+    form_command = LinearBlendBatch.command
 
-    def counted(self: LinearBlend, state: Any) -> Any:
-        nonlocal calls
-        calls += 1
-        return command(self, state)
+    def counted(self: LinearBlendBatch, slots: Any, out: Any) -> Any:
+        sizes.append(len(slots))
+        return form_command(self, slots, out)
 
-    monkeypatch.setattr(LinearBlend, "command", counted)
+    def never(self: LinearBlend, state: Any) -> Any:
+        raise AssertionError("the per-trial command was called")
+
+    monkeypatch.setattr(LinearBlendBatch, "command", counted)
+    monkeypatch.setattr(LinearBlend, "_batched_methods", {**LinearBlend._batched_methods})
+    monkeypatch.setattr(LinearBlend, "command", never)
+    LinearBlend._batched_methods["command"] = never  # the form still stands for it
     trials = [(spec, trial_rng(sc, spec)) for spec in specs]
     results = sorted(run_batched(env, trials, 2, _error_result), key=lambda r: r.spec.trial)
-    assert calls == 0
+    assert sizes and max(sizes) == 2
     for a, b in zip(serial, results, strict=True):
         assert_same(a, b)
 

@@ -99,6 +99,13 @@ class Arbiter(ABC):
     #: per-trial form (:class:`fittsbench.plugin.batch.PerTrialArbiters`).
     batched: ClassVar[type[Any] | None] = None
 
+    def __init_subclass__(cls, **kwargs: Any) -> None:
+        super().__init_subclass__(**kwargs)
+        # A class that declares a batched form keeps the per-trial methods it stands for: a
+        # subclass overriding them, or a method replaced later, is then called per trial.
+        if "batched" in cls.__dict__:
+            cls._batched_methods = {n: getattr(cls, n) for n in ("reset", "command", "weight")}
+
     def __init__(self, **params: Any) -> None:
         unknown = sorted(set(params) - set(self.defaults))
         if unknown:

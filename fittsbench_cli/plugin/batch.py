@@ -188,11 +188,37 @@ class PerTrialArbiters(BatchArbiter):
         return arbiter.weight()
 
 
+#: The per-trial methods a batched form stands in for (a class that declares one keeps them
+#: as it made them: ``Arbiter.__init_subclass__``, ``HumanModel.__init_subclass__``).
+_ARBITER_METHODS = ("reset", "command", "weight")
+_HUMAN_METHODS = ("reset", "step")
+
+
+def _declared_form(cls: type, names: tuple[str, ...]) -> type | None:
+    """``cls``'s batched form, when it still stands for ``cls``'s per-trial methods: the form
+    declared by the nearest class of its MRO that declares one, provided ``cls`` resolves the
+    same ``names`` as that class did when it was made. A subclass that overrides ``command``
+    (or ``step``) without declaring its own form, or a method replaced since, gets None: it is
+    called per trial, which is always right."""
+    for owner in cls.__mro__:
+        if "batched" in owner.__dict__:
+            form = owner.__dict__["batched"]
+            if form is None:
+                return None
+            kept = owner.__dict__.get("_batched_methods")
+            if kept is None:  # declared after the class was made: trusted as it is
+                return form  # type: ignore[no-any-return]
+            if all(getattr(cls, n) is kept[n] for n in names):
+                return form  # type: ignore[no-any-return]
+            return None
+    return None
+
+
 def batch_form(make: Callable[[], Arbiter], state: BatchStepState) -> BatchArbiter:
-    """The batched form of the arbiter ``make`` makes: its class's own (``batched``) or the
-    per-trial instances wrapped (:class:`PerTrialArbiters`)."""
+    """The batched form of the arbiter ``make`` makes: its class's own (``batched``, see
+    :func:`_declared_form`) or the per-trial instances wrapped (:class:`PerTrialArbiters`)."""
     prototype = make()
-    cls: type[BatchArbiter] | None = getattr(type(prototype), "batched", None)
+    cls: type[BatchArbiter] | None = _declared_form(type(prototype), _ARBITER_METHODS)
     if cls is None:
         return PerTrialArbiters(make, prototype, state)
     form = cls(prototype, state)
@@ -275,5 +301,5 @@ def human_batch_form(
     """The batched form of the operator ``make`` makes (its class's ``batched``), or None when
     it has only the per-trial form."""
     prototype = make()
-    cls: type[BatchHumanModel] | None = getattr(type(prototype), "batched", None)
+    cls: type[BatchHumanModel] | None = _declared_form(type(prototype), _HUMAN_METHODS)
     return None if cls is None else cls(prototype, obs)

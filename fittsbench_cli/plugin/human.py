@@ -90,6 +90,13 @@ class HumanModel(ABC):
     #: all the trials of a lock-step batch in one call; None (the default): called per trial.
     batched: ClassVar[type[Any] | None] = None
 
+    def __init_subclass__(cls, **kwargs: Any) -> None:
+        super().__init_subclass__(**kwargs)
+        # A class that declares a batched form keeps the per-trial methods it stands for: a
+        # subclass overriding them, or a method replaced later, is then called per trial.
+        if "batched" in cls.__dict__:
+            cls._batched_methods = {n: getattr(cls, n) for n in ("reset", "step")}
+
     def __init__(self, **options: Any) -> None:
         if options:
             raise ValueError(f"unknown option(s) {', '.join(sorted(options))}; valid: none")

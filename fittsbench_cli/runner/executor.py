@@ -316,14 +316,20 @@ def _with_base(scenario: Scenario) -> str:
     return json.dumps(data, sort_keys=True)
 
 
+#: Trials a worker runs in lock step by default (sim.batch): the same results as one by one,
+#: at about two thirds of the time from 8 up (bench/run.py, docs/architecture.md).
+DEFAULT_BATCH_SIZE = 16
+
+
 @dataclass
 class ExecutorOptions:
-    """How trials are spread: ``jobs`` local processes (1 = in this process), or Dask."""
+    """How trials are spread: ``jobs`` local processes (1 = in this process), or Dask; each
+    process runs ``batch_size`` trials in lock step (sim.batch; 1: one trial after another)."""
 
     jobs: int = 1
     executor: str = "local"  # "local" | "dask"
     scheduler: str | None = None
-    batch_size: int = 1  # trials a local worker runs in lock step (sim.batch; 1: one by one)
+    batch_size: int = DEFAULT_BATCH_SIZE
 
 
 def default_jobs() -> int:
@@ -365,7 +371,7 @@ def _results(
     if not specs:
         return
     if options.executor == "dask":
-        yield from _dask_results(payload, specs, options.scheduler)
+        yield from _dask_results(payload, specs, options.scheduler, options.batch_size)
         return
     if options.batch_size > 1:
         yield from _batch_results(payload, specs, options, parts_dir)
@@ -390,10 +396,26 @@ def _batch_results(
         for result in run_batched(env, trials, options.batch_size, _error_result):
             yield _deliver(env, result, parts_dir)
         return
-    size = max(options.batch_size, min(4 * options.batch_size, -(-len(specs) // options.jobs)))
-    chunks = [specs[k : k + size] for k in range(0, len(specs), size)]
+    chunks = batch_chunks(specs, options.batch_size, options.jobs)
     for results in _pool_results(payload, chunks, options.jobs, options.batch_size, parts_dir):
         yield from results
+
+
+def batch_chunks(specs: list[TrialSpec], batch_size: int, workers: int) -> list[list[TrialSpec]]:
+    """The tasks of a lock-step run on ``workers`` processes: the trials in a fixed shuffled
+    order, so that every task holds a mix of the scenario's arbiters and conditions and the
+    tasks take similar times, cut into tasks of decreasing size (up to 4 batches' worth while
+    much is left, one batch's worth at the end) so that the workers finish together. The
+    results do not depend on it: each trial has its own generator."""
+    order = np.random.default_rng(0).permutation(len(specs))
+    mixed = [specs[i] for i in order]
+    chunks: list[list[TrialSpec]] = []
+    k, n = 0, len(mixed)
+    while k < n:
+        size = min(4 * batch_size, max(batch_size, -(-(n - k) // (2 * max(workers, 1)))))
+        chunks.append(mixed[k : k + size])
+        k += size
+    return chunks
 
 
 #: How often the main process looks at the interrupt flag while it waits for workers [s].
@@ -538,7 +560,7 @@ def _result(future: Future[Any]) -> Any:
 
 
 def _dask_results(
-    payload: str, specs: list[TrialSpec], scheduler: str | None
+    payload: str, specs: list[TrialSpec], scheduler: str | None, batch_size: int = 1
 ) -> Iterator[TrialResult]:
     try:
         from distributed import Client, as_completed
@@ -558,9 +580,19 @@ def _dask_results(
             "any) are kept: resume with `fittsbench run --resume DIR` once it is reachable"
         ) from None
     try:
-        futures = client.map(execute, [payload] * len(specs), specs, pure=False)
+        if batch_size <= 1:
+            futures = client.map(execute, [payload] * len(specs), specs, pure=False)
+            for fut in as_completed(futures):
+                interrupt.check()
+                yield fut.result()
+            return
+        # Lock-step batches: a task is a queue of trials a worker runs in batches.
+        workers = sum(client.nthreads().values()) or 1
+        chunks = batch_chunks(specs, batch_size, workers)
+        n = len(chunks)
+        futures = client.map(execute_batch, [payload] * n, chunks, [batch_size] * n, pure=False)
         for fut in as_completed(futures):
             interrupt.check()
-            yield fut.result()
+            yield from fut.result()
     finally:
         client.close()

@@ -20,6 +20,7 @@ from fittsbench.plugin import (
     ArbiterContext,
     BatchArbiter,
     BatchStepState,
+    Observation,
     PerTrialArbiters,
     StepState,
     batch_form,
@@ -230,3 +231,41 @@ def test_the_documented_example_of_a_batched_form_holds_its_contract(
     form = batch_form(_HalfBlend, _state(2))
     assert isinstance(form, _HalfBlendBatch)
     _replay(form, recs)
+
+
+def test_a_subclass_that_changes_the_per_trial_form_is_called_per_trial(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """The batched form stands for the methods its class had: a subclass that overrides
+    ``command`` (without a form of its own), or a ``command`` replaced later, is wrapped; a
+    subclass that changes nothing keeps the form."""
+
+    class Louder(LinearBlend):
+        def command(self, state: StepState) -> np.ndarray:
+            return 2.0 * super().command(state)
+
+    class Same(LinearBlend):
+        pass
+
+    assert isinstance(batch_form(Louder, _state(2)), PerTrialArbiters)
+    assert isinstance(batch_form(Same, _state(2)), LinearBlendBatch)
+    assert isinstance(batch_form(LinearBlend, _state(2)), LinearBlendBatch)
+    monkeypatch.setattr(LinearBlend, "command", lambda self, state: state.u_h)
+    assert isinstance(batch_form(LinearBlend, _state(2)), PerTrialArbiters)
+
+
+def test_an_operator_subclass_that_changes_step_is_stepped_per_trial(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    from fittsbench.human_models.min_jerk import MinJerk, MinJerkBatch
+    from fittsbench.plugin import BatchObservation, human_batch_form
+
+    class Shaky(MinJerk):
+        def step(self, obs: Observation) -> np.ndarray:
+            return super().step(obs) + 0.001
+
+    obs = BatchObservation.zeros(2)
+    assert human_batch_form(Shaky, obs) is None
+    assert isinstance(human_batch_form(MinJerk, obs), MinJerkBatch)
+    monkeypatch.setattr(MinJerk, "reset", lambda self, ctx: None)
+    assert human_batch_form(MinJerk, obs) is None
