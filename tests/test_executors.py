@@ -49,19 +49,16 @@ def test_dask_cluster_matches_serial(tmp_path: Path, batch_size: int) -> None:
     ).read_bytes()
 
 
-def test_lock_step_tasks_hold_every_trial_once_in_mixed_shrinking_queues() -> None:
+def test_lock_step_tasks_hold_every_trial_once() -> None:
     sc = parse_scenario(
         small_scenario_dict(
             human={"participants": 20},
             arbiters=[{"name": "linear_blend"}, {"name": "policy_blend"}],
         )
     )
-    specs = expand_trials(sc)  # 80 trials, arbiter by arbiter
+    specs = expand_trials(sc)  # 80 trials
     chunks = batch_chunks(specs, 4, 2)
-    flat = [s.trial for c in chunks for s in c]
-    assert sorted(flat) == [s.trial for s in specs]  # each trial once
-    sizes = [len(c) for c in chunks]
-    assert max(sizes) == 16 and sizes == sorted(sizes, reverse=True)
-    assert sizes[-1] <= 4 and all(len(c) >= 4 for c in chunks[:-1])
-    assert {s.arbiter_index for s in chunks[0]} == {0, 1}  # a mix, not one arbiter's trials
-    assert batch_chunks(specs, 4, 2) == chunks  # the same cut every time
+    assert [s.trial for c in chunks for s in c] == [s.trial for s in specs]  # each once, in order
+    assert [len(c) for c in chunks] == [16] * 5  # 4 batches' worth a task
+    assert [len(c) for c in batch_chunks(specs, 4, 16)] == [5] * 16  # fewer trials than that
+    assert [len(c) for c in batch_chunks(specs[:3], 4, 2)] == [3]

@@ -402,20 +402,16 @@ def _batch_results(
 
 
 def batch_chunks(specs: list[TrialSpec], batch_size: int, workers: int) -> list[list[TrialSpec]]:
-    """The tasks of a lock-step run on ``workers`` processes: the trials in a fixed shuffled
-    order, so that every task holds a mix of the scenario's arbiters and conditions and the
-    tasks take similar times, cut into tasks of decreasing size (up to 4 batches' worth while
-    much is left, one batch's worth at the end) so that the workers finish together. The
-    results do not depend on it: each trial has its own generator."""
-    order = np.random.default_rng(0).permutation(len(specs))
-    mixed = [specs[i] for i in order]
-    chunks: list[list[TrialSpec]] = []
-    k, n = 0, len(mixed)
-    while k < n:
-        size = min(4 * batch_size, max(batch_size, -(-(n - k) // (2 * max(workers, 1)))))
-        chunks.append(mixed[k : k + size])
-        k += size
-    return chunks
+    """The tasks of a lock-step run on ``workers`` processes: consecutive trials (one arbiter's
+    and condition's trials together, as the scenario expands them), up to 4 batches' worth a
+    task. Measured on ``scenarios/arbiters.yaml`` (``--jobs 2 --batch-size 16``, two runs each,
+    alternating): 52-56 s with these tasks against 55-63 s with mixed (shuffled) or shrinking
+    tasks and 58-60 s with tasks of 8 batches: a batch refills its slots within a task and
+    drains at its end, so tasks much shorter than 4 batches waste slots, and one arbiter's
+    trials in a batch share one batched call. The results do not depend on the cut: each trial
+    has its own generator."""
+    size = max(batch_size, min(4 * batch_size, -(-len(specs) // max(workers, 1))))
+    return [specs[k : k + size] for k in range(0, len(specs), size)]
 
 
 #: How often the main process looks at the interrupt flag while it waits for workers [s].
