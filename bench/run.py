@@ -144,8 +144,8 @@ def batched_loop_rates(
 ) -> list[dict]:
     """The lock-step loop (``fittsbench run --batch-size B``) per batch size: its cost per
     trial-step over ``n_trials`` trials, and bare ``mj_step`` in motion measured right after
-    each batch run (the servo commands of the first three trials replayed), so that both see
-    the same machine load."""
+    each batch run (the servo commands of the first three trials replayed, the fastest of five
+    replays), so that both see the same machine load."""
     sc = parse_scenario({**scenario_data, "arbiters": [arbiter]}, base_dir=REPO / "scenarios")
     env = preflight(sc)
     specs = expand_trials(sc)[:n_trials]
@@ -161,7 +161,11 @@ def batched_loop_rates(
         results = list(runner.run([(s, trial_rng(sc, s)) for s in specs], _error_result))
         loop_s = time.perf_counter() - t
         steps = sum(r.steps for r in results)
-        bare_s = sum(len(c) / bare_motion_rate(model, q0, c) for q0, c in replays)
+        # The fastest of five replays: a short measurement, where one hiccup of a shared
+        # machine would otherwise make the loop look cheap against it.
+        bare_s = min(
+            sum(len(c) / bare_motion_rate(model, q0, c) for q0, c in replays) for _ in range(5)
+        )
         bare_us = 1e6 * substeps * bare_s / sum(len(c) for _, c in replays)
         us = 1e6 * loop_s / steps
         rows.append(
