@@ -99,6 +99,9 @@ class Arbiter(ABC):
     #: per-trial form (:class:`fittsbench.plugin.batch.PerTrialArbiters`).
     batched: ClassVar[type[Any] | None] = None
 
+    #: Set on a class that declares ``batched``: the per-trial methods its form stands for.
+    _batched_methods: ClassVar[dict[str, Any]]
+
     def __init_subclass__(cls, **kwargs: Any) -> None:
         super().__init_subclass__(**kwargs)
         # A class that declares a batched form keeps the per-trial methods it stands for: a

@@ -90,6 +90,9 @@ class HumanModel(ABC):
     #: all the trials of a lock-step batch in one call; None (the default): called per trial.
     batched: ClassVar[type[Any] | None] = None
 
+    #: Set on a class that declares ``batched``: the per-trial methods its form stands for.
+    _batched_methods: ClassVar[dict[str, Any]]
+
     def __init_subclass__(cls, **kwargs: Any) -> None:
         super().__init_subclass__(**kwargs)
         # A class that declares a batched form keeps the per-trial methods it stands for: a

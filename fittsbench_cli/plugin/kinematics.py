@@ -9,13 +9,17 @@ import numpy as np
 
 
 class Pose(Protocol):
-    """A rigid placement: ``translation`` (3,) [m] and ``rotation`` (3, 3), base frame."""
+    """A rigid placement: ``translation`` (3,) [m] and ``rotation`` (3, 3), base frame, and
+    both as the (4, 4) ``homogeneous`` matrix."""
 
     @property
     def translation(self) -> np.ndarray: ...
 
     @property
     def rotation(self) -> np.ndarray: ...
+
+    @property
+    def homogeneous(self) -> np.ndarray: ...
 
 
 class Kinematics(Protocol):

@@ -81,7 +81,11 @@ def render_figures(
 def write_rendered(files: Sequence[tuple[Path, bytes]]) -> None:
     """Write the files of :func:`render_figures`, each atomically, in their order."""
     for path, data in files:
-        write_with_atomic(path, lambda handle, data=data: handle.write(data))
+
+        def write(handle: IO[bytes], data: bytes = data) -> None:
+            handle.write(data)
+
+        write_with_atomic(path, write)
 
 
 def parse_figure_formats(items: Sequence[str] | str | None) -> tuple[str, ...]:

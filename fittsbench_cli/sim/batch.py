@@ -1131,8 +1131,8 @@ class BatchRunner:
                 self._end(s, err)
             return ids[:0]
         if errors:
-            for s, err in sorted(errors.items()):
-                self._end(s, err)
+            for s, fault in sorted(errors.items()):
+                self._end(s, fault)
         if not joints:
             if errors:
                 return np.array([s for s in members if s not in errors], dtype=np.int64)
