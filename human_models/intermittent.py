@@ -52,6 +52,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
+from typing import NamedTuple
 
 import numpy as np
 from fittsbench.plugin import (
@@ -75,6 +76,63 @@ GAIN_PRIOR_SD = math.sqrt(((1.0 - 1.0) ** 2 + (1.0 - 0.6) ** 2 + (1.0 - 0.2) ** 
 #: The learnt gain is kept within these bounds (a numerical guard: a display that moves
 #: backwards or more than three times the hand is outside what the operator believes).
 GAIN_BOUNDS = (0.05, 3.0)
+
+
+class _StrokeConstants(NamedTuple):
+    """A participant's constants of a new stroke (:func:`_stroke`)."""
+
+    undershoot: float
+    t_ref: float
+    exponent: float
+    min_d: float
+    cv: float
+    floor: float
+    across: float
+    curvature: float
+    scale: float
+
+    @classmethod
+    def of(cls, p: Mapping[str, float], scale: float) -> _StrokeConstants:
+        """From a participant's parameters (missing ones 0) and the device gain."""
+        names = ("undershoot", "primary_time_s", "amp_exponent", "min_duration_s")
+        more = ("endpoint_cv", "noise_floor_m", "across_ratio", "curvature")
+        return cls(*(float(p.get(n, 0.0)) for n in names + more), scale)
+
+
+def _stroke(
+    t: float,
+    ex: float,
+    ey: float,
+    err: float,
+    primary: bool,
+    gain: float,
+    c: _StrokeConstants,
+    rng: np.random.Generator,
+) -> list[float]:
+    """A new stroke decided at ``t`` toward the predicted error (``ex``, ``ey``, its length
+    ``err``): [t0, duration, intended dx, dy, actual dx, dy, bulge x, y] (three draws)."""
+    ux, uy = ex / err, ey / err
+    # Command-space distance [m]: the primary aims short in the stick's workspace; a
+    # correction commands the seen error through the learnt gain.
+    dist = err * (1.0 - c.undershoot) if primary else err / gain
+    duration = max(c.t_ref * (dist / REFERENCE_DISTANCE_M) ** c.exponent, c.min_d)
+    n = rng.standard_normal(3)
+    sd_along = math.hypot(c.cv * dist, c.floor)
+    sd_across = math.hypot(c.across * c.cv * dist, c.floor)
+    along = (dist + sd_along * n[0]) / c.scale
+    across = sd_across * n[1] / c.scale
+    bulge = c.curvature * dist * n[2] / c.scale if primary else 0.0
+    d = dist / c.scale
+    return [
+        t,
+        duration,
+        ux * d,
+        uy * d,
+        ux * along - uy * across,
+        uy * along + ux * across,
+        -uy * bulge,
+        ux * bulge,
+    ]
 
 
 # The batched form's per-slot floats, integers and stroke columns.
@@ -182,6 +240,7 @@ class IntermittentBatch(BatchHumanModel):
         self.strokes = np.zeros((B, 4, 8))
         self.anchor = np.zeros((B, 4))  # seen x, y, intended x, y at the last decision
         self.rngs: list[np.random.Generator | None] = [None] * B
+        self.constants: list[_StrokeConstants] = [_StrokeConstants.of({}, 1.0)] * B
 
     def reset(self, slot: int, ctx: HumanContext) -> None:
         p = ctx.params
@@ -222,6 +281,7 @@ class IntermittentBatch(BatchHumanModel):
         self.i[slot, _N_BUF] = n
         self.anchor[slot] = 0.0
         self.rngs[slot] = ctx.rng
+        self.constants[slot] = _StrokeConstants.of(p, scale)
 
     def step(self, slots: np.ndarray, out: np.ndarray) -> Mapping[int, Exception] | None:
         o, f, i = self.obs, self.f, self.i
@@ -299,31 +359,10 @@ class IntermittentBatch(BatchHumanModel):
         err = math.hypot(ex, ey)
         if err < 1e-6:
             return
-        ux, uy = ex / err, ey / err
-        dist = err * (1.0 - float(f[_UNDERSHOOT])) if primary else err / gain
-        duration = max(
-            float(f[_T_REF]) * (dist / REFERENCE_DISTANCE_M) ** float(f[_EXPONENT]),
-            float(f[_MIN_D]),
-        )
-        nz = rng.standard_normal(3)
-        sd_along = math.hypot(cv * dist, floor)
-        sd_across = math.hypot(float(f[_ACROSS]) * cv * dist, floor)
-        along = (dist + sd_along * nz[0]) / scale
-        across = sd_across * nz[1] / scale
-        bulge = float(f[_CURVATURE]) * dist * nz[2] / scale if primary else 0.0
-        d = dist / scale
+        stroke = _stroke(t, ex, ey, err, primary, gain, self.constants[s], rng)
         if n == self.strokes.shape[1]:
             self.strokes = _wider(self.strokes, 2 * n)
-        self.strokes[s, n] = (
-            t,
-            duration,
-            ux * d,
-            uy * d,
-            ux * along - uy * across,
-            uy * along + ux * across,
-            -uy * bulge,
-            ux * bulge,
-        )
+        self.strokes[s, n] = stroke
         i[_N_STROKES] = n + 1
         i[_PRIMARY] = 0
 
@@ -401,6 +440,7 @@ class Intermittent(HumanModel):
         self.curvature = p["curvature"]
         self.scale = ctx.device.scale
         self.rng = ctx.rng
+        self.stroke_constants = _StrokeConstants.of(p, self.scale)
         # Delayed view: ring buffers of the seen point and of the intended hand, one slot per
         # control step of the delay (plus the current one).
         n = max(int(round(p["visual_delay_s"] / ctx.dt_s)), 0) + 1
@@ -467,29 +507,8 @@ class Intermittent(HumanModel):
         err = math.hypot(ex, ey)
         if err < 1e-6:
             return
-        ux, uy = ex / err, ey / err
-        # Command-space distance [m]: the primary aims short in the stick's workspace; a
-        # correction commands the seen error through the learnt gain.
-        dist = err * (1.0 - self.undershoot) if self.primary else err / self.gain
-        duration = max(self.t_ref * (dist / REFERENCE_DISTANCE_M) ** self.exponent, self.min_d)
-        n = self.rng.standard_normal(3)
-        sd_along = math.hypot(self.cv * dist, self.floor)
-        sd_across = math.hypot(self.across * self.cv * dist, self.floor)
-        along = (dist + sd_along * n[0]) / self.scale
-        across = sd_across * n[1] / self.scale
-        bulge = self.curvature * dist * n[2] / self.scale if self.primary else 0.0
-        d = dist / self.scale
         self.strokes.append(
-            [
-                obs.t_s,
-                duration,
-                ux * d,
-                uy * d,
-                ux * along - uy * across,
-                uy * along + ux * across,
-                -uy * bulge,
-                ux * bulge,
-            ]
+            _stroke(obs.t_s, ex, ey, err, self.primary, self.gain, self.stroke_constants, self.rng)
         )
         self.primary = False
 
