@@ -19,6 +19,10 @@ its slots with a :class:`BatchObservation` (where the scenario delays the operat
 command, the batch calls it slot by slot behind the delay lines). An operator without one is
 called trial by trial, as in the serial loop.
 
+A batched form stands for the per-trial methods its class had when the class was made: a
+subclass that overrides ``command`` (or ``step``, ``reset``, ``weight``) without declaring a
+form of its own, or a method replaced later, is called per trial (:func:`_declared_form`).
+
 The contract: a batched form computes, per slot, exactly what its per-trial form computes, bit
 for bit (the same floating-point operations in the same order), so that a run's results do not
 depend on the batch size. ``tests/test_batch.py`` checks it for every shipped arbiter against
