@@ -61,4 +61,4 @@ def test_lock_step_tasks_hold_every_trial_once() -> None:
     assert [s.trial for c in chunks for s in c] == [s.trial for s in specs]  # each once, in order
     assert [len(c) for c in chunks] == [16] * 5  # 4 batches' worth a task
     assert [len(c) for c in batch_chunks(specs, 4, 16)] == [5] * 16  # fewer trials than that
-    assert [len(c) for c in batch_chunks(specs[:3], 4, 2)] == [3]
+    assert [len(c) for c in batch_chunks(specs[:3], 4, 2)] == [2, 1]  # both workers busy
