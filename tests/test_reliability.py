@@ -128,7 +128,12 @@ def test_interrupted_run_resumes_to_identical_tables(write_scenario, tmp_path, s
     proc = _subprocess_run(scenario, ref)
     assert proc.wait(timeout=120) == 0, proc.communicate()
     out = tmp_path / "cut"
-    proc = _subprocess_run(scenario, out, jobs=jobs)
+    # Small batches: in one batch of all six short trials they would end within a fraction of
+    # a second of each other, and no interrupt could land between them. In this process (jobs
+    # 1) batches of 2 (the interrupt stops them at the next lock step); in the workers one
+    # trial after another (the main process stops its workers within a poll of 0.2 s).
+    extra = ("--batch-size", "1" if jobs > 1 else "2")
+    proc = _subprocess_run(scenario, out, *extra, jobs=jobs)
     _wait_for_parts(out, 2, proc)
     if sig == "worker":
         workers = [p for p in _children(proc.pid) if _children(p) == []]
