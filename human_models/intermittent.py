@@ -94,9 +94,21 @@ class _StrokeConstants(NamedTuple):
     @classmethod
     def of(cls, p: Mapping[str, float], scale: float) -> _StrokeConstants:
         """From a participant's parameters (missing ones 0) and the device gain."""
-        names = ("undershoot", "primary_time_s", "amp_exponent", "min_duration_s")
-        more = ("endpoint_cv", "noise_floor_m", "across_ratio", "curvature")
-        return cls(*(float(p.get(n, 0.0)) for n in names + more), scale)
+
+        def get(name: str) -> float:
+            return float(p.get(name, 0.0))
+
+        return cls(
+            undershoot=get("undershoot"),
+            t_ref=get("primary_time_s"),
+            exponent=get("amp_exponent"),
+            min_d=get("min_duration_s"),
+            cv=get("endpoint_cv"),
+            floor=get("noise_floor_m"),
+            across=get("across_ratio"),
+            curvature=get("curvature"),
+            scale=scale,
+        )
 
 
 def _stroke(

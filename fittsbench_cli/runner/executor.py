@@ -587,8 +587,8 @@ def _dask_results(
         workers = sum(client.nthreads().values()) or 1
         chunks = batch_chunks(specs, batch_size, workers)
         n = len(chunks)
-        futures = client.map(execute_batch, [payload] * n, chunks, [batch_size] * n, pure=False)
-        for fut in as_completed(futures):
+        batches = client.map(execute_batch, [payload] * n, chunks, [batch_size] * n, pure=False)
+        for fut in as_completed(batches):
             interrupt.check()
             yield from fut.result()
     finally:
