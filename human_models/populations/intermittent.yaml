@@ -3,10 +3,10 @@
 model: intermittent
 calibration:
   method: 'method of moments: ring means and the spread of participant means, gamma = 0 only'
-  command: fittsbench calibrate all_times --model intermittent --design 96 --iterations 4 --seed 0 --trials
+  command: fittsbench calibrate all_times --model intermittent --design 384 --iterations 4 --seed 0 --trials
     1 --first-movement exclude
   options:
-    design: 96
+    design: 384
     iterations: 4
     seed: 0
     trials: 1
@@ -28,80 +28,80 @@ calibration:
   - 2.15987
   - 1.70013
   ring_means_sim_s:
-  - 1.64015
-  - 1.2023
-  - 2.15136
-  - 1.71189
+  - 1.64643
+  - 1.22474
+  - 2.14721
+  - 1.70586
   spread_real_s: 0.21731
-  spread_sim_s: 0.215835
+  spread_sim_s: 0.217714
 parameters:
   primary_time_s:
-    mean: 0.667764
-    sd: 0.144847
+    mean: 0.629588
+    sd: 0.120903
     lower: 0.2
     upper: 2.5
   endpoint_cv:
-    mean: 0.136
+    mean: 0.13
     sd: 0.0
     lower: 0.0
     upper: 0.6
   reaction_s:
-    mean: 0.184
+    mean: 0.182
     sd: 0.0
     lower: 0.0
     upper: 1.0
   reaction_tail_s:
-    mean: 0.104
+    mean: 0.101
     sd: 0.0
     lower: 0.0
     upper: 2.0
   interval_s:
-    mean: 0.259
+    mean: 0.236
     sd: 0.0
     lower: 0.02
     upper: 2.0
   interval_sigma:
-    mean: 0.022
+    mean: 0.026
     sd: 0.0
     lower: 0.0
     upper: 2.0
   interval_tail_s:
-    mean: 0.08
+    mean: 0.063
     sd: 0.0
     lower: 0.0
     upper: 2.0
   overlap_from:
-    mean: 0.807
+    mean: 0.899
     sd: 0.0
     lower: 0.0
     upper: 1.0
   undershoot:
-    mean: 0.376
+    mean: 0.35
     sd: 0.0
     lower: 0.0
     upper: 0.9
   across_ratio:
-    mean: 0.677
+    mean: 0.74
     sd: 0.0
     lower: 0.0
     upper: 5.0
   noise_floor_m:
-    mean: 0.00946167
+    mean: 0.0102349
     sd: 0.0
     lower: 0.0
     upper: 0.05
   amp_exponent:
-    mean: 0.68
+    mean: 0.673
     sd: 0.0
     lower: 0.0
     upper: 1.5
   min_duration_s:
-    mean: 0.209
+    mean: 0.202
     sd: 0.0
     lower: 0.02
     upper: 2.0
   curvature:
-    mean: 0.026
+    mean: 0.03
     sd: 0.0
     lower: 0.0
     upper: 1.0
