@@ -148,9 +148,9 @@ def _stroke(
 
 
 # The batched form's per-slot floats, integers and stroke columns.
-(_T_REF, _CV, _REACTION, _REACTION_TAIL, _INTERVAL, _INTERVAL_SIGMA, _INTERVAL_TAIL, _OVERLAP,
- _UNDERSHOOT, _ACROSS, _FLOOR, _EXPONENT, _MIN_D, _CURVATURE, _SCALE, _BASE_X, _BASE_Y,
- _IBASE_X, _IBASE_Y, _DECIDE_AT, _GAIN, _GAIN_VAR) = range(22)  # fmt: skip
+# (A new stroke's constants are the slot's _StrokeConstants.)
+(_REACTION, _REACTION_TAIL, _INTERVAL, _INTERVAL_SIGMA, _INTERVAL_TAIL, _OVERLAP, _BASE_X,
+ _BASE_Y, _IBASE_X, _IBASE_Y, _DECIDE_AT, _GAIN, _GAIN_VAR) = range(13)  # fmt: skip
 _N_BUF, _SLOT, _N_STROKES, _PRIMARY, _ANCHOR_VALID, _DUE = range(6)
 
 
@@ -245,7 +245,7 @@ class IntermittentBatch(BatchHumanModel):
     def __init__(self, prototype: HumanModel, obs: BatchObservation) -> None:
         super().__init__(prototype, obs)
         B = self.n_slots
-        self.f = np.zeros((B, 22))
+        self.f = np.zeros((B, 13))
         self.i = np.zeros((B, 6), dtype=np.int64)
         self.seen_buf = np.zeros((B, 1, 2))
         self.int_buf = np.zeros((B, 1, 2))
@@ -258,24 +258,15 @@ class IntermittentBatch(BatchHumanModel):
         p = ctx.params
         f = self.f[slot]
         for col, name in (
-            (_T_REF, "primary_time_s"),
-            (_CV, "endpoint_cv"),
             (_REACTION, "reaction_s"),
             (_REACTION_TAIL, "reaction_tail_s"),
             (_INTERVAL, "interval_s"),
             (_INTERVAL_SIGMA, "interval_sigma"),
             (_INTERVAL_TAIL, "interval_tail_s"),
             (_OVERLAP, "overlap_from"),
-            (_UNDERSHOOT, "undershoot"),
-            (_ACROSS, "across_ratio"),
-            (_FLOOR, "noise_floor_m"),
-            (_EXPONENT, "amp_exponent"),
-            (_MIN_D, "min_duration_s"),
-            (_CURVATURE, "curvature"),
         ):
             f[col] = p[name]
         scale = ctx.device.scale
-        f[_SCALE] = scale
         n = max(int(round(p["visual_delay_s"] / ctx.dt_s)), 0) + 1
         if n > self.seen_buf.shape[1]:
             self.seen_buf = _wider(self.seen_buf, n)
@@ -340,7 +331,8 @@ class IntermittentBatch(BatchHumanModel):
         oldest = (int(i[_SLOT]) + 1) % int(i[_N_BUF])
         sx, sy = (float(x) for x in self.seen_buf[s, oldest])
         ix, iy = (float(x) for x in self.int_buf[s, oldest])
-        scale, cv, floor = float(f[_SCALE]), float(f[_CV]), float(f[_FLOOR])
+        c = self.constants[s]
+        scale, cv, floor = c.scale, c.cv, c.floor
         primary = bool(i[_PRIMARY])
         gain, gain_var = float(f[_GAIN]), float(f[_GAIN_VAR])
         # _learn_gain
@@ -371,7 +363,7 @@ class IntermittentBatch(BatchHumanModel):
         err = math.hypot(ex, ey)
         if err < 1e-6:
             return
-        stroke = _stroke(t, ex, ey, err, primary, gain, self.constants[s], rng)
+        stroke = _stroke(t, ex, ey, err, primary, gain, c, rng)
         if n == self.strokes.shape[1]:
             self.strokes = _wider(self.strokes, 2 * n)
         self.strokes[s, n] = stroke
@@ -436,7 +428,6 @@ class Intermittent(HumanModel):
     def reset(self, ctx: HumanContext) -> None:
         super().reset(ctx)
         p = ctx.params
-        self.t_ref = p["primary_time_s"]
         self.cv = p["endpoint_cv"]
         self.reaction = p["reaction_s"]
         self.reaction_tail = p["reaction_tail_s"]
@@ -444,12 +435,7 @@ class Intermittent(HumanModel):
         self.interval_sigma = p["interval_sigma"]
         self.interval_tail = p["interval_tail_s"]
         self.overlap = p["overlap_from"]
-        self.undershoot = p["undershoot"]
-        self.across = p["across_ratio"]
         self.floor = p["noise_floor_m"]
-        self.exponent = p["amp_exponent"]
-        self.min_d = p["min_duration_s"]
-        self.curvature = p["curvature"]
         self.scale = ctx.device.scale
         self.rng = ctx.rng
         self.stroke_constants = _StrokeConstants.of(p, self.scale)

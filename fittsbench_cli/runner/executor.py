@@ -405,7 +405,8 @@ def batch_chunks(specs: list[TrialSpec], batch_size: int, workers: int) -> list[
     """The tasks of a lock-step run on ``workers`` processes: consecutive trials (one arbiter's
     and condition's trials together, as the scenario expands them), up to 4 batches' worth a
     task, and fewer when that would leave a worker idle (a run of fewer trials than workers
-    times a batch runs smaller batches on every worker). Measured on ``scenarios/arbiters.yaml`` (``--jobs 2 --batch-size 16``, two runs each,
+    times a batch runs smaller batches on every worker). Measured on
+    ``scenarios/arbiters.yaml`` (``--jobs 2 --batch-size 16``, two runs each,
     alternating): 52-56 s with these tasks against 55-63 s with mixed (shuffled) or shrinking
     tasks and 58-60 s with tasks of 8 batches: a batch refills its slots within a task and
     drains at its end, so tasks much shorter than 4 batches waste slots, and one arbiter's
