@@ -147,6 +147,30 @@ def _stroke(
     ]
 
 
+def _gain_update(
+    gain: float,
+    gain_var: float,
+    mx: float,
+    my: float,
+    cx: float,
+    cy: float,
+    cv: float,
+    floor: float,
+) -> tuple[float, float]:
+    """The scalar Kalman update of the learnt gain and its variance from a commanded
+    displacement (``cx``, ``cy``, command space) and the displayed point's (``mx``, ``my``):
+    the measurement is the seen displacement along the commanded one, its noise the
+    operator's own motor noise over that distance. Unchanged for a displacement below 1 nm."""
+    d = math.hypot(cx, cy)
+    if d <= 1e-9:
+        return gain, gain_var
+    m = (mx * cx + my * cy) / d
+    noise_var = (cv * d) ** 2 + floor**2
+    k = gain_var * d / (d * d * gain_var + noise_var)
+    g = gain + k * (m - d * gain)
+    return min(max(g, GAIN_BOUNDS[0]), GAIN_BOUNDS[1]), gain_var * (1.0 - k * d)
+
+
 # The batched form's per-slot floats, integers and stroke columns.
 # (A new stroke's constants are the slot's _StrokeConstants.)
 (_REACTION, _REACTION_TAIL, _INTERVAL, _INTERVAL_SIGMA, _INTERVAL_TAIL, _OVERLAP, _BASE_X,
@@ -332,22 +356,16 @@ class IntermittentBatch(BatchHumanModel):
         sx, sy = (float(x) for x in self.seen_buf[s, oldest])
         ix, iy = (float(x) for x in self.int_buf[s, oldest])
         c = self.constants[s]
-        scale, cv, floor = c.scale, c.cv, c.floor
+        scale = c.scale
         primary = bool(i[_PRIMARY])
         gain, gain_var = float(f[_GAIN]), float(f[_GAIN_VAR])
         # _learn_gain
         if i[_ANCHOR_VALID] and gain_var > 0.0:
             cx = scale * (ix - float(a[2]))
             cy = scale * (iy - float(a[3]))
-            d = math.hypot(cx, cy)
-            if d > 1e-9:
-                m = ((sx - float(a[0])) * cx + (sy - float(a[1])) * cy) / d
-                noise_var = (cv * d) ** 2 + floor**2
-                k = gain_var * d / (d * d * gain_var + noise_var)
-                g_new = gain + k * (m - d * gain)
-                gain = min(max(g_new, GAIN_BOUNDS[0]), GAIN_BOUNDS[1])
-                gain_var *= 1.0 - k * d
-                f[_GAIN], f[_GAIN_VAR] = gain, gain_var
+            mx, my = sx - float(a[0]), sy - float(a[1])
+            gain, gain_var = _gain_update(gain, gain_var, mx, my, cx, cy, c.cv, c.floor)
+            f[_GAIN], f[_GAIN_VAR] = gain, gain_var
         a[0], a[1], a[2], a[3] = sx, sy, ix, iy
         i[_ANCHOR_VALID] = not primary
         # the stroke
@@ -428,14 +446,12 @@ class Intermittent(HumanModel):
     def reset(self, ctx: HumanContext) -> None:
         super().reset(ctx)
         p = ctx.params
-        self.cv = p["endpoint_cv"]
         self.reaction = p["reaction_s"]
         self.reaction_tail = p["reaction_tail_s"]
         self.interval = p["interval_s"]
         self.interval_sigma = p["interval_sigma"]
         self.interval_tail = p["interval_tail_s"]
         self.overlap = p["overlap_from"]
-        self.floor = p["noise_floor_m"]
         self.scale = ctx.device.scale
         self.rng = ctx.rng
         self.stroke_constants = _StrokeConstants.of(p, self.scale)
@@ -473,16 +489,11 @@ class Intermittent(HumanModel):
         if self.anchor_valid and self.gain_var > 0.0:
             cx = self.scale * (intended[0] - self.anchor_int[0])
             cy = self.scale * (intended[1] - self.anchor_int[1])
-            d = math.hypot(cx, cy)
-            if d > 1e-9:
-                s = (
-                    (seen[0] - self.anchor_seen[0]) * cx + (seen[1] - self.anchor_seen[1]) * cy
-                ) / d
-                noise_var = (self.cv * d) ** 2 + self.floor**2
-                k = self.gain_var * d / (d * d * self.gain_var + noise_var)
-                gain = self.gain + k * (s - d * self.gain)
-                self.gain = min(max(gain, GAIN_BOUNDS[0]), GAIN_BOUNDS[1])
-                self.gain_var *= 1.0 - k * d
+            mx, my = seen[0] - self.anchor_seen[0], seen[1] - self.anchor_seen[1]
+            c = self.stroke_constants
+            self.gain, self.gain_var = _gain_update(
+                self.gain, self.gain_var, mx, my, cx, cy, c.cv, c.floor
+            )
         self.anchor_seen[:] = seen
         self.anchor_int[:] = intended
         # The interval after a primary decision spans the primary stroke: not learnt from.
