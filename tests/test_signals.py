@@ -240,3 +240,53 @@ def test_ctrl_c_while_the_command_starts_is_one_message(scenario, tmp_path, dela
     stderr = proc.stderr.read() if proc.stderr else ""
     assert proc.returncode == 130, stderr
     assert "interrupted" in stderr and "Traceback" not in stderr
+
+
+_FORK_SIGNAL = """
+import os, signal
+from concurrent.futures.process import BrokenProcessPool
+from fittsbench.core import interrupt
+from fittsbench.runner.executor import worker_pool
+
+interrupt.install()
+sent = []
+
+
+def send():
+    if not sent:
+        sent.append(1)
+        os.kill(os.getpid(), signal.SIGTERM)
+
+
+os.register_at_fork({side}=send)
+try:
+    with worker_pool(2) as pool:
+        pool.submit(os.getpid).result()
+    print("not interrupted")
+except interrupt.Interrupt as err:
+    print("interrupted", err.exit_code)
+except BrokenProcessPool:
+    print("worker died")
+"""
+
+
+@pytest.mark.parametrize(
+    ("side", "expected"),
+    [("after_in_parent", "interrupted 143"), ("after_in_child", "worker died")],
+    ids=["parent", "worker"],
+)
+def test_a_signal_during_a_pools_fork_is_acted_on(side, expected) -> None:
+    """A SIGTERM that arrives while a pool forks its workers (sent from the interpreter's own
+    fork hooks): in the main process it is the interrupt, raised when the submit returns, never
+    an exception printed as "ignored" inside the fork hooks and lost; in a worker not reset yet
+    it kills the worker."""
+    env = {**os.environ, "PYTHONPATH": str(REPO)}
+    done = subprocess.run(
+        [sys.executable, "-c", _FORK_SIGNAL.format(side=side)],
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert done.stdout.strip() == expected, done.stdout + done.stderr
+    assert "Traceback" not in done.stderr and "ignored" not in done.stderr, done.stderr

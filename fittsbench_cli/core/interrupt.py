@@ -7,6 +7,11 @@ steps and the runner between trials, so an interrupt never lands inside compiled
 then saves what finished and raises :class:`Interrupt` itself. A second signal while the first is
 being handled exits at once (exit code 128 + signal): the hooks registered with
 :func:`on_hard_exit` mark the folder resumable, stop the workers and remove temporary files.
+
+Two places never see the exception raised: a fork (:func:`holding` around a pool's submit: an
+exception raised inside the interpreter's fork hooks would be printed as "Exception ignored" and
+lost), and a worker between its fork and :func:`in_worker` (it still has the parent's handler;
+a SIGTERM there kills it when :func:`in_worker` runs, as it would have once reset).
 """
 
 from __future__ import annotations
@@ -39,7 +44,9 @@ class _State:
     signum = 0  # the first signal received while deferring, not acted on yet (0: none)
     seen = 0  # a signal was received (the next one exits at once)
     startup = False  # installed before the command line's main(): record, never raise
-    deferring = 0  # depth of nested deferred() blocks
+    deferring = 0  # depth of nested deferred() and holding() blocks
+    pid = 0  # the process install() ran in (a forked child before in_worker() is another)
+    child_signum = 0  # a signal a forked child received before in_worker()
     hooks: list[Callable[[], None]] = []
 
 
@@ -77,6 +84,9 @@ def _hard_exit(signum: int) -> None:
 
 
 def _handler(signum: int, frame: FrameType | None) -> None:
+    if _STATE.pid and os.getpid() != _STATE.pid:  # a forked child, not reset yet
+        _STATE.child_signum = _STATE.child_signum or signum
+        return
     if _STATE.seen:  # a second signal, while the first is being handled: stop now
         _hard_exit(signum)
     _STATE.seen = signum
@@ -96,6 +106,7 @@ def install(startup: bool = False) -> None:
     if not _STATE.startup:
         _STATE.seen = 0
     _STATE.startup = startup
+    _STATE.pid = os.getpid()
     for sig in SIGNALS:
         signal.signal(sig, _handler)
 
@@ -124,6 +135,22 @@ def deferred() -> Iterator[None]:
 
 
 @contextmanager
+def holding() -> Iterator[None]:
+    """A block that may fork (a process pool's submit): a first signal inside it only sets the
+    flag; it is raised as :class:`Interrupt` when the block ends (or left to the enclosing
+    :func:`deferred` block's checks)."""
+    outer = _STATE.deferring or _STATE.startup
+    _STATE.deferring += 1
+    try:
+        yield
+    finally:
+        _STATE.deferring -= 1
+    if not outer and _STATE.signum:
+        signum, _STATE.signum = _STATE.signum, 0
+        raise Interrupt(signum)
+
+
+@contextmanager
 def on_hard_exit(hook: Callable[[], None]) -> Iterator[None]:
     """Run ``hook`` if a second signal makes the process exit at once inside this block."""
     _STATE.hooks.append(hook)
@@ -139,12 +166,17 @@ def add_permanent_hook(hook: Callable[[], None]) -> None:
 
 
 def in_worker() -> None:
-    """Reset a forked worker: Ctrl-C belongs to the main process, SIGTERM kills, no hooks."""
+    """Reset a forked worker: Ctrl-C belongs to the main process, SIGTERM kills, no hooks (a
+    SIGTERM received since the fork kills it now)."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    received_since_fork, _STATE.child_signum = _STATE.child_signum, 0
     _STATE.hooks = []
     _STATE.signum = _STATE.seen = 0
     _STATE.deferring = 0
+    _STATE.pid = os.getpid()
+    if received_since_fork == signal.SIGTERM:
+        os.kill(os.getpid(), signal.SIGTERM)
 
 
 def received() -> int:

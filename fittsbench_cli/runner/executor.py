@@ -416,6 +416,15 @@ def batch_chunks(specs: list[TrialSpec], batch_size: int, workers: int) -> list[
     return [specs[k : k + size] for k in range(0, len(specs), size)]
 
 
+class _Pool(ProcessPoolExecutor):
+    """A process pool whose submit (where it forks its workers) holds a signal until the fork
+    is over (see :func:`interrupt.holding`)."""
+
+    def submit(self, fn: Any, /, *args: Any, **kwargs: Any) -> Future[Any]:
+        with interrupt.holding():
+            return super().submit(fn, *args, **kwargs)
+
+
 #: How often the main process looks at the interrupt flag while it waits for workers [s].
 POLL_S = 0.2
 
@@ -423,7 +432,7 @@ POLL_S = 0.2
 def _pool_results(
     payload: str, specs: list[Any], jobs: int, batch_size: int = 1, parts_dir: str | None = None
 ) -> Iterator[Any]:
-    pool = ProcessPoolExecutor(
+    pool = _Pool(
         max_workers=min(jobs, len(specs)), initializer=_worker_init, initargs=(os.getpid(),)
     )
 
@@ -489,7 +498,7 @@ def worker_pool(jobs: int, folder: Path | None = None) -> Iterator[ProcessPoolEx
     if jobs <= 1:
         yield None
         return
-    pool = ProcessPoolExecutor(max_workers=jobs, initializer=_worker_init, initargs=(os.getpid(),))
+    pool = _Pool(max_workers=jobs, initializer=_worker_init, initargs=(os.getpid(),))
 
     def kill_workers() -> None:
         procs = list((getattr(pool, "_processes", None) or {}).values())
