@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from ctypes import c_int
 from typing import Any, ClassVar
 
@@ -10,8 +11,23 @@ import numpy as np
 import qpsolvers
 import scipy.sparse as spa
 from fittsbench.arbiters.goal_inference import GoalInference, confidence_ramp, toward
-from fittsbench.arbiters.qp_kernels import apply_velocity, equality_qp, qp_step_terms
-from fittsbench.plugin import Arbiter, ArbiterContext, StepState, TrialFault
+from fittsbench.arbiters.qp_kernels import (
+    apply_rows,
+    apply_velocity,
+    blend_rows,
+    equality_qp,
+    qp_step_terms,
+    qp_terms_rows,
+)
+from fittsbench.plugin import (
+    Arbiter,
+    ArbiterContext,
+    BatchArbiter,
+    BatchStepState,
+    PerTrialArbiters,
+    StepState,
+    TrialFault,
+)
 
 
 def _osqp_polish_key() -> str:
@@ -42,6 +58,185 @@ SOLVER_SETTINGS: dict[str, dict[str, Any]] = {
     "daqp": {},
     "quadprog": {},
 }
+
+
+class QPArbitrationBatch(BatchArbiter):
+    """:class:`QPArbitration` for a lock-step batch, where it calls DAQP through its own API
+    with the blend's weight gamma (the defaults; any other configuration is called trial by
+    trial, :class:`PerTrialArbiters`): per QP iteration, the Jacobians and TCP poses slot by
+    slot (the per-trial calls of the trial's kinematics), the blend, the QP terms and DAQP's bounds of
+    all the slots in one compiled call (:func:`qp_terms_rows`), ``daqp.solve`` slot by slot on
+    the slot's rows, and the solutions applied in one compiled call (:func:`apply_rows`). Each
+    slot's trial is reset by a per-trial instance (its parameters, limits and hand orientation
+    are copied from there), so every number is the per-trial arbiter's, bit for bit."""
+
+    output = "joints"
+
+    def __init__(self, prototype: Arbiter, state: BatchStepState) -> None:
+        super().__init__(prototype, state)
+        if not isinstance(prototype, QPArbitration):
+            raise TypeError(f"QPArbitrationBatch needs a QPArbitration, got {prototype!r}")
+        proto = prototype
+        self.cls = type(proto)
+        self.params = dict(proto.params)
+        self.inner: PerTrialArbiters | None = None
+        if not proto.direct or proto.use_confidence or proto.shortcut:
+            self.inner = PerTrialArbiters(
+                lambda: self.cls(**self.params), self.cls(**self.params), state
+            )
+            return
+        self.solver = proto.solver
+        self.settings = proto.settings
+        self.iterations = proto.iterations
+        self.plane = proto.plane
+        self.arbiters: list[QPArbitration | None] = [None] * self.n_slots
+        self.nq = 0
+
+    def _rows(self, n: int) -> None:
+        """The per-slot rows for ``n`` joints."""
+        B, m = self.n_slots, n + (1 if self.plane else 0)
+        self.nq = n
+        self.alpha = np.zeros(B)
+        self.u = np.zeros((B, 3))
+        self.q = np.zeros((B, n))
+        self.R_des = np.zeros((B, 3, 3))
+        self.limits = np.zeros((B, 4, n))
+        self.par = np.zeros((B, 6))
+        self.normal = np.zeros(B, dtype=np.int64)
+        self.P = np.zeros((B, n, n))
+        self.terms = np.zeros((B, 3, n))
+        self.A = np.zeros((B, 1, n))
+        self.b = np.zeros((B, 1))
+        self.bupper = np.zeros((B, m))
+        self.blower = np.full((B, m), -1e30)
+        self.v = np.zeros((B, n))
+        self.J = np.zeros((B, 6, n))
+        self.pose = np.zeros((B, 4, 4))
+        self.ids = np.zeros(B, dtype=np.int64)
+        self.sense = np.zeros(m, dtype=c_int)
+        self.sense[n:] = 5
+        self.no_rows = np.zeros((0, n))
+        self.last_active = np.zeros(B, dtype=np.bool_)
+        self.qp_count = np.zeros(B, dtype=np.int64)
+        self.pins: list[Any] = [None] * B
+        # Per slot, the arrays daqp.solve takes (views of the slot's rows, made once).
+        rows = None if self.plane else self.no_rows
+        self.qp_args = [
+            (
+                self.P[s],
+                self.terms[s, 0],
+                self.A[s] if rows is None else rows,
+                self.bupper[s],
+                self.blower[s],
+                self.sense,
+            )
+            for s in range(B)
+        ]
+
+    def reset(self, slot: int, ctx: ArbiterContext) -> None:
+        if self.inner is not None:
+            self.inner.reset(slot, ctx)
+            return
+        arb = self.cls(**self.params)
+        arb.reset(ctx)
+        if arb.nq != self.nq:
+            self._rows(arb.nq)
+        self.arbiters[slot] = arb
+        self.alpha[slot] = arb._alpha
+        self.R_des[slot] = arb.R_des
+        self.limits[slot] = arb._limits
+        self.par[slot] = arb._par
+        self.normal[slot] = arb._normal
+        self.last_active[slot] = False
+        self.qp_count[slot] = 0
+        self.pins[slot] = (arb.kin.jacobian, arb.kin.last_pose, self.q[slot])
+
+    def command(self, slots: np.ndarray, out: np.ndarray) -> Mapping[int, Exception] | None:
+        if self.inner is not None:
+            return self.inner.command(slots, out)
+        st = self.state
+        q, J, pose, pins, terms = self.q, self.J, self.pose, self.pins, self.terms
+        P, A, bupper, blower, v = self.P, self.A, self.bupper, self.blower, self.v
+        qp_args, settings, solve = self.qp_args, self.settings, daqp.solve
+        blend_rows(slots, self.alpha, st.u_r, st.u_h, st.q_ref, self.u, q)
+        self.last_active[slots] = False
+        errors: dict[int, Exception] | None = None
+        pending = slots
+        for _ in range(self.iterations):
+            for k, s in enumerate(pending.tolist()):
+                jacobian, last_pose, q_s = pins[s]
+                J[k] = jacobian(q_s)
+                pose[k] = last_pose().homogeneous
+            ids = self.ids
+            n = qp_terms_rows(
+                pending,
+                J,
+                pose,
+                self.u,
+                self.R_des,
+                q,
+                self.limits,
+                self.par,
+                self.normal,
+                self.plane,
+                P,
+                terms,
+                A,
+                self.b,
+                bupper,
+                blower,
+                ids,
+            )
+            if n == 0:
+                break
+            solved: list[int] = []
+            for s in ids[:n].tolist():
+                try:
+                    x, _, exitflag, _ = solve(*qp_args[s], **settings)
+                except Exception as err:  # a backend's own error: this trial's fault
+                    if errors is None:
+                        errors = {}
+                    errors[s] = TrialFault("qp", f"{self.solver} failed: {err}")
+                    continue
+                self.qp_count[s] += 1
+                if exitflag > 0:
+                    v[s] = x
+                else:
+                    v[s] = np.nan
+                solved.append(s)
+            pending = np.array(solved, dtype=np.int64)
+            margins = apply_rows(pending, q, v, terms, self.par)
+            going = []
+            for s, margin in zip(solved, margins.tolist(), strict=True):
+                if margin != margin:
+                    if errors is None:
+                        errors = {}
+                    errors[s] = TrialFault(
+                        "qp",
+                        f"{self.solver} found no joint velocities within the limits and the plane",
+                    )
+                    continue
+                if margin < 1e-6:
+                    self.last_active[s] = True
+                going.append(s)
+            if len(going) != len(solved):
+                pending = np.array(going, dtype=np.int64)
+            if len(pending) == 0:
+                break
+        if errors:
+            for s in slots.tolist():
+                if s not in errors:
+                    out[s] = q[s]
+        else:
+            out[slots] = q[slots]
+        return errors
+
+    def weight(self, slot: int) -> float:
+        if self.inner is not None:
+            return self.inner.weight(slot)
+        arb = self.arbiters[slot]
+        assert arb is not None
+        return arb.weight()
 
 
 class QPArbitration(Arbiter):
@@ -92,6 +287,7 @@ class QPArbitration(Arbiter):
     """
 
     output = "joints"
+    batched = QPArbitrationBatch
     defaults: ClassVar[dict[str, Any]] = {
         "solver": "daqp",
         "iterations": 1,

@@ -190,3 +190,93 @@ def equality_qp(
         for i in range(n):
             v[i] -= lam * w[i]
     return True
+
+
+@njit(cache=True, fastmath=False)
+def qp_terms_rows(
+    slots: np.ndarray,
+    J: np.ndarray,
+    pose: np.ndarray,
+    u: np.ndarray,
+    R_des: np.ndarray,
+    q: np.ndarray,
+    limits: np.ndarray,
+    par: np.ndarray,
+    normal: np.ndarray,
+    plane: bool,
+    P: np.ndarray,
+    terms: np.ndarray,
+    a: np.ndarray,
+    b: np.ndarray,
+    bupper: np.ndarray,
+    blower: np.ndarray,
+    solve: np.ndarray,
+) -> int:  # pragma: no cover - compiled
+    """:func:`qp_step_terms` for the slots ``slots`` of a batch (row ``k`` of the gathered ``J``
+    and ``pose`` is slot ``slots[k]``; the other arrays have a row per slot), and DAQP's bounds
+    of each slot with a QP to solve, as the per-trial arbiter fills them (the joint bounds,
+    then the plane's row as an equality). The slots with a QP to solve go to ``solve`` (may be
+    ``slots`` itself, compacted in place); returns how many."""
+    n_solve = 0
+    nq = q.shape[1]
+    for k in range(slots.shape[0]):
+        s = slots[k]
+        if qp_step_terms(
+            J[k],
+            u[s],
+            pose[k],
+            R_des[s],
+            q[s],
+            limits[s],
+            par[s],
+            normal[s],
+            plane,
+            P[s],
+            terms[s],
+            a[s, 0],
+            b[s],
+        ):
+            for c in range(nq):
+                bupper[s, c] = terms[s, 2, c]
+                blower[s, c] = terms[s, 1, c]
+            if plane:
+                bupper[s, nq] = b[s, 0]
+                blower[s, nq] = -1e30
+            solve[n_solve] = s
+            n_solve += 1
+    return n_solve
+
+
+@njit(cache=True, fastmath=False)
+def apply_rows(
+    slots: np.ndarray, q: np.ndarray, v: np.ndarray, terms: np.ndarray, par: np.ndarray
+) -> np.ndarray:  # pragma: no cover - compiled
+    """:func:`apply_velocity` for the slots ``slots`` (their rows of ``q``, the solutions ``v``
+    and the bounds in ``terms``); the margins, one per entry of ``slots``."""
+    margins = np.empty(slots.shape[0])
+    for k in range(slots.shape[0]):
+        s = slots[k]
+        margins[k] = apply_velocity(q[s], v[s], terms[s, 1], terms[s, 2], par[s, 3])
+    return margins
+
+
+@njit(cache=True, fastmath=False)
+def blend_rows(
+    slots: np.ndarray,
+    alpha: np.ndarray,
+    u_r: np.ndarray,
+    u_h: np.ndarray,
+    q_ref: np.ndarray,
+    u: np.ndarray,
+    q: np.ndarray,
+) -> None:  # pragma: no cover - compiled
+    """Per slot of ``slots``: ``u = alpha u_r + (1 - alpha) u_h`` (``Arbiter.blend``'s
+    arithmetic) and ``q = q_ref`` (the QP's start)."""
+    for k in range(slots.shape[0]):
+        s = slots[k]
+        a = alpha[s]
+        beta = 1.0 - a
+        for c in range(3):
+            u[s, c] = a * u_r[s, c] + beta * u_h[s, c]
+        for c in range(q.shape[1]):
+            q[s, c] = q_ref[s, c]

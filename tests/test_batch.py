@@ -111,8 +111,24 @@ INTERMITTENT: dict[str, Any] = {
 }
 
 
+#: The QP arbiter's batched form (DAQP through its own API: the default, and two QPs a step
+#: without the plane), against speed limits that bind.
+QP: dict[str, Any] = {
+    **BASE,
+    "arbiters": [
+        {"name": "qp_arbitration"},
+        {"name": "qp_arbitration", "label": "qp2", "params": {"iterations": 2, "plane": False}},
+    ],
+    "autonomy": {"levels": [0.0, 0.8]},
+    "limits": {"joint_speed_scale": 0.3},
+    "human": {"participants": 2},
+}
+
+
 @pytest.mark.parametrize(
-    "overrides", [BASE, CONDITIONS, INTERMITTENT], ids=["base", "conditions", "intermittent"]
+    "overrides",
+    [BASE, CONDITIONS, INTERMITTENT, QP],
+    ids=["base", "conditions", "intermittent", "qp"],
 )
 def test_batches_reproduce_the_serial_loop_bit_for_bit(overrides: dict[str, Any]) -> None:
     serial, batched = serial_and_batched(overrides, (2, 5, 32))
@@ -234,6 +250,46 @@ def test_the_linear_blend_is_computed_for_the_batch(monkeypatch: pytest.MonkeyPa
     assert sizes and max(sizes) == 2
     for a, b in zip(serial, results, strict=True):
         assert_same(a, b)
+
+
+def test_the_qp_arbiter_is_computed_for_the_batch(monkeypatch: pytest.MonkeyPatch) -> None:
+    """The QP arbiter with DAQP through its own API goes through its batched form (its
+    per-trial command is not called), with the serial loop's numbers, bounds binding; its other
+    configurations (here the closed-form shortcut) are called per trial."""
+    from fittsbench.arbiters.qp_arbitration import QPArbitration, QPArbitrationBatch
+    from fittsbench.plugin import PerTrialArbiters
+
+    one = {**QP, "arbiters": QP["arbiters"][:1], "human": {"participants": 1}}
+    sc = parse_scenario(small_scenario_dict(**one))
+    env = preflight(sc)
+    specs = expand_trials(sc)
+    serial = [run_trial(env, spec, trial_rng(sc, spec)) for spec in specs]
+    sizes: list[int] = []
+    binding: list[bool] = []
+    form_command = QPArbitrationBatch.command
+
+    def counted(self: QPArbitrationBatch, slots: Any, out: Any) -> Any:
+        sizes.append(len(slots))
+        errors = form_command(self, slots, out)
+        binding.append(bool(self.last_active[slots].any()))
+        return errors
+
+    def never(self: QPArbitration, state: Any) -> Any:
+        raise AssertionError("the per-trial command was called")
+
+    monkeypatch.setattr(QPArbitrationBatch, "command", counted)
+    monkeypatch.setattr(QPArbitration, "_batched_methods", {**QPArbitration._batched_methods})
+    monkeypatch.setattr(QPArbitration, "command", never)
+    QPArbitration._batched_methods["command"] = never  # the form still stands for it
+    trials = [(spec, trial_rng(sc, spec)) for spec in specs]
+    results = sorted(run_batched(env, trials, 2, _error_result), key=lambda r: r.spec.trial)
+    assert sizes and max(sizes) == 2
+    assert any(binding)  # the speed limits bind: DAQP's bounds do work
+    for a, b in zip(serial, results, strict=True):
+        assert_same(a, b)
+    state = BatchRunner(env, 2).arb_state
+    shortcut = QPArbitrationBatch(QPArbitration(shortcut=True), state)
+    assert isinstance(shortcut.inner, PerTrialArbiters)
 
 
 class _Stepper(HumanModel):
