@@ -11,10 +11,10 @@ import numpy as np
 import qpsolvers
 import scipy.sparse as spa
 from fittsbench.arbiters.goal_inference import GoalInference, confidence_ramp, toward
+from fittsbench.arbiters.linear_blend import blend_rows
 from fittsbench.arbiters.qp_kernels import (
     apply_rows,
     apply_velocity,
-    blend_rows,
     equality_qp,
     qp_step_terms,
     qp_terms_rows,
@@ -158,7 +158,8 @@ class QPArbitrationBatch(BatchArbiter):
         q, J, pose, pins, terms = self.q, self.J, self.pose, self.pins, self.terms
         P, A, bupper, blower, v = self.P, self.A, self.bupper, self.blower, self.v
         qp_args, settings, solve = self.qp_args, self.settings, daqp.solve
-        blend_rows(slots, self.alpha, st.u_r, st.u_h, st.q_ref, self.u, q)
+        blend_rows(slots, self.alpha, st.u_r, st.u_h, self.u)
+        q[slots] = st.q_ref[slots]  # the QP starts from the last reference
         self.last_active[slots] = False
         errors: dict[int, Exception] | None = None
         pending = slots

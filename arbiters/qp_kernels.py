@@ -258,25 +258,3 @@ def apply_rows(
         s = slots[k]
         margins[k] = apply_velocity(q[s], v[s], terms[s, 1], terms[s, 2], par[s, 3])
     return margins
-
-
-@njit(cache=True, fastmath=False)
-def blend_rows(
-    slots: np.ndarray,
-    alpha: np.ndarray,
-    u_r: np.ndarray,
-    u_h: np.ndarray,
-    q_ref: np.ndarray,
-    u: np.ndarray,
-    q: np.ndarray,
-) -> None:  # pragma: no cover - compiled
-    """Per slot of ``slots``: ``u = alpha u_r + (1 - alpha) u_h`` (``Arbiter.blend``'s
-    arithmetic) and ``q = q_ref`` (the QP's start)."""
-    for k in range(slots.shape[0]):
-        s = slots[k]
-        a = alpha[s]
-        beta = 1.0 - a
-        for c in range(3):
-            u[s, c] = a * u_r[s, c] + beta * u_h[s, c]
-        for c in range(q.shape[1]):
-            q[s, c] = q_ref[s, c]

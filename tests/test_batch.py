@@ -10,6 +10,7 @@ shared a generator, would change the numbers.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any, ClassVar
 
@@ -222,6 +223,35 @@ def test_contacts_guard_and_the_rerun_with_contacts_on(tmp_path: Path) -> None:
             assert_same(a, b)
 
 
+def _only_the_batched_form(
+    monkeypatch: pytest.MonkeyPatch,
+    cls: type,
+    form_cls: type,
+    after: Callable[[Any, Any], None] | None = None,
+) -> list[int]:
+    """Make ``cls``'s per-trial command fail if called (its batched form still standing for
+    it) and count the slots of each call of ``form_cls.command`` (``after(form, slots)`` runs
+    after each). Returns the list of the calls' sizes."""
+    sizes: list[int] = []
+    form_command = form_cls.command
+
+    def counted(self: Any, slots: Any, out: Any) -> Any:
+        sizes.append(len(slots))
+        errors = form_command(self, slots, out)
+        if after is not None:
+            after(self, slots)
+        return errors
+
+    def never(self: Any, state: Any) -> Any:
+        raise AssertionError("the per-trial command was called")
+
+    monkeypatch.setattr(form_cls, "command", counted)
+    monkeypatch.setattr(cls, "_batched_methods", {**cls._batched_methods})
+    monkeypatch.setattr(cls, "command", never)
+    cls._batched_methods["command"] = never  # the form still stands for it
+    return sizes
+
+
 def test_the_linear_blend_is_computed_for_the_batch(monkeypatch: pytest.MonkeyPatch) -> None:
     """The plain linear blend goes through its batched form, one call a lock step for both
     slots (its per-trial command is not called), with the serial loop's numbers."""
@@ -231,20 +261,7 @@ def test_the_linear_blend_is_computed_for_the_batch(monkeypatch: pytest.MonkeyPa
     env = preflight(sc)
     specs = expand_trials(sc)[:3]
     serial = [run_trial(env, spec, trial_rng(sc, spec)) for spec in specs]
-    sizes: list[int] = []
-    form_command = LinearBlendBatch.command
-
-    def counted(self: LinearBlendBatch, slots: Any, out: Any) -> Any:
-        sizes.append(len(slots))
-        return form_command(self, slots, out)
-
-    def never(self: LinearBlend, state: Any) -> Any:
-        raise AssertionError("the per-trial command was called")
-
-    monkeypatch.setattr(LinearBlendBatch, "command", counted)
-    monkeypatch.setattr(LinearBlend, "_batched_methods", {**LinearBlend._batched_methods})
-    monkeypatch.setattr(LinearBlend, "command", never)
-    LinearBlend._batched_methods["command"] = never  # the form still stands for it
+    sizes = _only_the_batched_form(monkeypatch, LinearBlend, LinearBlendBatch)
     trials = [(spec, trial_rng(sc, spec)) for spec in specs]
     results = sorted(run_batched(env, trials, 2, _error_result), key=lambda r: r.spec.trial)
     assert sizes and max(sizes) == 2
@@ -264,23 +281,13 @@ def test_the_qp_arbiter_is_computed_for_the_batch(monkeypatch: pytest.MonkeyPatc
     env = preflight(sc)
     specs = expand_trials(sc)
     serial = [run_trial(env, spec, trial_rng(sc, spec)) for spec in specs]
-    sizes: list[int] = []
     binding: list[bool] = []
-    form_command = QPArbitrationBatch.command
-
-    def counted(self: QPArbitrationBatch, slots: Any, out: Any) -> Any:
-        sizes.append(len(slots))
-        errors = form_command(self, slots, out)
-        binding.append(bool(self.last_active[slots].any()))
-        return errors
-
-    def never(self: QPArbitration, state: Any) -> Any:
-        raise AssertionError("the per-trial command was called")
-
-    monkeypatch.setattr(QPArbitrationBatch, "command", counted)
-    monkeypatch.setattr(QPArbitration, "_batched_methods", {**QPArbitration._batched_methods})
-    monkeypatch.setattr(QPArbitration, "command", never)
-    QPArbitration._batched_methods["command"] = never  # the form still stands for it
+    sizes = _only_the_batched_form(
+        monkeypatch,
+        QPArbitration,
+        QPArbitrationBatch,
+        lambda form, slots: binding.append(bool(form.last_active[slots].any())),
+    )
     trials = [(spec, trial_rng(sc, spec)) for spec in specs]
     results = sorted(run_batched(env, trials, 2, _error_result), key=lambda r: r.spec.trial)
     assert sizes and max(sizes) == 2
