@@ -232,6 +232,48 @@ def test_validate_without_the_held_out_cells_gives_the_same_gamma0_figures(
     assert result.exit_code == 2 and "random, stratified" in result.output
 
 
+def test_a_perfect_models_pass_rate_is_the_bars_ceiling(study_data: Path) -> None:
+    """A model that is the real population passes the gamma = 0 cells bar always when the
+    participants are alike, rarely when they differ widely; on the study's data, with random
+    cohorts of its own 24 it passes in about two seeds of three, with 64 nearly always; and
+    --seeds reports it beside the bar."""
+    from fittsbench.analysis.scoring.study_data import load_table
+    from fittsbench.analysis.validation import (
+        _cell_means,
+        perfect_model_pass_rate,
+        validate_seeds,
+    )
+
+    rings = ["R0.06-W0.01", "R0.06-W0.02"]
+    alike = pd.DataFrame(
+        [(p, r, 0.0, 1.0 + 0.1 * k) for p in range(6) for k, r in enumerate(rings)],
+        columns=["participant", "ring", "gamma", "mt_s"],
+    )
+    assert perfect_model_pass_rate(alike, 3) == 1.0
+    rng = np.random.default_rng(1)
+    wide = alike.assign(mt_s=alike["mt_s"] * rng.lognormal(0.0, 0.5, len(alike)))
+    assert perfect_model_pass_rate(wide, 3) < 0.3
+    assert perfect_model_pass_rate(wide, 3) == perfect_model_pass_rate(wide, 3)  # seeded
+    rows, _ = load_table(study_data / "all_times")
+    rows = rows[~rows["excluded"].fillna(False).astype(bool)]
+    real = _cell_means(
+        rows.assign(gamma=rows["gamma"].astype(float), ring=rows["ring"].astype(str))
+    )
+    assert 0.5 < perfect_model_pass_rate(real, 24) < 0.8
+    assert perfect_model_pass_rate(real, 64) > 0.9
+    summary = validate_seeds(
+        study_data / "all_times",
+        seeds=[0, 1],
+        participants=2,
+        engine="kinematic",
+        held_out=False,
+    )
+    bar = summary.bars["gamma0_cells"]
+    assert bar["perfect_model_participants"] == 2.0
+    assert 0.0 <= bar["perfect_model_pass_fraction"] < 0.5
+    assert "a perfect model, random cohorts of 2" in summary.table_text()
+
+
 @pytest.mark.slow
 def test_validate_command_on_the_simulator(study_data: Path, tmp_path: Path) -> None:
     result = runner.invoke(

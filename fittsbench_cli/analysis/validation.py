@@ -519,7 +519,42 @@ class SeedsResult:
                 f"({100 * b['pass_fraction']:.0f} %); value median {b['median']:.4g}, "
                 f"range {b['min']:.4g} to {b['max']:.4g}"
             )
+            if "perfect_model_pass_fraction" in b:
+                p = b["perfect_model_pass_fraction"]
+                lines.append(
+                    f"  a perfect model, random cohorts of {b['perfect_model_participants']:.0f} "
+                    f"drawn from the real participants, passes it in {100 * p:.0f} % of seeds "
+                    f"(expected {p * b['seeds']:.1f} of {b['seeds']:.0f})"
+                )
         return "\n".join(lines)
+
+
+def perfect_model_pass_rate(
+    real_means: pd.DataFrame,
+    n_participants: int,
+    limit_pct: float | None = None,
+    draws: int = 4000,
+    seed: int = 0,
+) -> float:
+    """How often a model that *is* the real population passes the gamma = 0 cells bar with a
+    random cohort: ``n_participants`` participants drawn with replacement from the real ones
+    (their per-participant gamma = 0 cell means, ``real_means`` as in
+    :attr:`ValidationResult.real_means`), every cell's cohort mean within ``limit_pct`` (default
+    the bar's) of the real cohort's; the fraction of ``draws`` cohorts that pass. The ceiling of
+    that bar's pass fraction for random cohorts of that size (stratified cohorts are not random
+    draws). NaN without complete gamma = 0 participants."""
+    limit = BAR_GAMMA0_PCT if limit_pct is None else limit_pct
+    g0 = real_means[np.isclose(real_means["gamma"].astype(float), 0.0)]
+    wide = g0.pivot_table(index="participant", columns="ring", values="mt_s").dropna()
+    if wide.empty or n_participants < 1:
+        return math.nan
+    x = wide.to_numpy(float)
+    real = x.mean(axis=0)
+    rng = np.random.default_rng(seed)
+    idx = rng.integers(0, len(x), size=(draws, n_participants))
+    cohort = x[idx].mean(axis=1)  # (draws, cells)
+    within = np.abs(cohort / real - 1.0) * 100.0 <= limit
+    return float(within.all(axis=1).mean())
 
 
 def validate_seeds(
@@ -541,6 +576,12 @@ def validate_seeds(
             "seeds": float(len(passes)),
             "pass_fraction": float(np.mean(passes)),
         }
+    if "gamma0_cells" in bars and not runs[0].sim_means.empty:
+        n_sim = int(runs[0].sim_means["participant"].nunique())
+        bars["gamma0_cells"]["perfect_model_participants"] = float(n_sim)
+        bars["gamma0_cells"]["perfect_model_pass_fraction"] = perfect_model_pass_rate(
+            runs[0].real_means, n_sim
+        )
     allc = pd.concat([r.cells.assign(seed=r.seed) for r in runs], ignore_index=True)
     cells = (
         allc.groupby(["ring", "gamma", "held_out"], sort=False)["error_pct"]
