@@ -286,7 +286,7 @@ def run(
             help="Trials each worker runs in lock step, one control step for all at a time "
             "(the same results at any size; 1: one trial after another).",
         ),
-    ] = 16,
+    ] = 32,
     force: ForceOption = False,
     plugin_path: PluginPathOption = None,
 ) -> None:

@@ -58,7 +58,13 @@ def test_lock_step_tasks_hold_every_trial_once() -> None:
     )
     specs = expand_trials(sc)  # 80 trials
     chunks = batch_chunks(specs, 4, 2)
-    assert [s.trial for c in chunks for s in c] == [s.trial for s in specs]  # each once, in order
-    assert [len(c) for c in chunks] == [16] * 5  # 4 batches' worth a task
+    assert sorted(s.trial for c in chunks for s in c) == [s.trial for s in specs]  # each once
+    assert all([s.trial for s in c] == list(range(c[0].trial, c[0].trial + len(c))) for c in chunks)
+    # Tasks of 4 batches (trials 0-15, 16-31, 32-47 of the first arbiter, 48-63 and 64-79 of the
+    # second), handed out taking the arbiters in turn; the last two cut into one batch each.
+    assert [c[0].trial for c in chunks[:3]] == [0, 48, 16]
+    assert [c[0].arbiter_index for c in chunks[:3]] == [0, 1, 0]
+    assert [len(c) for c in chunks] == [16] * 3 + [4] * 8
+    assert [c[0].trial for c in chunks[3:]] == [64, 68, 72, 76, 32, 36, 40, 44]
     assert [len(c) for c in batch_chunks(specs, 4, 16)] == [5] * 16  # fewer trials than that
     assert [len(c) for c in batch_chunks(specs[:3], 4, 2)] == [2, 1]  # both workers busy

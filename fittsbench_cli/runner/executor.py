@@ -318,7 +318,7 @@ def _with_base(scenario: Scenario) -> str:
 
 #: Trials a worker runs in lock step by default (sim.batch): the same results as one by one,
 #: at about two thirds of the time from 8 up (bench/run.py, docs/architecture.md).
-DEFAULT_BATCH_SIZE = 16
+DEFAULT_BATCH_SIZE = 32
 
 
 @dataclass
@@ -402,18 +402,45 @@ def _batch_results(
 
 
 def batch_chunks(specs: list[TrialSpec], batch_size: int, workers: int) -> list[list[TrialSpec]]:
-    """The tasks of a lock-step run on ``workers`` processes: consecutive trials (one arbiter's
-    and condition's trials together, as the scenario expands them), up to 4 batches' worth a
-    task, and fewer when that would leave a worker idle (a run of fewer trials than workers
-    times a batch runs smaller batches on every worker). Measured on
-    ``scenarios/arbiters.yaml`` (``--jobs 2 --batch-size 16``, two runs each,
-    alternating): 52-56 s with these tasks against 55-63 s with mixed (shuffled) or shrinking
-    tasks and 58-60 s with tasks of 8 batches: a batch refills its slots within a task and
-    drains at its end, so tasks much shorter than 4 batches waste slots, and one arbiter's
-    trials in a batch share one batched call. The results do not depend on the cut: each trial
-    has its own generator."""
+    """The tasks of a lock-step run on ``workers`` processes, in the order they are handed out.
+
+    A task is consecutive trials (one arbiter's and condition's trials together, as the scenario
+    expands them), up to 4 batches' worth, and fewer when that would leave a worker idle (a run
+    of fewer trials than workers times a batch runs smaller batches on every worker). The tasks
+    are handed out taking the arbiters in turn (the arbiter of a task's first trial), so that an
+    arbiter much slower than the others is spread over the run instead of filling its end, and
+    the last ``workers`` tasks are cut into one batch each, so that the workers finish together.
+
+    Measured on ``scenarios/arbiters.yaml`` (``--jobs 2``, runs alternating): at batch size 32,
+    43.2-45.8 s against 46.8-47.5 s with the tasks in the scenario's order and uncut (taking the
+    arbiters in turn does most of it: 44.4-45.0 s alone; cutting the last tasks alone 45.2-46.5
+    s); at batch size 16, 45.6-46.9 s against 47.5-47.8 s. Earlier, at batch size 16: 52-56 s
+    with tasks of 4 batches against 55-63 s with mixed (shuffled) or shrinking tasks and
+    58-60 s with tasks of 8 batches: a batch refills its slots within a task and drains at its
+    end, so tasks much shorter than 4 batches waste slots, and one arbiter's trials in a batch
+    share one batched call. The results do not depend on the cut or the order: each trial has
+    its own generator."""
     size = max(1, min(4 * batch_size, -(-len(specs) // max(workers, 1))))
-    return [specs[k : k + size] for k in range(0, len(specs), size)]
+    by_arbiter: dict[int, list[list[TrialSpec]]] = {}
+    for k in range(0, len(specs), size):
+        task = specs[k : k + size]
+        by_arbiter.setdefault(task[0].arbiter_index, []).append(task)
+    queues = [iter(group) for _, group in sorted(by_arbiter.items())]
+    tasks: list[list[TrialSpec]] = []
+    while queues:
+        left = []
+        for queue in queues:
+            task = next(queue, None)
+            if task is not None:
+                tasks.append(task)
+                left.append(queue)
+        queues = left
+    if len(tasks) > workers:
+        last = tasks[-workers:]
+        tasks = tasks[:-workers] + [
+            t[k : k + batch_size] for t in last for k in range(0, len(t), batch_size)
+        ]
+    return tasks
 
 
 class _Pool(ProcessPoolExecutor):
