@@ -60,15 +60,26 @@ SOLVER_SETTINGS: dict[str, dict[str, Any]] = {
 }
 
 
+def _backend_failed(solver: str, err: Exception) -> TrialFault:
+    """The trial's fault when the QP backend raised."""
+    return TrialFault("qp", f"{solver} failed: {err}")
+
+
+def _no_solution(solver: str) -> TrialFault:
+    """The trial's fault when the backend found no solution (or a non-finite one)."""
+    return TrialFault("qp", f"{solver} found no joint velocities within the limits and the plane")
+
+
 class QPArbitrationBatch(BatchArbiter):
     """:class:`QPArbitration` for a lock-step batch, where it calls DAQP through its own API
     with the blend's weight gamma (the defaults; any other configuration is called trial by
-    trial, :class:`PerTrialArbiters`): per QP iteration, the Jacobians and TCP poses slot by
-    slot (the per-trial calls of the trial's kinematics), the blend, the QP terms and DAQP's bounds of
-    all the slots in one compiled call (:func:`qp_terms_rows`), ``daqp.solve`` slot by slot on
-    the slot's rows, and the solutions applied in one compiled call (:func:`apply_rows`). Each
-    slot's trial is reset by a per-trial instance (its parameters, limits and hand orientation
-    are copied from there), so every number is the per-trial arbiter's, bit for bit."""
+    trial, :class:`PerTrialArbiters`): the blend of all slots in one compiled call; per QP
+    iteration, the Jacobians and TCP poses slot by slot (the per-trial calls of the trial's
+    kinematics), the QP terms and DAQP's bounds of all slots in one compiled call
+    (:func:`qp_terms_rows`), ``daqp.solve`` slot by slot on the slot's rows, and the solutions
+    applied in one compiled call (:func:`apply_rows`). Each slot's trial is reset by a
+    per-trial instance (its parameters, limits and hand orientation are copied from there), so
+    every number is the per-trial arbiter's, bit for bit."""
 
     output = "joints"
 
@@ -197,7 +208,7 @@ class QPArbitrationBatch(BatchArbiter):
                 except Exception as err:  # a backend's own error: this trial's fault
                     if errors is None:
                         errors = {}
-                    errors[s] = TrialFault("qp", f"{self.solver} failed: {err}")
+                    errors[s] = _backend_failed(self.solver, err)
                     continue
                 self.qp_count[s] += 1
                 if exitflag > 0:
@@ -212,10 +223,7 @@ class QPArbitrationBatch(BatchArbiter):
                 if margin != margin:
                     if errors is None:
                         errors = {}
-                    errors[s] = TrialFault(
-                        "qp",
-                        f"{self.solver} found no joint velocities within the limits and the plane",
-                    )
+                    errors[s] = _no_solution(self.solver)
                     continue
                 if margin < 1e-6:
                     self.last_active[s] = True
@@ -467,13 +475,11 @@ class QPArbitration(Arbiter):
                     P, qv, None, None, A, b, lb, ub, solver=self.solver, **self.settings
                 )
         except Exception as err:  # a backend's own error: report it as this trial's fault
-            raise TrialFault("qp", f"{self.solver} failed: {err}") from None
+            raise _backend_failed(self.solver, err) from None
         self.qp_count += 1
         margin = np.nan if v is None else apply_velocity(q, v, lb, ub, dt)
         if margin != margin:
-            raise TrialFault(
-                "qp", f"{self.solver} found no joint velocities within the limits and the plane"
-            )
+            raise _no_solution(self.solver)
         # A bound within 1e-6 rad/s of the solution counts as active (iterative solvers stop
         # that close to a bound they hold; 1e-6 rad/s is 2e-9 rad in a 2 ms step).
         if margin < 1e-6:

@@ -299,6 +299,32 @@ def test_the_qp_arbiter_is_computed_for_the_batch(monkeypatch: pytest.MonkeyPatc
     assert isinstance(shortcut.inner, PerTrialArbiters)
 
 
+@pytest.mark.parametrize("failure", ["no solution", "raises"])
+def test_a_failing_qp_fails_its_trial_as_in_the_serial_loop(
+    monkeypatch: pytest.MonkeyPatch, failure: str
+) -> None:
+    """DAQP finding no solution, or raising, ends the trial with the per-trial arbiter's fault
+    and reason in the batched form too."""
+    import daqp
+
+    solve = daqp.solve
+
+    def failing(*args: Any, **kwargs: Any) -> Any:
+        x, f, _, info = solve(*args, **kwargs)
+        if failure == "raises":
+            raise RuntimeError("solver broke")
+        return x, f, -1, info
+
+    monkeypatch.setattr(daqp, "solve", failing)
+    one = {**QP, "arbiters": QP["arbiters"][:1], "human": {"participants": 1}}
+    serial, batched = serial_and_batched(one, (2,))
+    reasons = {r.reason for r in serial}
+    expected = "daqp failed: solver broke" if failure == "raises" else "daqp found no joint"
+    assert all(r.status == "failed" for r in serial) and all(expected in x for x in reasons)
+    for a, b in zip(serial, batched[2], strict=True):
+        assert_same(a, b)
+
+
 class _Stepper(HumanModel):
     """A test operator: at each activation it draws an aim offset from the trial's generator,
     then moves the stick a fixed fraction of the seen error a step."""
