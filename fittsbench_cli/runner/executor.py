@@ -430,9 +430,9 @@ def batch_chunks(specs: list[TrialSpec], batch_size: int, workers: int) -> list[
     while queues:
         left = []
         for queue in queues:
-            task = next(queue, None)
-            if task is not None:
-                tasks.append(task)
+            nxt = next(queue, None)
+            if nxt is not None:
+                tasks.append(nxt)
                 left.append(queue)
         queues = left
     if len(tasks) > workers:
