@@ -131,12 +131,11 @@ class QPArbitrationBatch(BatchArbiter):
         self.qp_count = np.zeros(B, dtype=np.int64)
         self.pins: list[Any] = [None] * B
         # Per slot, the arrays daqp.solve takes (views of the slot's rows, made once).
-        rows = None if self.plane else self.no_rows
         self.qp_args = [
             (
                 self.P[s],
                 self.terms[s, 0],
-                self.A[s] if rows is None else rows,
+                self.A[s] if self.plane else self.no_rows,
                 self.bupper[s],
                 self.blower[s],
                 self.sense,
