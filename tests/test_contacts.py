@@ -96,7 +96,8 @@ def test_the_guards_lever_bound_holds_for_every_pair() -> None:
                 assert np.all(d > guard.threshold)
             else:
                 refused += 1
-    assert tight > 0.15 and cleared > 50 and refused > 50  # the bound used, not vacuous
+    # The bound used, not vacuous: the largest change is over half its bound (0.57 here).
+    assert tight > 0.4 and cleared > 50 and refused > 50
 
 
 def _obstacle_scenario(tmp_path: Path) -> Scenario:
@@ -183,3 +184,57 @@ def test_collision_pairs_follow_mujocos_filters_on_a_small_chain() -> None:
     assert names == {("a", "world"), ("b", "world"), ("c", "world")}
     assert arm_bodies(model, int(model.body("c").id)) == {1, 2, 3}
     assert not only_self_contacts(model, int(model.site("tcp").id))  # the floor: contacts on
+
+
+def test_the_guard_computes_again_only_the_pairs_whose_bound_fails() -> None:
+    """Each pair keeps its own reference posture: a move of the last joint alone makes only
+    the pairs whose bound it breaks (computed here from the weights) be measured again, at
+    MuJoCo's own distance there; every other pair keeps its reference and its slack."""
+    robot = build_robot(RobotSpec())
+    guard = robot.guard
+    assert guard is not None
+    n = len(guard.pairs)
+    guard.reset()
+    assert guard.recenter(robot.home_q)
+    assert guard.distance_checks == n  # all pairs measured after a reset
+    slack0, q_c0 = guard.slack.copy(), guard.q_c.copy()
+    q = robot.home_q.copy()
+    q[-1] += 0.5
+    failing = slack0 - guard.weights @ np.abs(q - robot.home_q) <= 0.0
+    assert 0 < failing.sum() < n and not np.any(failing & (guard.weights[:, -1] == 0.0))
+    assert not contact_clear(q, guard.q_c, guard.weights, guard.slack)
+    assert guard.clear(q)  # measured again: no contact possible there
+    assert guard.distance_checks == n + failing.sum()
+    assert np.array_equal(guard.q_c[~failing], q_c0[~failing])
+    assert np.array_equal(guard.slack[~failing], slack0[~failing])
+    assert np.all(guard.q_c[failing] == q)
+    data = mujoco.MjData(guard.model)
+    data.qpos[:] = q
+    mujoco.mj_kinematics(guard.model, data)
+    fromto = np.zeros(6)
+    for p in np.flatnonzero(failing):
+        g1, g2 = guard.pairs[p]
+        d = mujoco.mj_geomDistance(guard.model, data, g1, g2, guard.FAR_M, fromto)
+        assert guard.slack[p] == d - guard.threshold[p]
+    assert contact_clear(q, guard.q_c, guard.weights, guard.slack)
+
+
+@pytest.mark.parametrize("joint", ["hinge", "slide"])
+def test_only_an_arm_of_hinges_runs_with_contacts_off(joint: str) -> None:
+    """The guard's lever bound covers hinge joints: a chain whose links can only touch each
+    other goes guarded with hinges, and keeps MuJoCo's contacts with a slide joint in it."""
+    xml = f"""
+    <mujoco>
+      <worldbody>
+        <body name="a" pos="0 0 0.5"><joint type="hinge"/><geom type="sphere" size="0.05"/>
+          <body name="b" pos="0.2 0 0"><joint type="{joint}"/><geom type="sphere" size="0.05"/>
+            <body name="c" pos="0.2 0 0"><joint type="hinge"/><geom type="sphere" size="0.05"/>
+              <site name="tcp"/>
+            </body>
+          </body>
+        </body>
+      </worldbody>
+    </mujoco>"""
+    model = mujoco.MjModel.from_xml_string(xml)
+    assert collision_pairs(model)  # a and c can touch
+    assert only_self_contacts(model, int(model.site("tcp").id)) == (joint == "hinge")

@@ -595,10 +595,10 @@ class BatchRunner:
             ],
             dtype=np.int64,
         )
-        # The contact guards' reference postures and slacks, a row per slot (each slot's guard
-        # works on its rows), and their lever weights, the same for all (one model).
+        # The contact guards' reference postures (one per pair) and slacks, rows per slot (each
+        # slot's guard works on its rows), and their lever weights, the same for all (one model).
         n_pairs = len(guard.pairs) if guard is not None else 0
-        self.g_qc = np.zeros((B, nq))
+        self.g_qc = np.zeros((B, n_pairs, nq))
         self.g_slack = np.full((B, n_pairs), -1.0)
         self.g_w = guard.weights.copy() if guard is not None else np.zeros((0, nq))
         if self.guards is not None:

@@ -31,7 +31,7 @@ import pinocchio as pin
 from fittsbench.config.scenario import RobotSpec
 from fittsbench.core.errors import ScenarioError
 from fittsbench.core.io import TEMP_MARK, atomic_path
-from fittsbench.sim.kernels import contact_clear
+from fittsbench.sim.kernels import contact_clear, contact_failing
 
 FR3_ARM_JOINTS = 7
 FR3_HOME_Q = (0.0, -0.3, 0.0, -2.2, 0.0, 1.9, 0.785)  # a comfortable elbow-up posture [rad]
@@ -181,9 +181,12 @@ def arm_bodies(model: mujoco.MjModel, body: int) -> set[int]:
 
 def only_self_contacts(model: mujoco.MjModel, tcp_site_id: int) -> bool:
     """Whether every geom pair MuJoCo would test lies on the arm itself (its links touching
-    each other): no obstacle, floor or other body, and nothing but rigid geoms."""
+    each other): no obstacle, floor or other body, nothing but rigid geoms, and hinge joints
+    only (the guard's bound covers hinges)."""
     if model.nflex or model.nskin or model.npair:
         return False  # deformables and explicit pairs: keep MuJoCo's contacts
+    if np.any(model.jnt_type != int(mujoco.mjtJoint.mjJNT_HINGE)):
+        return False  # a slide, ball or free joint: keep MuJoCo's contacts
     arm = arm_bodies(model, int(model.site_bodyid[tcp_site_id]))
     body = model.geom_bodyid
     return all(body[g1] in arm and body[g2] in arm for g1, g2 in collision_pairs(model))
@@ -196,50 +199,44 @@ class ContactGuard:
     of geoms makes a contact only when its distance is below its margin. The guard bounds every
     tested pair's distance at each posture the trial passes through:
 
-    * at a reference posture ``q_c`` it computes the distances with MuJoCo's own narrow phase,
-      on a copy of the model with contacts on and a margin of :attr:`MARGIN_M` on every geom
-      (its own ``MjData``: the trial's state is only read); a pair not reported is at least
-      that far apart;
-    * at any other posture ``q`` a pair's distance is at least its distance at ``q_c`` minus
-      ``sum_j W[p, j] |q_j - q_c,j|``, with ``W[p, j]`` an upper bound on the lever arm of joint
-      ``j`` over the pair's relative motion (the chain of offsets from that joint to the far
-      side of either geom; 0 for a joint not between the two bodies). This holds for any
-      path between the two postures, so no speed or step size enters it.
+    * at a reference posture ``q_c[p]`` of its own, a pair's distance is computed with MuJoCo's
+      own ``mj_geomDistance`` (capped at :attr:`FAR_M`: a pair farther apart counts as that
+      far);
+    * at any other posture ``q`` the pair's distance is at least its distance at ``q_c[p]``
+      minus ``sum_j W[p, j] |q_j - q_c[p, j]|``, with ``W[p, j]`` an upper bound on the lever
+      arm of joint ``j`` over the pair's relative motion (from the joint's axis to the far side
+      of the geom it moves, by the chain of offsets between them; 0 for a joint not between the
+      two bodies). Distance is a function of the posture, so the bound along the straight path
+      between the two postures holds whatever path the arm took: no speed or step size enters.
 
-    :meth:`clear` is the compiled bound, each step; where it cannot prove a clearance of the
-    pair's margins plus :attr:`CLEARANCE_M`, the distances are computed again at the new
-    posture, which becomes the reference. When they are really that close, a contact is
-    possible and :meth:`clear` returns False (the trial is then simulated with contacts on).
+    :meth:`clear` is the compiled bound, each step; the pairs whose bound cannot prove a
+    clearance of their margins plus :attr:`CLEARANCE_M` have their distance computed again at
+    the new posture, which becomes their reference (the others keep theirs). When a pair is
+    really that close, a contact is possible and :meth:`clear` returns False (the trial is then
+    simulated with contacts on). The bound covers hinge joints only:
+    :func:`only_self_contacts` keeps the contacts of a model with any other joint.
     """
 
-    MARGIN_M = 0.05
+    FAR_M = 1.0
     CLEARANCE_M = 0.001
 
     def __init__(self, model: mujoco.MjModel, pairs: list[tuple[int, int]]) -> None:
         check = copy.deepcopy(model)
         check.opt.disableflags &= ~_CONTACT_OFF
-        collides = (check.geom_contype | check.geom_conaffinity) > 0
-        check.geom_margin[collides] = self.MARGIN_M
-        check.geom_gap[collides] = 0.0
         self.model = check
         self.data = mujoco.MjData(check)
         self.pairs = pairs
+        self._fromto = np.zeros(6)
         g1 = np.array([p[0] for p in pairs], dtype=int)
         g2 = np.array([p[1] for p in pairs], dtype=int)
-        self._g1, self._g2 = g1, g2
-        self._radii = model.geom_rbound[g1] + model.geom_rbound[g2]
-        self._ngeom = ng = model.ngeom
-        self._lookup = np.full(ng * ng, -1, dtype=int)  # geom pair (either order) -> pair
-        self._lookup[g1 * ng + g2] = np.arange(len(pairs))
-        self._lookup[g2 * ng + g1] = np.arange(len(pairs))
-        self._fromto = np.zeros(6)
         # Below this distance the model (contacts on) could make a contact: its own margins.
         self.threshold = model.geom_margin[g1] + model.geom_margin[g2] + self.CLEARANCE_M
-        self.weights = _pair_lever_weights(model, pairs)  # (pairs, nv) [m / rad]
-        self.q_c = np.zeros(model.nq)
-        self.slack = np.full(len(pairs), -1.0)  # distance at q_c less the threshold [m]
+        self.weights = _pair_lever_weights(model, pairs)  # (pairs, nq) [m / rad]
+        self.q_c = np.zeros((len(pairs), model.nq))  # each pair's reference posture
+        self.slack = np.full(len(pairs), -1.0)  # distance at q_c[p] less the threshold [m]
+        self._failing = np.zeros(len(pairs), dtype=np.int64)
         self.min_distance_m = math.inf  # the smallest distance computed since the last reset
-        self.distance_checks = 0  # MuJoCo distance computations since the last reset
+        self.distance_checks = 0  # pair distances computed since the last reset
 
     def reset(self) -> None:
         self.slack.fill(-1.0)
@@ -253,34 +250,39 @@ class ContactGuard:
         return self.recenter(qpos)
 
     def recenter(self, qpos: np.ndarray) -> bool:
-        """Distances computed at ``qpos``, which becomes the reference; whether all are clear."""
-        d = self.data
+        """The distances of the pairs whose bound fails at ``qpos`` computed there, which
+        becomes their reference; whether all pairs are clear."""
+        failing = self._failing
+        n = contact_failing(qpos, self.q_c, self.weights, self.slack, failing)
+        if n == 0:
+            return True
+        d, model, fromto, far = self.data, self.model, self._fromto, self.FAR_M
         d.qpos[:] = qpos
-        mujoco.mj_kinematics(self.model, d)
-        mujoco.mj_collision(self.model, d)
-        self.distance_checks += 1
-        # Pairs MuJoCo did not report are at least MARGIN_M apart, and at least as far as
-        # their bounding spheres are; the reported ones at their exact (GJK) distance.
-        xpos = d.geom_xpos
-        centres = np.linalg.norm(xpos[self._g1] - xpos[self._g2], axis=1)
-        dist = np.maximum(centres - self._radii, self.MARGIN_M)
-        n = d.ncon
-        if n:  # MuJoCo's contact distances of meshes are approximate: measured exactly
-            geom = d.contact.geom
-            found = self._lookup[geom[:, 0] * self._ngeom + geom[:, 1]]
-            pairs, fromto, far = self.pairs, self._fromto, 2.0 * self.MARGIN_M
-            for i in np.unique(found[found >= 0]).tolist():
-                g1, g2 = pairs[i]
-                dist[i] = mujoco.mj_geomDistance(self.model, d, g1, g2, far, fromto)
-        self.min_distance_m = min(self.min_distance_m, float(dist.min()))
-        self.q_c[:] = qpos
-        np.subtract(dist, self.threshold, out=self.slack)
-        return bool((self.slack > 0.0).all())
+        mujoco.mj_kinematics(model, d)
+        pairs, q_c, slack, threshold = self.pairs, self.q_c, self.slack, self.threshold
+        self.distance_checks += n
+        clear = True
+        for p in failing[:n].tolist():
+            g1, g2 = pairs[p]
+            dist = mujoco.mj_geomDistance(model, d, g1, g2, far, fromto)
+            if dist < self.min_distance_m:
+                self.min_distance_m = dist
+            q_c[p] = qpos
+            slack[p] = dist - threshold[p]
+            if slack[p] <= 0.0:
+                clear = False
+        return clear
 
 
 def _pair_lever_weights(model: mujoco.MjModel, pairs: list[tuple[int, int]]) -> np.ndarray:
-    """Per pair and degree of freedom, the lever arm [m] of that joint over the pair's relative
-    motion (1 for a slide joint, 0 for a joint not between the pair's bodies)."""
+    """Per pair and hinge joint, an upper bound [m / rad] on how fast the pair's distance can
+    change with that joint's angle, at any posture: the distance from the joint's axis to the
+    farthest point of the geom it moves (0 for a joint not between the pair's bodies).
+
+    From a body's origin, its geom reaches at most ``|geom_pos| + rbound``; a hinge of the body
+    has its anchor ``|jnt_pos|`` from the body's origin; and a body's origin lies at most
+    ``|body_pos|`` plus twice its hinges' ``|jnt_pos|`` from its parent's (a hinge off the
+    body's origin swings the origin around the anchor). Summed from the geom up to the joint."""
     parent = model.body_parentid
 
     def chain(b: int) -> list[int]:
@@ -290,26 +292,20 @@ def _pair_lever_weights(model: mujoco.MjModel, pairs: list[tuple[int, int]]) -> 
             out.append(b)
         return out
 
-    hinge = int(mujoco.mjtJoint.mjJNT_HINGE)
-    w = np.zeros((len(pairs), model.nv))
+    w = np.zeros((len(pairs), model.nq))
     for p, (g1, g2) in enumerate(pairs):
         c1, c2 = chain(int(model.geom_bodyid[g1])), chain(int(model.geom_bodyid[g2]))
         common = set(c1) & set(c2)
-        dofs: list[tuple[int, bool]] = []
-        lever = 0.0
         for g, c in ((g1, c1), (g2, c2)):
-            path = [b for b in c if b not in common]  # from the geom's body up, ancestor out
             reach = float(np.linalg.norm(model.geom_pos[g]) + model.geom_rbound[g])
-            for b in path:
-                reach += float(np.linalg.norm(model.body_pos[b]))
-                for j in range(model.body_jntadr[b], model.body_jntadr[b] + model.body_jntnum[b]):
-                    reach += float(np.linalg.norm(model.jnt_pos[j]))
-                    adr = int(model.jnt_dofadr[j])
-                    n = {0: 6, 1: 3}.get(int(model.jnt_type[j]), 1)
-                    dofs += [(adr + k, int(model.jnt_type[j]) == hinge) for k in range(n)]
-            lever = max(lever, reach)
-        for dof, rotates in dofs:
-            w[p, dof] = lever if rotates else max(lever, 1.0)
+            for b in (b for b in c if b not in common):  # from the geom's body up
+                joints = range(model.body_jntadr[b], model.body_jntadr[b] + model.body_jntnum[b])
+                swing = 2.0 * sum(float(np.linalg.norm(model.jnt_pos[j])) for j in joints)
+                for j in joints:
+                    if model.jnt_type[j] != mujoco.mjtJoint.mjJNT_HINGE:
+                        raise ValueError("the contact guard's bound covers hinge joints only")
+                    w[p, int(model.jnt_qposadr[j])] = reach + swing
+                reach += float(np.linalg.norm(model.body_pos[b])) + swing
     return w
 
 
