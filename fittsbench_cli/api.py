@@ -63,9 +63,9 @@ def run(
         ScenarioError: for a scenario that cannot run (nothing is written).
         ResultsError: for an output folder that is not empty.
     """
-    from fittsbench.pipelines import run_scenario
     from fittsbench.runner.executor import ExecutorOptions, default_jobs
     from fittsbench.runner.session import default_out_dir
+    from fittsbench.scored_run import run_scenario
 
     sc = load_scenario(scenario)
     if seed is not None:

@@ -292,13 +292,13 @@ def run(
 ) -> None:
     """Run a scenario and write a scored result folder."""
     from fittsbench.config.scenario import SHIPPED_DIR, load_scenario
-    from fittsbench.pipelines import run_scenario
     from fittsbench.runner.executor import ExecutorOptions, default_jobs
     from fittsbench.runner.session import (
         EXIT_TRIAL_FAILED,
         default_out_dir,
         scenario_from_manifest,
     )
+    from fittsbench.scored_run import run_scenario
 
     try:
         if plugin_path:
@@ -947,9 +947,9 @@ def power(
     from fittsbench.analysis.verdicts import run_means
     from fittsbench.config.scenario import PluginSpec, load_scenario
     from fittsbench.core.errors import ScenarioError
-    from fittsbench.pipelines import run_scenario
     from fittsbench.runner.executor import ExecutorOptions, default_jobs
     from fittsbench.runner.session import default_out_dir
+    from fittsbench.scored_run import run_scenario
 
     try:
         names = [a.strip() for a in arbiters.split(",") if a.strip()]

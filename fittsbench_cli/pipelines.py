@@ -4,8 +4,9 @@
   :mod:`fittsbench.analysis.scoring` (condition means, adapted Fitts' law, Fitts lines,
   RM-ANOVA, post-hoc tests, ISO throughput, effort) -> ``coefficients.json``, the CSV tables
   and the report of :mod:`fittsbench.report.markdown`, each written atomically.
-- :func:`run_scenario`: a run session (:mod:`fittsbench.runner.session`) whose assembled tables
-  are scored (:func:`score_run`) before the folder is marked complete, and ``report.html``.
+- :func:`run_scenario` (:mod:`fittsbench.scored_run`): a run session
+  (:mod:`fittsbench.runner.session`) whose assembled tables are scored (:func:`score_run`)
+  before the folder is marked complete, and ``report.html``.
 - :func:`validate`: the validation of :mod:`fittsbench.analysis.validation` and its files.
 """
 
@@ -60,12 +61,11 @@ from fittsbench.report.markdown import (
     plot_mt_vs_id,
     slug,
 )
+from fittsbench.scored_run import run_scenario
 
 if TYPE_CHECKING:  # the run and the validation are imported when called (they load MuJoCo)
     from fittsbench.analysis.validation import ValidationResult
-    from fittsbench.config.scenario import Scenario
-    from fittsbench.runner.executor import ExecutorOptions
-    from fittsbench.runner.session import RunSummary, RunTables
+    from fittsbench.runner.session import RunTables
 
 __all__ = [
     "COEFFICIENTS_SCHEMA_VERSION",
@@ -716,35 +716,6 @@ def _data_info(info: TableInfo) -> dict[str, Any]:
         "units_declared": dict(info.units),
         "column_map": dict(info.column_map),
     }
-
-
-def run_scenario(
-    scenario: Scenario,
-    out_dir: Path,
-    options: ExecutorOptions,
-    *,
-    resume: bool = False,
-    progress: bool = True,
-) -> RunSummary:
-    """Run every (missing) trial of ``scenario`` into ``out_dir`` and score the result.
-
-    Args:
-        scenario: the scenario.
-        out_dir: the result folder (new, or the one to resume).
-        options: executor and workers.
-        resume: continue the interrupted run in ``out_dir``.
-        progress: show a progress bar.
-
-    Raises:
-        ScenarioError: before anything is written, for a scenario that cannot run.
-        ResultsError: for an output folder that cannot be used.
-        KeyboardInterrupt: after saving the finished trials and marking the folder interrupted.
-    """
-    from fittsbench.runner import session
-
-    return session.run_scenario(
-        scenario, out_dir, options, resume=resume, progress=progress, finish=score_run
-    )
 
 
 def score_run(run: RunTables) -> None:

@@ -170,6 +170,7 @@ def run_scenario(
     resume: bool = False,
     progress: bool = True,
     finish: Callable[[RunTables], None] | None = None,
+    prepare: Callable[[], None] | None = None,
 ) -> RunSummary:
     """Run every (missing) trial of ``scenario`` into ``out_dir`` and assemble its tables.
 
@@ -181,6 +182,9 @@ def run_scenario(
         progress: show a progress bar.
         finish: called with the assembled tables before the folder is marked complete (the
             scoring, for ``fittsbench run``).
+        prepare: called once while the trials run, when the first has finished (the workers
+            are running by then): where ``finish``'s imports go, so that they overlap the
+            trials instead of delaying the workers' start.
 
     Raises:
         ScenarioError: before anything is written, for a scenario that cannot run.
@@ -214,8 +218,12 @@ def run_scenario(
     done = results.finished_trials(out_dir)
     todo = [s for s in specs if s.trial not in done]
 
+    waiting = [prepare] if prepare is not None else []
+
     def on_result(res: PartWritten) -> None:
         """The part is on disk already (written by the process that ran the trial)."""
+        if waiting:
+            waiting.pop()()
 
     def mark_interrupted() -> None:
         manifest["status"] = "interrupted"
@@ -243,6 +251,7 @@ def run_scenario(
 
                     def tick(res: PartWritten) -> None:
                         bar.advance(task)
+                        on_result(res)
 
                     run_trials(scenario, todo, options, tick, parts_dir=out_dir)
             else:

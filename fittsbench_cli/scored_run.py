@@ -1,0 +1,61 @@
+"""A run session scored as it ends: :func:`run_scenario` (``fittsbench run``).
+
+Light to import: the scoring stack (pandas' statistics, statsmodels, pingouin, matplotlib;
+over a second) is imported in this process only once the trial workers have started, while
+they run, instead of before them.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from fittsbench.config.scenario import Scenario
+    from fittsbench.runner.executor import ExecutorOptions
+    from fittsbench.runner.session import RunSummary, RunTables
+
+
+def run_scenario(
+    scenario: Scenario,
+    out_dir: Path,
+    options: ExecutorOptions,
+    *,
+    resume: bool = False,
+    progress: bool = True,
+) -> RunSummary:
+    """Run every (missing) trial of ``scenario`` into ``out_dir`` and score the result.
+
+    Args:
+        scenario: the scenario.
+        out_dir: the result folder (new, or the one to resume).
+        options: executor and workers.
+        resume: continue the interrupted run in ``out_dir``.
+        progress: show a progress bar.
+
+    Raises:
+        ScenarioError: before anything is written, for a scenario that cannot run.
+        ResultsError: for an output folder that cannot be used.
+        KeyboardInterrupt: after saving the finished trials and marking the folder interrupted.
+    """
+    from fittsbench.runner import session
+
+    return session.run_scenario(
+        scenario,
+        out_dir,
+        options,
+        resume=resume,
+        progress=progress,
+        finish=_score,
+        prepare=_import_scoring,
+    )
+
+
+def _import_scoring() -> None:
+    import fittsbench.pipelines  # noqa: F401
+
+
+def _score(run: RunTables) -> None:
+    from fittsbench.pipelines import score_run
+
+    score_run(run)
