@@ -159,7 +159,8 @@ class QPArbitrationBatch(BatchArbiter):
         self.normal[slot] = arb._normal
         self.last_active[slot] = False
         self.qp_count[slot] = 0
-        self.pins[slot] = (arb.kin.jacobian, arb.kin.last_pose, self.q[slot])
+        # The TCP placement is a live view (Kinematics.last_pose): taken once per trial.
+        self.pins[slot] = (arb.kin.jacobian, arb.kin.last_pose(), self.q[slot])
 
     def command(self, slots: np.ndarray, out: np.ndarray) -> Mapping[int, Exception] | None:
         if self.inner is not None:
@@ -175,9 +176,9 @@ class QPArbitrationBatch(BatchArbiter):
         pending = slots
         for _ in range(self.iterations):
             for k, s in enumerate(pending.tolist()):
-                jacobian, last_pose, q_s = pins[s]
-                J[k] = jacobian(q_s)
-                pose[k] = last_pose().homogeneous
+                jacobian, placement, q_s = pins[s]
+                J[k] = jacobian(q_s)  # also updates placement
+                pose[k] = placement.homogeneous
             ids = self.ids
             n = qp_terms_rows(
                 pending,
