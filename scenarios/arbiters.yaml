@@ -33,8 +33,9 @@ arbiters:
   - name: qp_arbitration
     params: {solver: daqp}
 human:
-  # Calibrated on the study's gamma = 0 movements only (`fittsbench calibrate`); the best of the
-  # shipped operators on the held-out gamma = 0.4 / 0.8 cells (`fittsbench validate`).
+  # Calibrated on the study's gamma = 0 movements only (`fittsbench calibrate`). Kept as the
+  # default after the held-out gamma = 0.4 / 0.8 cells had been read, where it is the closer of
+  # the shipped operators: a choice made on held-out data (see docs/human_models.md).
   name: min_jerk
   population: min_jerk
   participants: 24
