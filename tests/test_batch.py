@@ -17,6 +17,7 @@ from typing import Any, ClassVar
 import numpy as np
 import pytest
 from fittsbench.config.scenario import parse_scenario
+from fittsbench.core.errors import TrialFault
 from fittsbench.core.schema import TrialResult
 from fittsbench.plugin import (
     BatchHumanModel,
@@ -395,6 +396,58 @@ def test_an_operators_batched_form_gives_its_per_trial_forms_results(
         assert max(calls) == 5  # the batch's slots in one call
     else:
         assert max(calls) == 1  # delayed view and command: each slot behind its delay lines
+
+
+class _Tripping(_Stepper):
+    """_Stepper that fails, 1 s into the trial, in the trials where a draw at reset says so."""
+
+    def reset(self, ctx: HumanContext) -> None:
+        super().reset(ctx)
+        self.trips = ctx.rng.random() < 0.5
+
+    def step(self, obs: Observation) -> np.ndarray:
+        if self.trips and obs.t_s >= 1.0:
+            raise TrialFault("operator", f"tripped at t = {obs.t_s:.3f} s")
+        return super().step(obs)
+
+
+class _TrippingBatch(_StepperBatch):
+    """_Tripping's batched form: the failing slots reported, the others stepped."""
+
+    def reset(self, slot: int, ctx: HumanContext) -> None:
+        super().reset(slot, ctx)
+        if not hasattr(self, "trips"):
+            self.trips = np.zeros(self.n_slots, dtype=bool)
+        self.trips[slot] = ctx.rng.random() < 0.5
+
+    def step(self, slots: np.ndarray, out: np.ndarray) -> dict[int, Exception] | None:
+        t = self.obs.t_s
+        errors: dict[int, Exception] = {
+            s: TrialFault("operator", f"tripped at t = {t[s]:.3f} s")
+            for s in slots.tolist()
+            if self.trips[s] and t[s] >= 1.0
+        }
+        going = np.array([s for s in slots.tolist() if s not in errors], dtype=np.int64)
+        super().step(going, out)
+        return errors or None
+
+
+_Tripping.batched = _TrippingBatch
+
+
+def test_an_operator_failing_in_its_batched_form_fails_its_trials_only(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """Slots whose batched operator reports a fault fail as the serial loop fails them (same
+    reason, same step); the batch's other slots go on, bit for bit."""
+    monkeypatch.setattr(trial_module, "make_human", lambda _sc: _Tripping())
+    monkeypatch.setattr(batch_module, "make_human", lambda _sc: _Tripping())
+    serial, batched = serial_and_batched(BASE, (5,))
+    failed = [r for r in serial if r.status != "ok"]
+    assert failed and len(failed) < len(serial)
+    assert all("tripped at t = 1.000 s" in r.reason for r in failed)
+    for a, b in zip(serial, batched[5], strict=True):
+        assert_same(a, b)
 
 
 def test_an_unstable_simulation_fails_the_same_way_in_a_batch(tmp_path: Path) -> None:

@@ -576,6 +576,10 @@ class BatchRunner:
         self.flags = flags = np.zeros((5, B), dtype=np.int8)
         self.events = flags[_EVENTS]
         self.effort = np.zeros((B, 4))
+        # Per slot: its operator steps with the batch's others (_Slot.batched_human), and its
+        # device and reference are the plain ones too (_Slot.plain_io).
+        self.batched_flag = np.zeros(B, dtype=np.bool_)
+        self.plain_flag = np.zeros(B, dtype=np.bool_)
         # The log rows of every slot (copied into the trial's log when it ends) and the
         # stability check's verdicts.
         self.logbuf = np.zeros((B, self.log_max, 13))
@@ -735,6 +739,7 @@ class BatchRunner:
             and type(reference) is AutonomousReference
             and step._reference_command == reference.command
         )
+        self.batched_flag[s], self.plain_flag[s] = sl.batched_human, sl.plain_io
         if sl.plain_io:
             self.dev[s] = device.scale, device.workspace_m
             self._reference_row(s)
@@ -920,17 +925,40 @@ class BatchRunner:
         """One control step of the slots ``active``: the serial step's operations in its order
         (:func:`fittsbench.sim.step.run_steps` and the arm's mix in :mod:`fittsbench.sim.trial`),
         per trial where a plug-in is called, for the batch at once elsewhere."""
-        slots, dt, timeout, end, gone = self.slots, self.dt, self.timeout, self._end, self._gone
-        q_ref, u_world, ik = self.q_ref, self.u_world, self.ik
-        ik_q = ik.q
-        steps = self.steps.tolist()  # i * dt below: the serial loop's float arithmetic
-        ast = self.arb_state
+        slots, gone, ast = self.slots, self._gone, self.arb_state
         for s in self._fresh:  # a target activated: the sequence fields of the batch's rows
             sl = slots[s]
             if sl is not None and sl.step is not None:
                 ast.active[s], ast.previous[s] = sl.step.active, sl.step.previous
                 ast.activated[s] = True
         # 1-2. The operator sees the display and moves the stick; the robot's reference.
+        human_t = self.human_obs.t_s
+        act = np.array(active, dtype=np.int64)
+        t_act = self.steps[act] * self.dt  # the serial loop's i * dt, as float64
+        if self.plain_flag[act].all() and not (t_act > self.timeout).any():
+            # Every slot's operator, device and reference batched, none past its time: all
+            # in the operator's one call and two compiled ones.
+            human_t[act] = t_act
+            if self._plain_operators(act):
+                live, ids = active, act
+            else:
+                live = [s for s in active if s not in gone]
+                if not live:
+                    return
+                ids = np.array(live, dtype=np.int64)
+        else:
+            # i * dt there: the serial loop's float arithmetic
+            live = self._operators_per_slot(active, self.steps.tolist())
+            if not live:
+                return
+            ids = np.array(live, dtype=np.int64)
+        self._mix(live, ids)
+
+    def _operators_per_slot(self, active: list[int], steps: list[int]) -> list[int]:
+        """Steps 1-2 for the slots ``active`` where some operator, device or reference is not
+        batched, or a trial is past its time: slot by slot (the batched operators together);
+        returns the slots that go on."""
+        slots, dt, timeout, end = self.slots, self.dt, self.timeout, self._end
         live: list[int] = []
         batched: list[int] = []  # slots whose operator's batched form steps them together
         human_t = self.human_obs.t_s
@@ -966,9 +994,15 @@ class BatchRunner:
             live.append(s)
         if batched:
             live = sorted(live + self._operators(batched))
-        if not live:
-            return
-        ids = np.array(live, dtype=np.int64)
+        return live
+
+    def _mix(self, live: list[int], ids: np.ndarray) -> None:
+        """Steps 3-4 for the slots ``live`` (``ids``), whose operators have moved: the
+        arbiters, the IK, the servo commands, the physics, the view and the reach rule."""
+        slots, end, gone = self.slots, self._end, self._gone
+        q_ref, u_world, ik = self.q_ref, self.u_world, self.ik
+        ik_q = ik.q
+        ast = self.arb_state
         p2, p3, f1, flags, par, ipar = self.p2, self.p3, self.f1, self.flags, self.par, self.ipar
         # The commands in the base frame and the trial times.
         _commands(ids, p2, p3, ast.t_s, self.i1, par, ipar)
@@ -1083,6 +1117,30 @@ class BatchRunner:
         for index, members in sorted(by_group.items()):
             ik.append(self._arbiter_call(groups[index], np.array(members, dtype=np.int64), members))
         return np.sort(np.concatenate(ik))
+
+    def _plain_operators(self, ids: np.ndarray) -> bool:
+        """Steps 1-2 for the slots ``ids``, whose operator, device and reference are all
+        batched: the operator's one call, then the device and the reference compiled. Returns
+        whether all of them go on (a slot whose operator failed has ended)."""
+        form = self._human_form()
+        assert form is not None
+        hands = self.human_obs.hand_2d
+        try:
+            errors = form.step(ids, hands)
+        except Exception as err:
+            for s in ids.tolist():
+                self._end(s, err)
+            return False
+        if errors:
+            for s in ids.tolist():
+                if s in errors:
+                    self._end(s, errors[s])
+            going = np.array([s for s in ids.tolist() if s not in errors], dtype=np.int64)
+            if len(going):
+                _drive(going, self.human_obs.t_s, hands, self.dev, self.ref, self.p2)
+            return False
+        _drive(ids, self.human_obs.t_s, hands, self.dev, self.ref, self.p2)
+        return True
 
     def _operators(self, batched: list[int]) -> list[int]:
         """Steps 1-2 for the slots ``batched``: their operator's batched form in one call, then
