@@ -24,20 +24,9 @@ def run_scenario(
     resume: bool = False,
     progress: bool = True,
 ) -> RunSummary:
-    """Run every (missing) trial of ``scenario`` into ``out_dir`` and score the result.
-
-    Args:
-        scenario: the scenario.
-        out_dir: the result folder (new, or the one to resume).
-        options: executor and workers.
-        resume: continue the interrupted run in ``out_dir``.
-        progress: show a progress bar.
-
-    Raises:
-        ScenarioError: before anything is written, for a scenario that cannot run.
-        ResultsError: for an output folder that cannot be used.
-        KeyboardInterrupt: after saving the finished trials and marking the folder interrupted.
-    """
+    """Run every (missing) trial of ``scenario`` into ``out_dir`` and score the result: the
+    session of :func:`fittsbench.runner.session.run_scenario` (the same arguments and errors)
+    with the scoring as its ``finish`` and the scoring stack's import as its ``prepare``."""
     from fittsbench.runner import session
 
     return session.run_scenario(

@@ -161,24 +161,32 @@ def test_guarded_trials_of_the_bare_arm_equal_contacts_on_byte_for_byte(index: i
     assert _same(got, run_trial(reference, spec, trial_rng(sc, spec)))
 
 
-def test_collision_pairs_follow_mujocos_filters_on_a_small_chain() -> None:
-    """A three-link chain with a floor: parent-child pairs are filtered, the floor is an
-    obstacle for the moving links, and an excluded pair is left out."""
-    xml = """
+def _chain(floor: str = "", exclude: str = "", joint: str = "hinge") -> mujoco.MjModel:
+    """Three spheres on a chain of joints (the middle one of type ``joint``), a tcp site at
+    the end, and optionally a floor geom and a contact element."""
+    return mujoco.MjModel.from_xml_string(f"""
     <mujoco>
       <worldbody>
-        <geom name="floor" type="plane" size="1 1 0.1"/>
+        {floor}
         <body name="a" pos="0 0 0.5"><joint type="hinge"/><geom type="sphere" size="0.05"/>
-          <body name="b" pos="0.2 0 0"><joint type="hinge"/><geom type="sphere" size="0.05"/>
+          <body name="b" pos="0.2 0 0"><joint type="{joint}"/><geom type="sphere" size="0.05"/>
             <body name="c" pos="0.2 0 0"><joint type="hinge"/><geom type="sphere" size="0.05"/>
               <site name="tcp"/>
             </body>
           </body>
         </body>
       </worldbody>
-      <contact><exclude body1="a" body2="c"/></contact>
-    </mujoco>"""
-    model = mujoco.MjModel.from_xml_string(xml)
+      {exclude}
+    </mujoco>""")
+
+
+def test_collision_pairs_follow_mujocos_filters_on_a_small_chain() -> None:
+    """A three-link chain with a floor: parent-child pairs are filtered, the floor is an
+    obstacle for the moving links, and an excluded pair is left out."""
+    model = _chain(
+        floor='<geom name="floor" type="plane" size="1 1 0.1"/>',
+        exclude='<contact><exclude body1="a" body2="c"/></contact>',
+    )
     pairs = collision_pairs(model)
     names = {tuple(sorted(model.body(int(model.geom_bodyid[g])).name for g in p)) for p in pairs}
     assert names == {("a", "world"), ("b", "world"), ("c", "world")}
@@ -223,18 +231,6 @@ def test_the_guard_computes_again_only_the_pairs_whose_bound_fails() -> None:
 def test_only_an_arm_of_hinges_runs_with_contacts_off(joint: str) -> None:
     """The guard's lever bound covers hinge joints: a chain whose links can only touch each
     other goes guarded with hinges, and keeps MuJoCo's contacts with a slide joint in it."""
-    xml = f"""
-    <mujoco>
-      <worldbody>
-        <body name="a" pos="0 0 0.5"><joint type="hinge"/><geom type="sphere" size="0.05"/>
-          <body name="b" pos="0.2 0 0"><joint type="{joint}"/><geom type="sphere" size="0.05"/>
-            <body name="c" pos="0.2 0 0"><joint type="hinge"/><geom type="sphere" size="0.05"/>
-              <site name="tcp"/>
-            </body>
-          </body>
-        </body>
-      </worldbody>
-    </mujoco>"""
-    model = mujoco.MjModel.from_xml_string(xml)
+    model = _chain(joint=joint)
     assert collision_pairs(model)  # a and c can touch
     assert only_self_contacts(model, int(model.site("tcp").id)) == (joint == "hinge")
