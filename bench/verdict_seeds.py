@@ -21,9 +21,9 @@ from pathlib import Path
 
 from fittsbench.analysis.verdicts import VerdictOptions, summary_rows, verdict_from_folders
 from fittsbench.config.scenario import load_scenario
-from fittsbench.pipelines import run_scenario
 from fittsbench.runner.executor import ExecutorOptions, default_jobs
 from fittsbench.runner.manifest import read_manifest
+from fittsbench.scored_run import run_scenario
 
 
 def main(argv: list[str] | None = None) -> int:

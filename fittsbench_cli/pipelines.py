@@ -4,9 +4,9 @@
   :mod:`fittsbench.analysis.scoring` (condition means, adapted Fitts' law, Fitts lines,
   RM-ANOVA, post-hoc tests, ISO throughput, effort) -> ``coefficients.json``, the CSV tables
   and the report of :mod:`fittsbench.report.markdown`, each written atomically.
-- :func:`run_scenario` (:mod:`fittsbench.scored_run`): a run session
-  (:mod:`fittsbench.runner.session`) whose assembled tables are scored (:func:`score_run`)
-  before the folder is marked complete, and ``report.html``.
+- :func:`score_run`: a run session's assembled tables (:mod:`fittsbench.runner.session`) scored
+  before the folder is marked complete, and ``report.html`` (``fittsbench.scored_run`` runs
+  the session with it).
 - :func:`validate`: the validation of :mod:`fittsbench.analysis.validation` and its files.
 """
 
@@ -61,7 +61,6 @@ from fittsbench.report.markdown import (
     plot_mt_vs_id,
     slug,
 )
-from fittsbench.scored_run import run_scenario
 
 if TYPE_CHECKING:  # the run and the validation are imported when called (they load MuJoCo)
     from fittsbench.analysis.validation import ValidationResult
@@ -72,7 +71,6 @@ __all__ = [
     "ScoreSummary",
     "append_section",
     "load_table",
-    "run_scenario",
     "score_file",
     "score_run",
     "score_tables",

@@ -5,8 +5,8 @@ from __future__ import annotations
 from pathlib import Path
 
 from fittsbench.config.scenario import parse_scenario
-from fittsbench.pipelines import run_scenario
 from fittsbench.runner.executor import ExecutorOptions
+from fittsbench.scored_run import run_scenario
 
 from .conftest import small_scenario_dict
 

@@ -11,8 +11,8 @@ from fittsbench.analysis.compare import check_baseline
 from fittsbench.arbiters.linear_blend import LinearBlend
 from fittsbench.cli import app
 from fittsbench.config.scenario import load_scenario
-from fittsbench.pipelines import run_scenario
 from fittsbench.runner.executor import ExecutorOptions
+from fittsbench.scored_run import run_scenario
 from typer.testing import CliRunner
 
 from .conftest import REPO

@@ -16,8 +16,9 @@ from fittsbench.cli import app
 from fittsbench.config.scenario import parse_scenario
 from fittsbench.core.errors import ResultsError
 from fittsbench.core.registry import set_plugin_paths
-from fittsbench.pipelines import run_scenario, score_file
+from fittsbench.pipelines import score_file
 from fittsbench.runner.executor import ExecutorOptions
+from fittsbench.scored_run import run_scenario
 from typer.testing import CliRunner
 
 from .conftest import small_scenario_dict

@@ -6,8 +6,8 @@ from pathlib import Path
 
 import pytest
 from fittsbench.config.scenario import parse_scenario
-from fittsbench.pipelines import run_scenario
 from fittsbench.runner.executor import ExecutorOptions, batch_chunks, expand_trials
+from fittsbench.scored_run import run_scenario
 
 from .conftest import small_scenario_dict
 

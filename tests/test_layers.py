@@ -10,7 +10,8 @@ Layers, lowest first (a module may import its own subpackage and any lower layer
     runner        trial expansion, executors, the run session, result folders, manifest
     analysis      scoring statistics, compare, calibration, validation
     report        markdown and HTML reports, figures, rendering, trajectory plots, docgen
-    pipelines     compositions that compute and write (scoring pipeline, run then score)
+    pipelines     compositions that compute and write (scoring pipeline, validation)
+    scored_run    run then score (the scoring stack imported while the trials run)
     api, live     the Python API; live sessions (a web server driving the trial loop)
     cli           the command line
     (package)     fittsbench/__init__.py
@@ -39,10 +40,11 @@ LAYERS: dict[str, int] = {
     "analysis": 6,
     "report": 7,
     "pipelines": 8,
-    "api": 9,
-    "live": 9,
-    "cli": 10,
-    "": 11,  # fittsbench/__init__.py
+    "scored_run": 9,
+    "api": 10,
+    "live": 10,
+    "cli": 11,
+    "": 12,  # fittsbench/__init__.py
 }
 #: Source folder -> the package name it is installed as.
 ROOTS = {

@@ -10,8 +10,8 @@ import pytest
 from fittsbench.cli import app
 from fittsbench.config.scenario import parse_scenario
 from fittsbench.core.outputs import BASELINE, RUN, SCORE, folder_kind, move_aside
-from fittsbench.pipelines import run_scenario
 from fittsbench.runner.executor import ExecutorOptions
+from fittsbench.scored_run import run_scenario
 from typer.testing import CliRunner
 
 from .conftest import REPO, small_scenario_dict

@@ -17,9 +17,10 @@ import pytest
 from fittsbench.cli import app
 from fittsbench.config.scenario import parse_scenario
 from fittsbench.core.errors import DataError, ResultsError
-from fittsbench.pipelines import run_scenario, score_file
+from fittsbench.pipelines import score_file
 from fittsbench.runner.executor import ExecutorOptions
 from fittsbench.runner.results import read_manifest
+from fittsbench.scored_run import run_scenario
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from typer.testing import CliRunner

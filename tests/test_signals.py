@@ -172,12 +172,12 @@ def test_the_flag_stops_a_trial_between_control_steps(small_scenario) -> None:
 
 
 def test_an_interrupt_before_the_folder_exists_says_so(monkeypatch, write_scenario, tmp_path):
-    import fittsbench.pipelines as pipelines
+    import fittsbench.scored_run as scored_run
 
     def interrupted(*args, **kwargs):
         raise interrupt.Interrupt(signal.SIGINT)
 
-    monkeypatch.setattr(pipelines, "run_scenario", interrupted)
+    monkeypatch.setattr(scored_run, "run_scenario", interrupted)
     out = tmp_path / "never"
     result = runner.invoke(
         app, ["run", str(write_scenario(small_scenario_dict())), "--out", str(out)]

@@ -9,9 +9,9 @@ from pathlib import Path
 import pandas as pd
 import pytest
 from fittsbench.config.scenario import parse_scenario
-from fittsbench.pipelines import run_scenario
 from fittsbench.runner import executor, results
 from fittsbench.runner.executor import ExecutorOptions
+from fittsbench.scored_run import run_scenario
 
 from .conftest import small_scenario_dict
 

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import json
 import math
+import threading
 import time
 from collections.abc import Callable
 from concurrent.futures import Executor
@@ -87,6 +88,39 @@ class RunSummary:
     wall_s: float
     failures: tuple[str, ...]
     notes: tuple[str, ...] = ()
+
+
+class _Meanwhile:
+    """``fn`` in a thread of its own: started by the first :meth:`start`, joined by
+    :meth:`wait` (before the process forks again or leaves the run), which raises what ``fn``
+    raised. No fork happens while it runs: a process pool forks its workers at its first
+    submission, before the first trial's result, and the next pool after :meth:`wait`."""
+
+    def __init__(self, fn: Callable[[], None] | None) -> None:
+        self.fn = fn
+        self.thread: threading.Thread | None = None
+        self.error: BaseException | None = None
+
+    def start(self) -> None:
+        if self.fn is None or self.thread is not None:
+            return
+        fn = self.fn
+
+        def run() -> None:
+            try:
+                fn()
+            except BaseException as err:  # noqa: BLE001 - raised by wait(), in the main thread
+                self.error = err
+
+        self.thread = threading.Thread(target=run, name="fittsbench-prepare", daemon=True)
+        self.thread.start()
+
+    def wait(self, raise_error: bool = True) -> None:
+        if self.thread is None:
+            return
+        self.thread.join()
+        if raise_error and self.error is not None:
+            raise self.error
 
 
 def default_out_dir(scenario: Scenario) -> Path:
@@ -182,9 +216,11 @@ def run_scenario(
         progress: show a progress bar.
         finish: called with the assembled tables before the folder is marked complete (the
             scoring, for ``fittsbench run``).
-        prepare: called once while the trials run, when the first has finished (the workers
-            are running by then): where ``finish``'s imports go, so that they overlap the
-            trials instead of delaying the workers' start.
+        prepare: called once while the trials run, in a thread of its own, when the first
+            trial has finished (the workers are running by then), and waited for before the
+            work after the trials: where ``finish``'s imports go, so that they overlap the
+            trials instead of delaying the workers' start (the main thread stays free to act
+            on a signal at once).
 
     Raises:
         ScenarioError: before anything is written, for a scenario that cannot run.
@@ -218,12 +254,11 @@ def run_scenario(
     done = results.finished_trials(out_dir)
     todo = [s for s in specs if s.trial not in done]
 
-    waiting = [prepare] if prepare is not None else []
+    meanwhile = _Meanwhile(prepare)
 
     def on_result(res: PartWritten) -> None:
         """The part is on disk already (written by the process that ran the trial)."""
-        if waiting:
-            waiting.pop()()
+        meanwhile.start()
 
     def mark_interrupted() -> None:
         manifest["status"] = "interrupted"
@@ -257,7 +292,9 @@ def run_scenario(
             else:
                 run_trials(scenario, todo, options, on_result, parts_dir=out_dir)
             interrupt.check()
+            meanwhile.wait()  # before the work after the trials forks its workers
         except BaseException as err:
+            meanwhile.wait(raise_error=False)  # the trials' workers are stopped already
             mark_interrupted()
             if isinstance(err, RunError):
                 raise RunError(str(err).replace("DIR", str(out_dir))) from None

@@ -18,8 +18,8 @@ import pandas as pd
 import pytest
 from fittsbench.cli import app
 from fittsbench.config.scenario import load_scenario
-from fittsbench.pipelines import run_scenario
 from fittsbench.runner.executor import ExecutorOptions
+from fittsbench.scored_run import run_scenario
 from typer.testing import CliRunner
 
 from ..conftest import REPO
