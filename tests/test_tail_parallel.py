@@ -12,9 +12,10 @@ import matplotlib
 import pandas as pd
 import pytest
 from fittsbench.config.scenario import parse_scenario
-from fittsbench.pipelines import run_scenario, score_tables
+from fittsbench.pipelines import score_tables
 from fittsbench.report.figures import render_figures, save_figure_atomic, write_rendered
 from fittsbench.runner.executor import ExecutorOptions, worker_pool
+from fittsbench.scored_run import run_scenario
 from matplotlib.figure import Figure
 
 from .conftest import small_scenario_dict
