@@ -576,9 +576,8 @@ class BatchRunner:
         self.flags = flags = np.zeros((5, B), dtype=np.int8)
         self.events = flags[_EVENTS]
         self.effort = np.zeros((B, 4))
-        # Per slot: its operator steps with the batch's others (_Slot.batched_human), and its
-        # device and reference are the plain ones too (_Slot.plain_io).
-        self.batched_flag = np.zeros(B, dtype=np.bool_)
+        # Per slot: its operator steps with the batch's others and its device and reference are
+        # the plain ones (_Slot.plain_io).
         self.plain_flag = np.zeros(B, dtype=np.bool_)
         # The log rows of every slot (copied into the trial's log when it ends) and the
         # stability check's verdicts.
@@ -739,7 +738,7 @@ class BatchRunner:
             and type(reference) is AutonomousReference
             and step._reference_command == reference.command
         )
-        self.batched_flag[s], self.plain_flag[s] = sl.batched_human, sl.plain_io
+        self.plain_flag[s] = sl.plain_io
         if sl.plain_io:
             self.dev[s] = device.scale, device.workspace_m
             self._reference_row(s)
@@ -925,7 +924,7 @@ class BatchRunner:
         """One control step of the slots ``active``: the serial step's operations in its order
         (:func:`fittsbench.sim.step.run_steps` and the arm's mix in :mod:`fittsbench.sim.trial`),
         per trial where a plug-in is called, for the batch at once elsewhere."""
-        slots, gone, ast = self.slots, self._gone, self.arb_state
+        slots, ast = self.slots, self.arb_state
         for s in self._fresh:  # a target activated: the sequence fields of the batch's rows
             sl = slots[s]
             if sl is not None and sl.step is not None:
@@ -939,19 +938,13 @@ class BatchRunner:
             # Every slot's operator, device and reference batched, none past its time: all
             # in the operator's one call and two compiled ones.
             human_t[act] = t_act
-            if self._plain_operators(act):
-                live, ids = active, act
-            else:
-                live = [s for s in active if s not in gone]
-                if not live:
-                    return
-                ids = np.array(live, dtype=np.int64)
-        else:
-            # i * dt there: the serial loop's float arithmetic
+            live = self._operators(active, act, all_plain=True)
+        else:  # i * dt there: the serial loop's float arithmetic
             live = self._operators_per_slot(active, self.steps.tolist())
-            if not live:
-                return
-            ids = np.array(live, dtype=np.int64)
+        if not live:
+            return
+        # live is ordered as active is: the same slots when as many
+        ids = act if len(live) == len(active) else np.array(live, dtype=np.int64)
         self._mix(live, ids)
 
     def _operators_per_slot(self, active: list[int], steps: list[int]) -> list[int]:
@@ -1118,43 +1111,28 @@ class BatchRunner:
             ik.append(self._arbiter_call(groups[index], np.array(members, dtype=np.int64), members))
         return np.sort(np.concatenate(ik))
 
-    def _plain_operators(self, ids: np.ndarray) -> bool:
-        """Steps 1-2 for the slots ``ids``, whose operator, device and reference are all
-        batched: the operator's one call, then the device and the reference compiled. Returns
-        whether all of them go on (a slot whose operator failed has ended)."""
-        form = self._human_form()
-        assert form is not None
-        hands = self.human_obs.hand_2d
-        try:
-            errors = form.step(ids, hands)
-        except Exception as err:
-            for s in ids.tolist():
-                self._end(s, err)
-            return False
-        if errors:
-            for s in ids.tolist():
-                if s in errors:
-                    self._end(s, errors[s])
-            going = np.array([s for s in ids.tolist() if s not in errors], dtype=np.int64)
-            if len(going):
-                _drive(going, self.human_obs.t_s, hands, self.dev, self.ref, self.p2)
-            return False
-        _drive(ids, self.human_obs.t_s, hands, self.dev, self.ref, self.p2)
-        return True
-
-    def _operators(self, batched: list[int]) -> list[int]:
-        """Steps 1-2 for the slots ``batched``: their operator's batched form in one call, then
-        per slot the device and the robot's reference. Returns the slots that go on."""
+    def _operators(
+        self, batched: list[int], ids: np.ndarray | None = None, all_plain: bool = False
+    ) -> list[int]:
+        """Steps 1-2 for the slots ``batched`` (``ids`` as an array, if at hand): their
+        operator's batched form in one call, then the device and the robot's reference (compiled
+        for the plain ones, per slot for the others; ``all_plain``: every slot is plain, so
+        without a per-slot loop when no operator failed). Returns the slots that go on."""
         form = self._human_form()
         assert form is not None
         slots, end, hands = self.slots, self._end, self.human_obs.hand_2d
         t_s = self.human_obs.t_s
+        if ids is None:
+            ids = np.array(batched, dtype=np.int64)
         try:
-            errors = form.step(np.array(batched, dtype=np.int64), hands)
+            errors = form.step(ids, hands)
         except Exception as err:
             for s in batched:
                 end(s, err)
             return []
+        if all_plain and not errors:
+            _drive(ids, t_s, hands, self.dev, self.ref, self.p2)
+            return batched
         going: list[int] = []
         plain: list[int] = []
         for s in batched:

@@ -168,19 +168,25 @@ def dls_step(
 
 
 @njit(cache=True, fastmath=False)
+def _pair_bound(
+    q: np.ndarray, q_c: np.ndarray, W: np.ndarray, slack: np.ndarray, p: int
+) -> float:  # pragma: no cover - compiled
+    """Pair ``p``'s lower bound on its distance less its threshold at posture ``q``:
+    ``slack[p] - sum_j W[p, j] |q[j] - q_c[p, j]|`` (the contact guard's bound from the pair's
+    reference ``q_c[p]``, :class:`fittsbench.sim.robot.ContactGuard`)."""
+    s = slack[p]
+    for j in range(q.shape[0]):
+        s -= W[p, j] * abs(q[j] - q_c[p, j])
+    return s
+
+
+@njit(cache=True, fastmath=False)
 def contact_clear(
     q: np.ndarray, q_c: np.ndarray, W: np.ndarray, slack: np.ndarray
 ) -> bool:  # pragma: no cover - compiled
-    """Whether every pair's distance bound stays positive at posture ``q``: for each pair p,
-    ``slack[p] - sum_j W[p, j] |q[j] - q_c[p, j]| > 0`` (the contact guard's test between two
-    distance computations at the pair's reference ``q_c[p]``,
-    :class:`fittsbench.sim.robot.ContactGuard`)."""
-    n = q.shape[0]
+    """Whether every pair's bound (:func:`_pair_bound`) stays positive at posture ``q``."""
     for p in range(W.shape[0]):
-        s = slack[p]
-        for j in range(n):
-            s -= W[p, j] * abs(q[j] - q_c[p, j])
-        if s <= 0.0:
+        if _pair_bound(q, q_c, W, slack, p) <= 0.0:
             return False
     return True
 
@@ -189,15 +195,11 @@ def contact_clear(
 def contact_failing(
     q: np.ndarray, q_c: np.ndarray, W: np.ndarray, slack: np.ndarray, out: np.ndarray
 ) -> int:  # pragma: no cover - compiled
-    """The pairs whose bound of :func:`contact_clear` fails at ``q``: their indices into the
+    """The pairs whose bound (:func:`_pair_bound`) fails at ``q``: their indices into the
     start of ``out``; returns how many."""
-    n = q.shape[0]
     count = 0
     for p in range(W.shape[0]):
-        s = slack[p]
-        for j in range(n):
-            s -= W[p, j] * abs(q[j] - q_c[p, j])
-        if s <= 0.0:
+        if _pair_bound(q, q_c, W, slack, p) <= 0.0:
             out[count] = p
             count += 1
     return count

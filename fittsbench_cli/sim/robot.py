@@ -15,7 +15,6 @@ obstacle, a floor, a table) keeps its contacts.
 
 from __future__ import annotations
 
-import copy
 import functools
 import hashlib
 import math
@@ -221,10 +220,8 @@ class ContactGuard:
     CLEARANCE_M = 0.001
 
     def __init__(self, model: mujoco.MjModel, pairs: list[tuple[int, int]]) -> None:
-        check = copy.deepcopy(model)
-        check.opt.disableflags &= ~_CONTACT_OFF
-        self.model = check
-        self.data = mujoco.MjData(check)
+        self.model = model  # read only: its kinematics and distances on a state of its own
+        self.data = mujoco.MjData(model)
         self.pairs = pairs
         self._fromto = np.zeros(6)
         g1 = np.array([p[0] for p in pairs], dtype=int)
