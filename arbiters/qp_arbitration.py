@@ -10,6 +10,7 @@ import daqp
 import numpy as np
 import qpsolvers
 import scipy.sparse as spa
+from fittsbench.arbiters import daqp_native
 from fittsbench.arbiters.goal_inference import GoalInference, confidence_ramp, toward
 from fittsbench.arbiters.linear_blend import blend_rows
 from fittsbench.arbiters.qp_kernels import (
@@ -18,6 +19,7 @@ from fittsbench.arbiters.qp_kernels import (
     equality_qp,
     qp_step_terms,
     qp_terms_rows,
+    stale_rows,
 )
 from fittsbench.plugin import (
     Arbiter,
@@ -76,10 +78,18 @@ class QPArbitrationBatch(BatchArbiter):
     trial, :class:`PerTrialArbiters`): the blend of all slots in one compiled call; per QP
     iteration, the Jacobians and TCP poses slot by slot (the per-trial calls of the trial's
     kinematics), the QP terms and DAQP's bounds of all slots in one compiled call
-    (:func:`qp_terms_rows`), ``daqp.solve`` slot by slot on the slot's rows, and the solutions
-    applied in one compiled call (:func:`apply_rows`). Each slot's trial is reset by a
-    per-trial instance (its parameters, limits and hand orientation are copied from there), so
-    every number is the per-trial arbiter's, bit for bit."""
+    (:func:`qp_terms_rows`), DAQP on each slot's rows (one compiled loop over DAQP's C
+    function, :mod:`~fittsbench.arbiters.daqp_native`, or ``daqp.solve`` slot by slot), and
+    the solutions applied in one compiled call (:func:`apply_rows`). Each slot's trial is
+    reset by a per-trial instance (its parameters, limits and hand orientation are copied from
+    there), so every number is the per-trial arbiter's, bit for bit.
+
+    The Jacobian at each slot's joint targets is taken at the end of the step: its TCP
+    placement is the targets' TCP (:attr:`target_tcp`, so the batch computes no forward
+    kinematics of them), and the next step's QP starts from those targets unless they were
+    clipped, so its first Jacobian is that one (:func:`stale_rows` finds the slots where it is
+    not). Pinocchio's Jacobian call places the frame exactly as its forward kinematics does
+    (a test checks it), so the numbers stay the per-trial arbiter's."""
 
     output = "joints"
 
@@ -123,13 +133,33 @@ class QPArbitrationBatch(BatchArbiter):
         self.v = np.zeros((B, n))
         self.J = np.zeros((B, 6, n))
         self.pose = np.zeros((B, 4, 4))
+        self.q_at = np.full((B, n), np.nan)  # the posture of each slot's J and pose rows
+        self.tcp = np.zeros((B, 3))
+        self.target_tcp = self.tcp
         self.ids = np.zeros(B, dtype=np.int64)
+        self.stale = np.zeros(B, dtype=np.int64)
         self.sense = np.zeros(m, dtype=c_int)
         self.sense[n:] = 5
         self.no_rows = np.zeros((0, n))
         self.last_active = np.zeros(B, dtype=np.bool_)
         self.qp_count = np.zeros(B, dtype=np.int64)
         self.pins: list[Any] = [None] * B
+        # DAQP's C function called from one compiled loop over the slots, where it can be
+        # (daqp_native.entry); daqp.solve slot by slot otherwise.
+        fn = daqp_native.entry() if not self.settings else None
+        self.native = (
+            None
+            if fn is None
+            else daqp_native.NativeRows(
+                fn,
+                self.P,
+                self.terms[:, 0],
+                self.A if self.plane else None,
+                self.bupper,
+                self.blower,
+                self.sense,
+            )
+        )
         # Per slot, the arrays daqp.solve takes (views of the slot's rows, made once).
         self.qp_args = [
             (
@@ -159,6 +189,7 @@ class QPArbitrationBatch(BatchArbiter):
         self.normal[slot] = arb._normal
         self.last_active[slot] = False
         self.qp_count[slot] = 0
+        self.q_at[slot] = np.nan
         # The TCP placement is a live view (Kinematics.last_pose): taken once per trial.
         self.pins[slot] = (arb.kin.jacobian, arb.kin.last_pose(), self.q[slot])
 
@@ -168,17 +199,20 @@ class QPArbitrationBatch(BatchArbiter):
         st = self.state
         q, J, pose, pins, terms = self.q, self.J, self.pose, self.pins, self.terms
         P, A, bupper, blower, v = self.P, self.A, self.bupper, self.blower, self.v
-        qp_args, settings, solve = self.qp_args, self.settings, daqp.solve
+        qp_args, settings, solve, native = self.qp_args, self.settings, daqp.solve, self.native
         blend_rows(slots, self.alpha, st.u_r, st.u_h, self.u)
         q[slots] = st.q_ref[slots]  # the QP starts from the last reference
         self.last_active[slots] = False
         errors: dict[int, Exception] | None = None
         pending = slots
+        q_at, stale = self.q_at, self.stale
         for _ in range(self.iterations):
-            for k, s in enumerate(pending.tolist()):
+            # The Jacobians and poses not at the slots' postures (after the first iteration:
+            # every slot still iterating has moved).
+            for s in stale[: stale_rows(pending, q_at, q, stale)].tolist():
                 jacobian, placement, q_s = pins[s]
-                J[k] = jacobian(q_s)  # also updates placement
-                pose[k] = placement.homogeneous
+                J[s] = jacobian(q_s)  # also updates placement
+                pose[s] = placement.homogeneous
             ids = self.ids
             n = qp_terms_rows(
                 pending,
@@ -201,25 +235,32 @@ class QPArbitrationBatch(BatchArbiter):
             )
             if n == 0:
                 break
-            solved: list[int] = []
-            for s in ids[:n].tolist():
-                try:
-                    x, _, exitflag, _ = solve(*qp_args[s], **settings)
-                except Exception as err:  # a backend's own error: this trial's fault
-                    if errors is None:
-                        errors = {}
-                    errors[s] = _backend_failed(self.solver, err)
-                    continue
-                self.qp_count[s] += 1
-                if exitflag > 0:
-                    v[s] = x
-                else:
-                    v[s] = np.nan
-                solved.append(s)
-            pending = np.array(solved, dtype=np.int64)
+            if native is not None:
+                pending = ids[:n].copy()
+                native.solve(pending, v, self.qp_count)
+            else:
+                solved: list[int] = []
+                for s in ids[:n].tolist():
+                    try:
+                        x, _, exitflag, _ = solve(*qp_args[s], **settings)
+                    except Exception as err:  # a backend's own error: this trial's fault
+                        if errors is None:
+                            errors = {}
+                        errors[s] = _backend_failed(self.solver, err)
+                        continue
+                    self.qp_count[s] += 1
+                    if exitflag > 0:
+                        v[s] = x
+                    else:
+                        v[s] = np.nan
+                    solved.append(s)
+                pending = np.array(solved, dtype=np.int64)
             margins = apply_rows(pending, q, v, terms, self.par)
+            if not np.isnan(margins).any():  # every solution applied
+                self.last_active[pending[margins < 1e-6]] = True
+                continue
             going = []
-            for s, margin in zip(solved, margins.tolist(), strict=True):
+            for s, margin in zip(pending.tolist(), margins.tolist(), strict=True):
                 if margin != margin:
                     if errors is None:
                         errors = {}
@@ -228,16 +269,21 @@ class QPArbitrationBatch(BatchArbiter):
                 if margin < 1e-6:
                     self.last_active[s] = True
                 going.append(s)
-            if len(going) != len(solved):
-                pending = np.array(going, dtype=np.int64)
+            pending = np.array(going, dtype=np.int64)
             if len(pending) == 0:
                 break
         if errors:
-            for s in slots.tolist():
-                if s not in errors:
-                    out[s] = q[s]
+            done = np.array([s for s in slots.tolist() if s not in errors], dtype=np.int64)
+            out[done] = q[done]
         else:
+            done = slots
             out[slots] = q[slots]
+        # The Jacobians at the targets: their TCP now, the next step's first Jacobian.
+        for s in stale[: stale_rows(done, q_at, q, stale)].tolist():
+            jacobian, placement, q_s = pins[s]
+            J[s] = jacobian(q_s)
+            pose[s] = placement.homogeneous
+        self.tcp[done] = pose[done, :3, 3]
         return errors
 
     def weight(self, slot: int) -> float:
@@ -496,6 +542,26 @@ class QPArbitration(Arbiter):
         self._sense = np.zeros(m, dtype=c_int)
         self._sense[n:] = 5
         self._no_rows = np.zeros((0, n))
+        # DAQP's C function through one compiled call where it can be (daqp_native.entry), on
+        # copies of the problem (one slot of NativeRows); daqp.solve otherwise.
+        fn = daqp_native.entry() if not self.settings else None
+        self._native: daqp_native.NativeRows | None = None
+        if fn is not None:
+            self._nP = np.zeros((1, n, n))
+            self._nf = np.zeros((1, n))
+            self._nA = np.zeros((1, 1, n)) if self.plane else None
+            self._native = daqp_native.NativeRows(
+                fn,
+                self._nP,
+                self._nf,
+                self._nA,
+                self._bupper[None],
+                self._blower[None],
+                self._sense,
+            )
+            self._nv = np.zeros((1, n))
+            self._ncount = np.zeros(1, dtype=np.int64)
+            self._slot0 = np.zeros(1, dtype=np.int64)
 
     def _daqp(
         self,
@@ -516,6 +582,14 @@ class QPArbitration(Arbiter):
         if A is not None and b is not None:
             bupper[n] = b[0]
             blower[n] = -1e30
+        native = self._native
+        if native is not None and (A is None) == (self._nA is None):
+            self._nP[0] = P
+            self._nf[0] = qv
+            if A is not None and self._nA is not None:
+                self._nA[0] = A
+            native.solve(self._slot0, self._nv, self._ncount)
+            return self._nv[0] if native.ok(0) else None
         x, _, exitflag, _ = daqp.solve(
             P, qv, self._no_rows if A is None else A, bupper, blower, self._sense, **self.settings
         )

@@ -212,8 +212,8 @@ def qp_terms_rows(
     blower: np.ndarray,
     solve: np.ndarray,
 ) -> int:  # pragma: no cover - compiled
-    """:func:`qp_step_terms` for the slots ``slots`` of a batch (row ``k`` of the gathered ``J``
-    and ``pose`` is slot ``slots[k]``; the other arrays have a row per slot), and DAQP's bounds
+    """:func:`qp_step_terms` for the slots ``slots`` of a batch (every array has a row per
+    slot), and DAQP's bounds
     of each slot with a QP to solve, as the per-trial arbiter fills them (the joint bounds,
     then the plane's row as an equality). The slots with a QP to solve go to ``solve`` (may be
     ``slots`` itself, compacted in place); returns how many."""
@@ -222,9 +222,9 @@ def qp_terms_rows(
     for k in range(slots.shape[0]):
         s = slots[k]
         if qp_step_terms(
-            J[k],
+            J[s],
             u[s],
-            pose[k],
+            pose[s],
             R_des[s],
             q[s],
             limits[s],
@@ -258,3 +258,27 @@ def apply_rows(
         s = slots[k]
         margins[k] = apply_velocity(q[s], v[s], terms[s, 1], terms[s, 2], par[s, 3])
     return margins
+
+
+@njit(cache=True, fastmath=False)
+def stale_rows(
+    slots: np.ndarray, q_at: np.ndarray, q: np.ndarray, out: np.ndarray
+) -> int:  # pragma: no cover - compiled
+    """The slots among ``slots`` whose row of ``q`` differs from their row of ``q_at`` (the
+    posture their Jacobian was computed at; nan: none yet) into ``out``, their ``q_at`` rows
+    set to ``q``'s; returns how many."""
+    n_out = 0
+    nq = q.shape[1]
+    for k in range(slots.shape[0]):
+        s = slots[k]
+        same = True
+        for c in range(nq):
+            if not q_at[s, c] == q[s, c]:  # nan: never the same
+                same = False
+                break
+        if not same:
+            for c in range(nq):
+                q_at[s, c] = q[s, c]
+            out[n_out] = s
+            n_out += 1
+    return n_out

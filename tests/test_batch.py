@@ -300,23 +300,40 @@ def test_the_qp_arbiter_is_computed_for_the_batch(monkeypatch: pytest.MonkeyPatc
     assert isinstance(shortcut.inner, PerTrialArbiters)
 
 
-@pytest.mark.parametrize("failure", ["no solution", "raises"])
+@pytest.mark.parametrize(
+    ("failure", "call"),
+    [("no solution", "python"), ("raises", "python"), ("no solution", "compiled")],
+)
 def test_a_failing_qp_fails_its_trial_as_in_the_serial_loop(
-    monkeypatch: pytest.MonkeyPatch, failure: str
+    monkeypatch: pytest.MonkeyPatch, failure: str, call: str
 ) -> None:
     """DAQP finding no solution, or raising, ends the trial with the per-trial arbiter's fault
-    and reason in the batched form too."""
+    and reason in the batched form too: through ``daqp.solve`` (``python``) and through the
+    compiled call of DAQP's C function (``compiled``, which cannot raise)."""
     import daqp
+    from fittsbench.arbiters import daqp_native
 
-    solve = daqp.solve
+    if call == "python":
+        solve = daqp.solve
 
-    def failing(*args: Any, **kwargs: Any) -> Any:
-        x, f, _, info = solve(*args, **kwargs)
-        if failure == "raises":
-            raise RuntimeError("solver broke")
-        return x, f, -1, info
+        def failing(*args: Any, **kwargs: Any) -> Any:
+            x, f, _, info = solve(*args, **kwargs)
+            if failure == "raises":
+                raise RuntimeError("solver broke")
+            return x, f, -1, info
 
-    monkeypatch.setattr(daqp, "solve", failing)
+        monkeypatch.setattr(daqp_native, "entry", lambda: None)
+        monkeypatch.setattr(daqp, "solve", failing)
+    else:
+        assert daqp_native.entry() is not None
+        solve_rows = daqp_native.solve_rows
+
+        def no_solution(fn, slots, prob, res, settings, flags, x, v, count):  # type: ignore[no-untyped-def]
+            solve_rows(fn, slots, prob, res, settings, flags, x, v, count)
+            flags[slots, daqp_native._EXITFLAG] = -1  # DAQP's "infeasible"
+            v[slots] = np.nan
+
+        monkeypatch.setattr(daqp_native, "solve_rows", no_solution)
     one = {**QP, "arbiters": QP["arbiters"][:1], "human": {"participants": 1}}
     serial, batched = serial_and_batched(one, (2,))
     reasons = {r.reason for r in serial}

@@ -39,6 +39,25 @@ def test_jacobian_matches_finite_differences() -> None:
     assert np.abs(J - fd).max() < 1e-6
 
 
+def test_the_jacobian_call_places_the_tcp_exactly_as_forward_kinematics() -> None:
+    """The QP arbiter's batched form takes its targets' TCP from the Jacobian call
+    (arbiters.qp_arbitration.QPArbitrationBatch.target_tcp), the trial from ``tcp``: the same
+    placement bit for bit; ``tcp_into`` writes ``tcp``'s value."""
+    robot = build_robot(RobotSpec())
+    by_jacobian, by_fk = Kinematics(robot), Kinematics(robot)
+    rng = np.random.default_rng(5)
+    out = np.zeros(3)
+    for _ in range(500):
+        q = rng.uniform(robot.q_lower, robot.q_upper)
+        by_jacobian.jacobian(q)
+        placement = by_jacobian.last_pose().homogeneous
+        tcp = by_fk.tcp(q)
+        assert placement[:3, 3].tobytes() == tcp.tobytes()
+        assert placement.tobytes() == by_fk.last_pose().homogeneous.tobytes()
+        by_fk.tcp_into(q + 0.0, out)
+        assert out.tobytes() == tcp.tobytes()
+
+
 def test_gravity_compensated_servos_hold_at_rest() -> None:
     robot = build_robot(RobotSpec())
     data = robot.new_data()

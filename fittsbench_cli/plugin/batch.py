@@ -116,6 +116,12 @@ class BatchArbiter(ABC):
     #: ``"joints"``: joint targets [rad], rows of a (B, nq) array. Set to the per-trial class's.
     output: ClassVar[Literal["tcp", "joints"]] = "tcp"
 
+    #: With ``"joints"`` output, optionally a (B, 3) array whose rows ``command`` sets to the
+    #: TCP position [m] of the targets it wrote, computed as the trial's kinematics computes
+    #: it (``Kinematics.tcp``, bit for bit): the batch then takes them from here instead of
+    #: computing them. ``None``: the batch computes them.
+    target_tcp: np.ndarray | None = None
+
     def __init__(self, prototype: Arbiter, state: BatchStepState) -> None:
         self.prototype = prototype
         self.state = state

@@ -1173,17 +1173,22 @@ class BatchRunner:
             if errors:
                 return np.array([s for s in members if s not in errors], dtype=np.int64)
             return ids
-        q_ref, u_world, ik_q, gone = self.q_ref, self.u_world, self.ik.q, self._gone
-        for s in members:
-            if s in gone:
-                continue
-            try:
-                sl = self.slots[s]
-                assert sl is not None
-                u_world[s] = sl.kin.tcp(q_ref[s])
-                ik_q[s] = q_ref[s]
-            except Exception as err:
-                self._end(s, err)
+        q_ref, u_world, gone, slots = self.q_ref, self.u_world, self._gone, self.slots
+        tcp = group.target_tcp
+        if tcp is not None:  # the arbiter's own (an ended slot's row is not read)
+            u_world[ids] = tcp[ids]
+        else:
+            for s in members:
+                if s in gone:
+                    continue
+                try:
+                    sl = slots[s]
+                    assert sl is not None
+                    sl.kin.tcp_into(q_ref[s], u_world[s])
+                except Exception as err:
+                    self._end(s, err)
+        # The IK's start for the next step (an ended slot's row is reset with its next trial).
+        self.ik.q[ids] = q_ref[ids]
         return ids[:0]
 
     def _ik_faults(self, ids: np.ndarray) -> None:

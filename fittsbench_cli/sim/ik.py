@@ -40,6 +40,10 @@ class Kinematics:
         self.frame_id = robot.tcp_frame_id
         self.nq: int = robot.nq
         self.home_q: np.ndarray = robot.home_q
+        # The TCP placement and its translation: live views into the data (oMf is allocated
+        # once, with the data).
+        self._placement = self.data.oMf[self.frame_id]
+        self._translation = self._placement.translation
 
     def last_pose(self) -> pin.SE3:
         """TCP placement at the ``q`` of the last :meth:`jacobian` or :meth:`tcp` call (a live
@@ -50,6 +54,13 @@ class Kinematics:
         """TCP position [m] at ``q`` (a new array)."""
         pin.forwardKinematics(self.model, self.data, q)
         return pin.updateFramePlacement(self.model, self.data, self.frame_id).translation
+
+    def tcp_into(self, q: np.ndarray, out: np.ndarray) -> None:
+        """TCP position [m] at ``q``, written into ``out`` (:meth:`tcp` without its new
+        arrays)."""
+        pin.forwardKinematics(self.model, self.data, q)
+        pin.updateFramePlacement(self.model, self.data, self.frame_id)
+        out[:] = self._translation
 
     def tcp_pose(self, q: np.ndarray) -> pin.SE3:
         """TCP pose at ``q`` (a copy)."""

@@ -80,3 +80,105 @@ def test_a_trial_with_binding_speed_limits_is_the_same_through_either_call(
 def test_via_qpsolvers_must_be_a_boolean() -> None:
     with pytest.raises(ValueError, match="`via_qpsolvers` must be true or false"):
         make("qp_arbitration", via_qpsolvers="yes")
+
+
+@pytest.mark.parametrize("plane", [True, False])
+def test_the_compiled_call_of_daqps_c_function_equals_daqp_solve(plane: bool) -> None:
+    """NativeRows (DAQP's C function from compiled code) on a batch of problems with active
+    bounds, one of them infeasible: the solution of each slot bit for bit ``daqp.solve``'s,
+    nan where DAQP finds none, its inputs left unchanged."""
+    from ctypes import c_int
+
+    import daqp
+    from fittsbench.arbiters import daqp_native
+
+    fn = daqp_native.entry()
+    assert fn is not None, "the installed DAQP has no checked C entry point"
+    B, n = 6, 7
+    m = n + (1 if plane else 0)
+    P = np.zeros((B, n, n))
+    terms = np.zeros((B, 3, n))  # the arbiter's layout: the linear term is row 0
+    A = np.zeros((B, 1, n))
+    bupper = np.zeros((B, m))
+    blower = np.full((B, m), -1e30)
+    sense = np.zeros(m, dtype=c_int)
+    sense[n:] = 5
+    rng = np.random.default_rng(11)
+    for s in range(B):
+        P_s, qv, A_s, b, lb, ub = _problem(rng)
+        P[s], terms[s, 0], A[s] = P_s, qv, A_s
+        bupper[s, :n], blower[s, :n] = ub, lb
+        if plane:
+            bupper[s, n] = b[0]
+    bupper[4, 2], blower[4, 2] = -1.0, 1.0  # slot 4: no point within its bounds
+    rows = daqp_native.NativeRows(fn, P, terms[:, 0], A if plane else None, bupper, blower, sense)
+    v = np.zeros((B, n))
+    count = np.zeros(B, dtype=np.int64)
+    before = [x.copy() for x in (P, terms, A, bupper, blower, sense)]
+    slots = np.array([5, 0, 4, 2, 1, 3], dtype=np.int64)
+    rows.solve(slots, v, count)
+    assert all(
+        np.array_equal(x, y)
+        for x, y in zip(before, (P, terms, A, bupper, blower, sense), strict=True)
+    )
+    assert count.tolist() == [1] * B
+    assert not rows.ok(4)
+    for s in range(B):
+        x, _, flag, _ = daqp.solve(
+            P[s], terms[s, 0], A[s] if plane else np.zeros((0, n)), bupper[s], blower[s], sense
+        )
+        assert rows.ok(s) == (flag > 0)
+        if flag > 0:
+            assert v[s].tobytes() == np.asarray(x).tobytes()
+        else:
+            assert s == 4 and np.isnan(v[s]).all()
+
+
+def test_daqps_c_function_is_called_only_for_checked_versions(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    from fittsbench.arbiters import daqp_native
+
+    monkeypatch.setattr(daqp_native, "_version", lambda: "0.12.0")
+    daqp_native.entry.cache_clear()
+    try:
+        assert daqp_native.entry() is None
+        arbiter = make("qp_arbitration")
+        arbiter._daqp_arrays(7)
+        assert arbiter._native is None  # daqp.solve, then
+    finally:
+        monkeypatch.undo()
+        daqp_native.entry.cache_clear()
+    assert daqp_native.entry() is not None
+
+
+def test_a_trial_is_the_same_through_daqps_c_function_and_through_daqp_solve(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """A trial with binding speed limits, its QP solved through the compiled call of DAQP's C
+    function and through ``daqp.solve``: every step's joint references identical."""
+    from fittsbench.arbiters import daqp_native
+
+    def slowed(arbiter):
+        original = arbiter.reset
+
+        def slow_reset(ctx):
+            ctx.v_max = ctx.v_max * 0.5
+            original(ctx)
+
+        arbiter.reset = slow_reset
+        return arbiter
+
+    sc = scenario(0.4)
+    res_native, native = recorded_trial(monkeypatch, sc, slowed(make("qp_arbitration")))
+    assert native.inner._native is not None
+    with monkeypatch.context() as m:
+        m.setattr(daqp_native, "entry", lambda: None)
+        res_python, python = recorded_trial(monkeypatch, sc, slowed(make("qp_arbitration")))
+    assert python.inner._native is None
+    assert res_native.status == res_python.status and res_native.status.value == "ok"
+    assert any(s.limit_active for s in native.steps)
+    assert len(native.steps) == len(python.steps)
+    for a, b in zip(native.steps, python.steps, strict=True):
+        assert np.array_equal(a.output, b.output)
+    assert res_native.reaches == res_python.reaches
