@@ -35,6 +35,7 @@ _PROBLEM = 10  # DAQPProblem in 64-bit words: n, m, ms (+ pad); H, f, A, bupper,
 # break_points; nh, problem_type
 _RESULT = 8  # DAQPResult: x, lam; fval, soft_slack; exitflag, iter, nodes (+ pad); 2 times
 _EXITFLAG = 8  # DAQPResult.exitflag, in 32-bit words
+_ITER_LIMIT = 11  # DAQPSettings.iter_limit, in 32-bit words
 _SETTINGS = 64  # DAQPSettings is 136 bytes in 0.11; 512 reserved
 
 
@@ -146,7 +147,8 @@ class NativeRows:
             )
             self.res[s, 0] = self.x[s].ctypes.data
             self.res[s, 1] = self.lam[s].ctypes.data
-        self._addr = (self.prob.ctypes.data, self.res.ctypes.data, _SETTINGS_BUF.ctypes.data)
+        #: The addresses of the problem structs, the result structs and the settings.
+        self.addr = (self.prob.ctypes.data, self.res.ctypes.data, _SETTINGS_BUF.ctypes.data)
 
     def ok(self, slot: int) -> bool:
         """Whether slot ``slot``'s last solve ended with a positive exit flag."""
@@ -156,8 +158,34 @@ class NativeRows:
         """Solve the problems of ``slots`` (int64): ``v[s]`` takes slot ``s``'s solution where
         DAQP's exit flag is positive, nan elsewhere (as the arbiter reads ``daqp.solve``), and
         ``count[s]`` counts the call."""
-        prob, res, settings = self._addr
+        prob, res, settings = self.addr
         solve_rows(self.fn, slots, prob, res, settings, self.flags, self.x, v, count)
+
+
+@njit(cache=True, fastmath=False)
+def solve_slot(
+    fn: Any,
+    s: int,
+    prob: int,
+    res: int,
+    settings: int,
+    flags: np.ndarray,
+    x: np.ndarray,
+    v: np.ndarray,
+    count: np.ndarray,
+) -> None:  # pragma: no cover - compiled
+    """``daqp_quadprog`` for slot ``s`` (its structs at ``prob`` and ``res``, rows of
+    ``_PROBLEM`` and ``_RESULT`` words; ``flags`` is the result structs' array as 32-bit
+    words), the solution into ``v[s]`` (nan where the exit flag is not positive)."""
+    fn(np.uint64(res + s * _RESULT * 8), np.uint64(prob + s * _PROBLEM * 8), np.uint64(settings))
+    count[s] += 1
+    n = x.shape[1]
+    if flags[s, _EXITFLAG] > 0:
+        for c in range(n):
+            v[s, c] = x[s, c]
+    else:
+        for c in range(n):
+            v[s, c] = np.nan
 
 
 @njit(cache=True, fastmath=False)
@@ -172,21 +200,6 @@ def solve_rows(
     v: np.ndarray,
     count: np.ndarray,
 ) -> None:  # pragma: no cover - compiled
-    """``daqp_quadprog`` for the slots ``slots`` (their structs at ``prob`` and ``res``, rows
-    of ``_PROBLEM`` and ``_RESULT`` words; ``flags`` is the result structs' array as 32-bit
-    words), each solution into ``v`` (nan where the exit flag is not positive)."""
-    n = x.shape[1]
+    """:func:`solve_slot` for the slots ``slots``."""
     for k in range(slots.shape[0]):
-        s = slots[k]
-        fn(
-            np.uint64(res + s * _RESULT * 8),
-            np.uint64(prob + s * _PROBLEM * 8),
-            np.uint64(settings),
-        )
-        count[s] += 1
-        if flags[s, _EXITFLAG] > 0:
-            for c in range(n):
-                v[s, c] = x[s, c]
-        else:
-            for c in range(n):
-                v[s, c] = np.nan
+        solve_slot(fn, slots[k], prob, res, settings, flags, x, v, count)

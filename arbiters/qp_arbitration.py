@@ -8,6 +8,7 @@ from typing import Any, ClassVar
 
 import daqp
 import numpy as np
+import pinocchio as pin
 import qpsolvers
 import scipy.sparse as spa
 from fittsbench.arbiters import daqp_native
@@ -17,6 +18,7 @@ from fittsbench.arbiters.qp_kernels import (
     apply_rows,
     apply_velocity,
     equality_qp,
+    qp_pass_native,
     qp_step_terms,
     qp_terms_rows,
     stale_rows,
@@ -30,6 +32,8 @@ from fittsbench.plugin import (
     StepState,
     TrialFault,
 )
+
+_LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 
 
 def _osqp_polish_key() -> str:
@@ -77,10 +81,11 @@ class QPArbitrationBatch(BatchArbiter):
     with the blend's weight gamma (the defaults; any other configuration is called trial by
     trial, :class:`PerTrialArbiters`): the blend of all slots in one compiled call; per QP
     iteration, the Jacobians and TCP poses slot by slot (the per-trial calls of the trial's
-    kinematics), the QP terms and DAQP's bounds of all slots in one compiled call
-    (:func:`qp_terms_rows`), DAQP on each slot's rows (one compiled loop over DAQP's C
-    function, :mod:`~fittsbench.arbiters.daqp_native`, or ``daqp.solve`` slot by slot), and
-    the solutions applied in one compiled call (:func:`apply_rows`). Each slot's trial is
+    kinematics), then the QP terms and DAQP's bounds, DAQP's C function
+    (:mod:`~fittsbench.arbiters.daqp_native`) and the solutions' application for all slots in
+    one compiled call (:func:`qp_pass_native`); where the C function cannot be called, the
+    terms in one compiled call (:func:`qp_terms_rows`), ``daqp.solve`` slot by slot and the
+    solutions applied in one compiled call (:func:`apply_rows`). Each slot's trial is
     reset by a per-trial instance (its parameters, limits and hand orientation are copied from
     there), so every number is the per-trial arbiter's, bit for bit.
 
@@ -138,6 +143,8 @@ class QPArbitrationBatch(BatchArbiter):
         self.target_tcp = self.tcp
         self.ids = np.zeros(B, dtype=np.int64)
         self.stale = np.zeros(B, dtype=np.int64)
+        self.moving = np.zeros(B, dtype=np.int64)
+        self.failed = np.zeros(B, dtype=np.int64)
         self.sense = np.zeros(m, dtype=c_int)
         self.sense[n:] = 5
         self.no_rows = np.zeros((0, n))
@@ -190,8 +197,11 @@ class QPArbitrationBatch(BatchArbiter):
         self.last_active[slot] = False
         self.qp_count[slot] = 0
         self.q_at[slot] = np.nan
-        # The TCP placement is a live view (Kinematics.last_pose): taken once per trial.
-        self.pins[slot] = (arb.kin.jacobian, arb.kin.last_pose(), self.q[slot])
+        # The trial's Pinocchio kinematics (fittsbench.sim.ik.Kinematics): the call its
+        # jacobian() makes, made directly; the TCP placement is a live view (last_pose()):
+        # taken once per trial.
+        kin: Any = arb.kin
+        self.pins[slot] = (kin.model, kin.data, self.q[slot], kin.frame_id, kin.last_pose())
 
     def command(self, slots: np.ndarray, out: np.ndarray) -> Mapping[int, Exception] | None:
         if self.inner is not None:
@@ -206,13 +216,51 @@ class QPArbitrationBatch(BatchArbiter):
         errors: dict[int, Exception] | None = None
         pending = slots
         q_at, stale = self.q_at, self.stale
+        jacobian = pin.computeFrameJacobian
         for _ in range(self.iterations):
             # The Jacobians and poses not at the slots' postures (after the first iteration:
             # every slot still iterating has moved).
             for s in stale[: stale_rows(pending, q_at, q, stale)].tolist():
-                jacobian, placement, q_s = pins[s]
-                J[s] = jacobian(q_s)  # also updates placement
+                model, data, q_s, fid, placement = pins[s]
+                J[s] = jacobian(model, data, q_s, fid, _LWA)  # also updates placement
                 pose[s] = placement.homogeneous
+            if native is not None:  # the iteration in one compiled call
+                n, n_failed = qp_pass_native(
+                    pending,
+                    J,
+                    pose,
+                    self.u,
+                    self.R_des,
+                    q,
+                    self.limits,
+                    self.par,
+                    self.normal,
+                    self.plane,
+                    P,
+                    terms,
+                    A,
+                    self.b,
+                    bupper,
+                    blower,
+                    native.fn,
+                    native.addr,
+                    native.flags,
+                    native.x,
+                    v,
+                    self.qp_count,
+                    self.last_active,
+                    self.moving,
+                    self.failed,
+                )
+                if n_failed:
+                    if errors is None:
+                        errors = {}
+                    for s in self.failed[:n_failed].tolist():
+                        errors[s] = _no_solution(self.solver)
+                if n == 0:
+                    break
+                pending = self.moving[:n]
+                continue
             ids = self.ids
             n = qp_terms_rows(
                 pending,
@@ -235,30 +283,23 @@ class QPArbitrationBatch(BatchArbiter):
             )
             if n == 0:
                 break
-            if native is not None:
-                pending = ids[:n].copy()
-                native.solve(pending, v, self.qp_count)
-            else:
-                solved: list[int] = []
-                for s in ids[:n].tolist():
-                    try:
-                        x, _, exitflag, _ = solve(*qp_args[s], **settings)
-                    except Exception as err:  # a backend's own error: this trial's fault
-                        if errors is None:
-                            errors = {}
-                        errors[s] = _backend_failed(self.solver, err)
-                        continue
-                    self.qp_count[s] += 1
-                    if exitflag > 0:
-                        v[s] = x
-                    else:
-                        v[s] = np.nan
-                    solved.append(s)
-                pending = np.array(solved, dtype=np.int64)
+            solved: list[int] = []
+            for s in ids[:n].tolist():
+                try:
+                    x, _, exitflag, _ = solve(*qp_args[s], **settings)
+                except Exception as err:  # a backend's own error: this trial's fault
+                    if errors is None:
+                        errors = {}
+                    errors[s] = _backend_failed(self.solver, err)
+                    continue
+                self.qp_count[s] += 1
+                if exitflag > 0:
+                    v[s] = x
+                else:
+                    v[s] = np.nan
+                solved.append(s)
+            pending = np.array(solved, dtype=np.int64)
             margins = apply_rows(pending, q, v, terms, self.par)
-            if not np.isnan(margins).any():  # every solution applied
-                self.last_active[pending[margins < 1e-6]] = True
-                continue
             going = []
             for s, margin in zip(pending.tolist(), margins.tolist(), strict=True):
                 if margin != margin:
@@ -280,8 +321,8 @@ class QPArbitrationBatch(BatchArbiter):
             out[slots] = q[slots]
         # The Jacobians at the targets: their TCP now, the next step's first Jacobian.
         for s in stale[: stale_rows(done, q_at, q, stale)].tolist():
-            jacobian, placement, q_s = pins[s]
-            J[s] = jacobian(q_s)
+            model, data, q_s, fid, placement = pins[s]
+            J[s] = jacobian(model, data, q_s, fid, _LWA)
             pose[s] = placement.homogeneous
         self.tcp[done] = pose[done, :3, 3]
         return errors

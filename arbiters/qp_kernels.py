@@ -1,11 +1,14 @@
 """Compiled kernels of the QP arbiter (numba): the damped least-squares step as QP terms, the
-application of a joint-velocity solution, and the closed-form equality-constrained QP."""
+application of a joint-velocity solution, the closed-form equality-constrained QP, and a
+batch's QP iteration with DAQP's C function (:func:`qp_pass_native`)."""
 
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
+from fittsbench.arbiters.daqp_native import solve_slot
 from fittsbench.plugin.linalg import cholesky, orientation_error
 from numba import njit
 
@@ -282,3 +285,78 @@ def stale_rows(
             out[n_out] = s
             n_out += 1
     return n_out
+
+
+@njit(cache=True, fastmath=False)
+def qp_pass_native(
+    slots: np.ndarray,
+    J: np.ndarray,
+    pose: np.ndarray,
+    u: np.ndarray,
+    R_des: np.ndarray,
+    q: np.ndarray,
+    limits: np.ndarray,
+    par: np.ndarray,
+    normal: np.ndarray,
+    plane: bool,
+    P: np.ndarray,
+    terms: np.ndarray,
+    a: np.ndarray,
+    b: np.ndarray,
+    bupper: np.ndarray,
+    blower: np.ndarray,
+    fn: Any,
+    addr: tuple[int, int, int],
+    flags: np.ndarray,
+    x: np.ndarray,
+    v: np.ndarray,
+    count: np.ndarray,
+    last_active: np.ndarray,
+    moving: np.ndarray,
+    failed: np.ndarray,
+) -> tuple[int, int]:  # pragma: no cover - compiled
+    """One QP iteration of the slots ``slots`` (every array has a row per slot), each slot as
+    :func:`qp_terms_rows`, DAQP's C function (:func:`fittsbench.arbiters.daqp_native.
+    solve_slot`, its structs at ``addr``) and :func:`apply_rows` treat it, in one call: a slot
+    within tolerance is left as it is; a solved one whose solution applies goes to ``moving``
+    (``last_active`` set where a bound is within 1e-6 rad/s of it), one without a solution to
+    ``failed``. Returns how many of each. ``moving`` may be ``slots`` itself."""
+    prob, res, settings = addr
+    n_moving = 0
+    n_failed = 0
+    nq = q.shape[1]
+    for k in range(slots.shape[0]):
+        s = slots[k]
+        if not qp_step_terms(
+            J[s],
+            u[s],
+            pose[s],
+            R_des[s],
+            q[s],
+            limits[s],
+            par[s],
+            normal[s],
+            plane,
+            P[s],
+            terms[s],
+            a[s, 0],
+            b[s],
+        ):
+            continue
+        for c in range(nq):
+            bupper[s, c] = terms[s, 2, c]
+            blower[s, c] = terms[s, 1, c]
+        if plane:
+            bupper[s, nq] = b[s, 0]
+            blower[s, nq] = -1e30
+        solve_slot(fn, s, prob, res, settings, flags, x, v, count)
+        margin = apply_velocity(q[s], v[s], terms[s, 1], terms[s, 2], par[s, 3])
+        if margin != margin:
+            failed[n_failed] = s
+            n_failed += 1
+            continue
+        if margin < 1e-6:
+            last_active[s] = True
+        moving[n_moving] = s
+        n_moving += 1
+    return n_moving, n_failed

@@ -324,18 +324,19 @@ def test_a_failing_qp_fails_its_trial_as_in_the_serial_loop(
 
         monkeypatch.setattr(daqp_native, "entry", lambda: None)
         monkeypatch.setattr(daqp, "solve", failing)
-    else:
-        assert daqp_native.entry() is not None
-        solve_rows = daqp_native.solve_rows
-
-        def no_solution(fn, slots, prob, res, settings, flags, x, v, count):  # type: ignore[no-untyped-def]
-            solve_rows(fn, slots, prob, res, settings, flags, x, v, count)
-            flags[slots, daqp_native._EXITFLAG] = -1  # DAQP's "infeasible"
-            v[slots] = np.nan
-
-        monkeypatch.setattr(daqp_native, "solve_rows", no_solution)
     one = {**QP, "arbiters": QP["arbiters"][:1], "human": {"participants": 1}}
-    serial, batched = serial_and_batched(one, (2,))
+    if call == "python":
+        serial, batched = serial_and_batched(one, (2,))
+    else:  # DAQP's own failure: no iteration allowed (its settings' iter_limit 0)
+        assert daqp_native.entry() is not None
+        words = daqp_native._SETTINGS_BUF.view(np.int32)
+        limit = int(words[daqp_native._ITER_LIMIT])
+        assert limit == 10000  # DAQP's default: the layout is the one checked
+        words[daqp_native._ITER_LIMIT] = 0
+        try:
+            serial, batched = serial_and_batched(one, (2,))
+        finally:
+            words[daqp_native._ITER_LIMIT] = limit
     reasons = {r.reason for r in serial}
     expected = "daqp failed: solver broke" if failure == "raises" else "daqp found no joint"
     assert all(r.status == "failed" for r in serial) and all(expected in x for x in reasons)
