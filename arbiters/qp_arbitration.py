@@ -583,26 +583,6 @@ class QPArbitration(Arbiter):
         self._sense = np.zeros(m, dtype=c_int)
         self._sense[n:] = 5
         self._no_rows = np.zeros((0, n))
-        # DAQP's C function through one compiled call where it can be (daqp_native.entry), on
-        # copies of the problem (one slot of NativeRows); daqp.solve otherwise.
-        fn = daqp_native.entry() if not self.settings else None
-        self._native: daqp_native.NativeRows | None = None
-        if fn is not None:
-            self._nP = np.zeros((1, n, n))
-            self._nf = np.zeros((1, n))
-            self._nA = np.zeros((1, 1, n)) if self.plane else None
-            self._native = daqp_native.NativeRows(
-                fn,
-                self._nP,
-                self._nf,
-                self._nA,
-                self._bupper[None],
-                self._blower[None],
-                self._sense,
-            )
-            self._nv = np.zeros((1, n))
-            self._ncount = np.zeros(1, dtype=np.int64)
-            self._slot0 = np.zeros(1, dtype=np.int64)
 
     def _daqp(
         self,
@@ -623,14 +603,6 @@ class QPArbitration(Arbiter):
         if A is not None and b is not None:
             bupper[n] = b[0]
             blower[n] = -1e30
-        native = self._native
-        if native is not None and (A is None) == (self._nA is None):
-            self._nP[0] = P
-            self._nf[0] = qv
-            if A is not None and self._nA is not None:
-                self._nA[0] = A
-            native.solve(self._slot0, self._nv, self._ncount)
-            return self._nv[0] if native.ok(0) else None
         x, _, exitflag, _ = daqp.solve(
             P, qv, self._no_rows if A is None else A, bupper, blower, self._sense, **self.settings
         )

@@ -10,6 +10,7 @@ shared a generator, would change the numbers.
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any, ClassVar
@@ -327,8 +328,10 @@ def test_a_failing_qp_fails_its_trial_as_in_the_serial_loop(
     one = {**QP, "arbiters": QP["arbiters"][:1], "human": {"participants": 1}}
     if call == "python":
         serial, batched = serial_and_batched(one, (2,))
-    else:  # DAQP's own failure: no iteration allowed (its settings' iter_limit 0)
+    else:  # DAQP's own failure, no iteration allowed: iter_limit 0 in its settings, for the
+        # serial loop's daqp.solve and for the batch's C calls
         assert daqp_native.entry() is not None
+        monkeypatch.setattr(daqp, "solve", functools.partial(daqp.solve, iter_limit=0))
         words = daqp_native._SETTINGS_BUF.view(np.int32)
         limit = int(words[daqp_native._ITER_LIMIT])
         assert limit == 10000  # DAQP's default: the layout is the one checked

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 import pytest
 import qpsolvers
@@ -137,48 +139,24 @@ def test_the_compiled_call_of_daqps_c_function_equals_daqp_solve(plane: bool) ->
 def test_daqps_c_function_is_called_only_for_checked_versions(
     monkeypatch: pytest.MonkeyPatch,
 ) -> None:
+    from types import SimpleNamespace
+
     from fittsbench.arbiters import daqp_native
+    from fittsbench.arbiters.qp_arbitration import QPArbitrationBatch
+
+    def native_of_a_batch() -> object:
+        state: Any = SimpleNamespace(n_slots=2)  # the form's rows need only the batch's size
+        form = QPArbitrationBatch(make("qp_arbitration"), state)
+        form._rows(7)
+        return form.native
 
     monkeypatch.setattr(daqp_native, "_version", lambda: "0.12.0")
     daqp_native.entry.cache_clear()
     try:
         assert daqp_native.entry() is None
-        arbiter = make("qp_arbitration")
-        arbiter._daqp_arrays(7)
-        assert arbiter._native is None  # daqp.solve, then
+        assert native_of_a_batch() is None  # daqp.solve slot by slot, then
     finally:
         monkeypatch.undo()
         daqp_native.entry.cache_clear()
     assert daqp_native.entry() is not None
-
-
-def test_a_trial_is_the_same_through_daqps_c_function_and_through_daqp_solve(
-    monkeypatch: pytest.MonkeyPatch,
-) -> None:
-    """A trial with binding speed limits, its QP solved through the compiled call of DAQP's C
-    function and through ``daqp.solve``: every step's joint references identical."""
-    from fittsbench.arbiters import daqp_native
-
-    def slowed(arbiter):
-        original = arbiter.reset
-
-        def slow_reset(ctx):
-            ctx.v_max = ctx.v_max * 0.5
-            original(ctx)
-
-        arbiter.reset = slow_reset
-        return arbiter
-
-    sc = scenario(0.4)
-    res_native, native = recorded_trial(monkeypatch, sc, slowed(make("qp_arbitration")))
-    assert native.inner._native is not None
-    with monkeypatch.context() as m:
-        m.setattr(daqp_native, "entry", lambda: None)
-        res_python, python = recorded_trial(monkeypatch, sc, slowed(make("qp_arbitration")))
-    assert python.inner._native is None
-    assert res_native.status == res_python.status and res_native.status.value == "ok"
-    assert any(s.limit_active for s in native.steps)
-    assert len(native.steps) == len(python.steps)
-    for a, b in zip(native.steps, python.steps, strict=True):
-        assert np.array_equal(a.output, b.output)
-    assert res_native.reaches == res_python.reaches
+    assert native_of_a_batch() is not None
