@@ -13,11 +13,11 @@ import qpsolvers
 import scipy.sparse as spa
 from fittsbench.arbiters import daqp_native
 from fittsbench.arbiters.goal_inference import GoalInference, confidence_ramp, toward
-from fittsbench.arbiters.linear_blend import blend_rows
 from fittsbench.arbiters.qp_kernels import (
     apply_rows,
     apply_velocity,
     equality_qp,
+    qp_begin,
     qp_pass_native,
     qp_step_terms,
     qp_terms_rows,
@@ -210,17 +210,21 @@ class QPArbitrationBatch(BatchArbiter):
         q, J, pose, pins, terms = self.q, self.J, self.pose, self.pins, self.terms
         P, A, bupper, blower, v = self.P, self.A, self.bupper, self.blower, self.v
         qp_args, settings, solve, native = self.qp_args, self.settings, daqp.solve, self.native
-        blend_rows(slots, self.alpha, st.u_r, st.u_h, self.u)
-        q[slots] = st.q_ref[slots]  # the QP starts from the last reference
-        self.last_active[slots] = False
+        q_at, stale = self.q_at, self.stale
+        # The blend, the QP's start from the last reference, and the slots whose Jacobian is
+        # not at it (those whose targets were clipped).
+        n_stale = qp_begin(
+            slots, self.alpha, st.u_r, st.u_h, self.u, q, st.q_ref, self.last_active, q_at, stale
+        )
         errors: dict[int, Exception] | None = None
         pending = slots
-        q_at, stale = self.q_at, self.stale
         jacobian = pin.computeFrameJacobian
-        for _ in range(self.iterations):
+        for it in range(self.iterations):
             # The Jacobians and poses not at the slots' postures (after the first iteration:
             # every slot still iterating has moved).
-            for s in stale[: stale_rows(pending, q_at, q, stale)].tolist():
+            if it:
+                n_stale = stale_rows(pending, q_at, q, stale)
+            for s in stale[:n_stale].tolist():
                 model, data, q_s, fid, placement = pins[s]
                 J[s] = jacobian(model, data, q_s, fid, _LWA)  # also updates placement
                 pose[s] = placement.homogeneous

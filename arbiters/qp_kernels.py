@@ -9,6 +9,7 @@ from typing import Any
 
 import numpy as np
 from fittsbench.arbiters.daqp_native import solve_slot
+from fittsbench.arbiters.linear_blend import blend_rows
 from fittsbench.plugin.linalg import cholesky, orientation_error
 from numba import njit
 
@@ -360,3 +361,30 @@ def qp_pass_native(
         moving[n_moving] = s
         n_moving += 1
     return n_moving, n_failed
+
+
+@njit(cache=True, fastmath=False)
+def qp_begin(
+    slots: np.ndarray,
+    alpha: np.ndarray,
+    u_r: np.ndarray,
+    u_h: np.ndarray,
+    u: np.ndarray,
+    q: np.ndarray,
+    q_ref: np.ndarray,
+    last_active: np.ndarray,
+    q_at: np.ndarray,
+    stale: np.ndarray,
+) -> int:  # pragma: no cover - compiled
+    """A batched QP step's start for the slots ``slots``, in one call: the blend
+    ``u = alpha u_r + (1 - alpha) u_h`` (:func:`~fittsbench.arbiters.linear_blend.blend_rows`),
+    ``q`` from the last reference, ``last_active`` cleared, and the slots whose
+    Jacobian is not at ``q`` (:func:`stale_rows`) into ``stale``; returns how many."""
+    blend_rows(slots, alpha, u_r, u_h, u)
+    nq = q.shape[1]
+    for k in range(slots.shape[0]):
+        s = slots[k]
+        for c in range(nq):
+            q[s, c] = q_ref[s, c]
+        last_active[s] = False
+    return stale_rows(slots, q_at, q, stale)
