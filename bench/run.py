@@ -25,7 +25,7 @@ and each arbiter's cost ratio is the median over trials of closed loop / bare, a
 
 Then the lock-step loop (``fittsbench run --batch-size B``) per arbiter and batch size: its cost
 per trial-step over ``--batch-trials`` trials, against bare ``mj_step`` in motion measured right
-after each batch run (``batched`` in the JSON).
+before and right after each batch run, the faster of the two (``batched`` in the JSON).
 """
 
 from __future__ import annotations
@@ -143,9 +143,9 @@ def batched_loop_rates(
     scenario_data: dict, arbiter: dict, n_trials: int, sizes: tuple[int, ...]
 ) -> list[dict]:
     """The lock-step loop (``fittsbench run --batch-size B``) per batch size: its cost per
-    trial-step over ``n_trials`` trials, and bare ``mj_step`` in motion measured right after
-    each batch run (the servo commands of the first three trials replayed, the fastest of five
-    replays), so that both see the same machine load."""
+    trial-step over ``n_trials`` trials, and bare ``mj_step`` in motion measured right before
+    and right after each batch run (the servo commands of the first three trials replayed, the
+    fastest of five replays each time), so that both see the same machine load."""
     sc = parse_scenario({**scenario_data, "arbiters": [arbiter]}, base_dir=REPO / "scenarios")
     env = preflight(sc)
     specs = expand_trials(sc)[:n_trials]
@@ -155,17 +155,23 @@ def batched_loop_rates(
     list(BatchRunner(env, 2).run([(s, trial_rng(sc, s)) for s in specs[:2]], _error_result))
     replays = [(env.start_posture(s.ring_index), recorded_ctrl(env, s, sc)) for s in specs[:3]]
     rows = []
+
+    def bare_replays() -> float:
+        return min(
+            sum(len(c) / bare_motion_rate(model, q0, c) for q0, c in replays) for _ in range(5)
+        )
+
     for size in sizes:
         runner = BatchRunner(env, size)
+        before = bare_replays()
         t = time.perf_counter()
         results = list(runner.run([(s, trial_rng(sc, s)) for s in specs], _error_result))
         loop_s = time.perf_counter() - t
         steps = sum(r.steps for r in results)
-        # The fastest of five replays: a short measurement, where one hiccup of a shared
-        # machine would otherwise make the loop look cheap against it.
-        bare_s = min(
-            sum(len(c) / bare_motion_rate(model, q0, c) for q0, c in replays) for _ in range(5)
-        )
+        # The fastest of five replays right before the batch run and five right after: a short
+        # measurement, where one hiccup of a shared machine would otherwise make the loop look
+        # cheap against it (the fastest bare step makes the ratio the least flattering).
+        bare_s = min(before, bare_replays())
         bare_us = 1e6 * substeps * bare_s / sum(len(c) for _, c in replays)
         us = 1e6 * loop_s / steps
         rows.append(
