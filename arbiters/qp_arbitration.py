@@ -219,6 +219,24 @@ class QPArbitrationBatch(BatchArbiter):
         errors: dict[int, Exception] | None = None
         pending = slots
         jacobian = pin.computeFrameJacobian
+        # The arrays of the QP terms and bounds, rows per slot (slot_terms' arguments).
+        rows = (
+            J,
+            pose,
+            self.u,
+            self.R_des,
+            q,
+            self.limits,
+            self.par,
+            self.normal,
+            self.plane,
+            P,
+            terms,
+            A,
+            self.b,
+            bupper,
+            blower,
+        )
         for it in range(self.iterations):
             # The Jacobians and poses not at the slots' postures (after the first iteration:
             # every slot still iterating has moved).
@@ -231,21 +249,7 @@ class QPArbitrationBatch(BatchArbiter):
             if native is not None:  # the iteration in one compiled call
                 n, n_failed = qp_pass_native(
                     pending,
-                    J,
-                    pose,
-                    self.u,
-                    self.R_des,
-                    q,
-                    self.limits,
-                    self.par,
-                    self.normal,
-                    self.plane,
-                    P,
-                    terms,
-                    A,
-                    self.b,
-                    bupper,
-                    blower,
+                    *rows,
                     native.fn,
                     native.addr,
                     native.flags,
@@ -266,25 +270,7 @@ class QPArbitrationBatch(BatchArbiter):
                 pending = self.moving[:n]
                 continue
             ids = self.ids
-            n = qp_terms_rows(
-                pending,
-                J,
-                pose,
-                self.u,
-                self.R_des,
-                q,
-                self.limits,
-                self.par,
-                self.normal,
-                self.plane,
-                P,
-                terms,
-                A,
-                self.b,
-                bupper,
-                blower,
-                ids,
-            )
+            n = qp_terms_rows(pending, *rows, ids)
             if n == 0:
                 break
             solved: list[int] = []

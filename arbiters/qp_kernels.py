@@ -197,6 +197,54 @@ def equality_qp(
 
 
 @njit(cache=True, fastmath=False)
+def slot_terms(
+    s: int,
+    J: np.ndarray,
+    pose: np.ndarray,
+    u: np.ndarray,
+    R_des: np.ndarray,
+    q: np.ndarray,
+    limits: np.ndarray,
+    par: np.ndarray,
+    normal: np.ndarray,
+    plane: bool,
+    P: np.ndarray,
+    terms: np.ndarray,
+    a: np.ndarray,
+    b: np.ndarray,
+    bupper: np.ndarray,
+    blower: np.ndarray,
+) -> bool:  # pragma: no cover - compiled
+    """:func:`qp_step_terms` for slot ``s`` of a batch (every array has a row per slot) and,
+    where there is a QP to solve (True), DAQP's bounds of the slot as the per-trial arbiter
+    fills them (the joint bounds, then the plane's row as an equality)."""
+    if not qp_step_terms(
+        J[s],
+        u[s],
+        pose[s],
+        R_des[s],
+        q[s],
+        limits[s],
+        par[s],
+        normal[s],
+        plane,
+        P[s],
+        terms[s],
+        a[s, 0],
+        b[s],
+    ):
+        return False
+    nq = q.shape[1]
+    for c in range(nq):
+        bupper[s, c] = terms[s, 2, c]
+        blower[s, c] = terms[s, 1, c]
+    if plane:
+        bupper[s, nq] = b[s, 0]
+        blower[s, nq] = -1e30
+    return True
+
+
+@njit(cache=True, fastmath=False)
 def qp_terms_rows(
     slots: np.ndarray,
     J: np.ndarray,
@@ -216,36 +264,14 @@ def qp_terms_rows(
     blower: np.ndarray,
     solve: np.ndarray,
 ) -> int:  # pragma: no cover - compiled
-    """:func:`qp_step_terms` for the slots ``slots`` of a batch (every array has a row per
-    slot), and DAQP's bounds
-    of each slot with a QP to solve, as the per-trial arbiter fills them (the joint bounds,
-    then the plane's row as an equality). The slots with a QP to solve go to ``solve`` (may be
-    ``slots`` itself, compacted in place); returns how many."""
+    """:func:`slot_terms` for the slots ``slots`` of a batch. The slots with a QP to solve go
+    to ``solve`` (may be ``slots`` itself, compacted in place); returns how many."""
     n_solve = 0
-    nq = q.shape[1]
     for k in range(slots.shape[0]):
         s = slots[k]
-        if qp_step_terms(
-            J[s],
-            u[s],
-            pose[s],
-            R_des[s],
-            q[s],
-            limits[s],
-            par[s],
-            normal[s],
-            plane,
-            P[s],
-            terms[s],
-            a[s, 0],
-            b[s],
+        if slot_terms(
+            s, J, pose, u, R_des, q, limits, par, normal, plane, P, terms, a, b, bupper, blower
         ):
-            for c in range(nq):
-                bupper[s, c] = terms[s, 2, c]
-                blower[s, c] = terms[s, 1, c]
-            if plane:
-                bupper[s, nq] = b[s, 0]
-                blower[s, nq] = -1e30
             solve[n_solve] = s
             n_solve += 1
     return n_solve
@@ -317,7 +343,7 @@ def qp_pass_native(
     failed: np.ndarray,
 ) -> tuple[int, int]:  # pragma: no cover - compiled
     """One QP iteration of the slots ``slots`` (every array has a row per slot), each slot as
-    :func:`qp_terms_rows`, DAQP's C function (:func:`fittsbench.arbiters.daqp_native.
+    :func:`slot_terms`, DAQP's C function (:func:`fittsbench.arbiters.daqp_native.
     solve_slot`, its structs at ``addr``) and :func:`apply_rows` treat it, in one call: a slot
     within tolerance is left as it is; a solved one whose solution applies goes to ``moving``
     (``last_active`` set where a bound is within 1e-6 rad/s of it), one without a solution to
@@ -325,31 +351,12 @@ def qp_pass_native(
     prob, res, settings = addr
     n_moving = 0
     n_failed = 0
-    nq = q.shape[1]
     for k in range(slots.shape[0]):
         s = slots[k]
-        if not qp_step_terms(
-            J[s],
-            u[s],
-            pose[s],
-            R_des[s],
-            q[s],
-            limits[s],
-            par[s],
-            normal[s],
-            plane,
-            P[s],
-            terms[s],
-            a[s, 0],
-            b[s],
+        if not slot_terms(
+            s, J, pose, u, R_des, q, limits, par, normal, plane, P, terms, a, b, bupper, blower
         ):
             continue
-        for c in range(nq):
-            bupper[s, c] = terms[s, 2, c]
-            blower[s, c] = terms[s, 1, c]
-        if plane:
-            bupper[s, nq] = b[s, 0]
-            blower[s, nq] = -1e30
         solve_slot(fn, s, prob, res, settings, flags, x, v, count)
         margin = apply_velocity(q[s], v[s], terms[s, 1], terms[s, 2], par[s, 3])
         if margin != margin:

@@ -271,13 +271,21 @@ def test_the_linear_blend_is_computed_for_the_batch(monkeypatch: pytest.MonkeyPa
         assert_same(a, b)
 
 
-def test_the_qp_arbiter_is_computed_for_the_batch(monkeypatch: pytest.MonkeyPatch) -> None:
+@pytest.mark.parametrize("call", ["compiled", "python"])
+def test_the_qp_arbiter_is_computed_for_the_batch(
+    monkeypatch: pytest.MonkeyPatch, call: str
+) -> None:
     """The QP arbiter with DAQP through its own API goes through its batched form (its
-    per-trial command is not called), with the serial loop's numbers, bounds binding; its other
-    configurations (here the closed-form shortcut) are called per trial."""
+    per-trial command is not called), with the serial loop's numbers, bounds binding, whether
+    the form calls DAQP's C function (``compiled``) or ``daqp.solve`` (``python``, where the C
+    function cannot be called); its other configurations (here the closed-form shortcut) are
+    called per trial."""
+    from fittsbench.arbiters import daqp_native
     from fittsbench.arbiters.qp_arbitration import QPArbitration, QPArbitrationBatch
     from fittsbench.plugin import PerTrialArbiters
 
+    if call == "python":
+        monkeypatch.setattr(daqp_native, "entry", lambda: None)
     one = {**QP, "arbiters": QP["arbiters"][:1], "human": {"participants": 1}}
     sc = parse_scenario(small_scenario_dict(**one))
     env = preflight(sc)
@@ -288,7 +296,9 @@ def test_the_qp_arbiter_is_computed_for_the_batch(monkeypatch: pytest.MonkeyPatc
         monkeypatch,
         QPArbitration,
         QPArbitrationBatch,
-        lambda form, slots: binding.append(bool(form.last_active[slots].any())),
+        lambda form, slots: binding.append(
+            bool(form.last_active[slots].any()) and (form.native is None) == (call == "python")
+        ),
     )
     trials = [(spec, trial_rng(sc, spec)) for spec in specs]
     results = sorted(run_batched(env, trials, 2, _error_result), key=lambda r: r.spec.trial)
