@@ -270,6 +270,28 @@ def _after_physics(
 
 
 @njit(cache=True, fastmath=False)
+def _step_times(
+    slots: np.ndarray,
+    steps: np.ndarray,
+    dt: float,
+    timeout: float,
+    plain: np.ndarray,
+    t_s: np.ndarray,
+) -> bool:  # pragma: no cover - compiled
+    """Whether every slot of ``slots`` is plain (its operator, device and reference batched)
+    and none is past ``timeout``: then each slot's trial time ``steps[s] * dt`` (the serial
+    loop's ``i * dt``) is written into ``t_s``; otherwise nothing is."""
+    for k in range(slots.shape[0]):
+        s = slots[k]
+        if not plain[s] or steps[s] * dt > timeout:
+            return False
+    for k in range(slots.shape[0]):
+        s = slots[k]
+        t_s[s] = steps[s] * dt
+    return True
+
+
+@njit(cache=True, fastmath=False)
 def _drive(
     slots: np.ndarray,
     t_s: np.ndarray,
@@ -610,6 +632,26 @@ class BatchRunner:
                 g.q_c, g.slack = self.g_qc[s], self.g_slack[s]
                 g.min_distance_m, g.distance_checks = math.inf, 0
         self.tau = _servo_time_constants(model) / self.dt  # per step of q_ref
+        self.limits_active = sc.limits.active
+        # _to_servo's arrays after the slots (allocated once: the same objects every step).
+        self._servo = (
+            self.p2,
+            self.p3,
+            self.ik.last_residual_m,
+            self.ik.q,
+            self.q_ref,
+            self.q_prev,
+            self.tau,
+            self.ctrl,
+            self.f1,
+            self.flags,
+            self.par,
+            self.ipar,
+            self.qpos,
+            self.g_qc,
+            self.g_w,
+            self.g_slack,
+        )
         # What the arbiters see (plugin.batch.BatchStepState): the batch's rows, and the
         # batched form of each of the scenario's arbiters, made when a trial first needs it.
         self.arb_state = BatchStepState(
@@ -870,6 +912,7 @@ class BatchRunner:
         stop = interrupt.FLAG
         queued = True  # the queue may have trials left
         active: list[int] = []
+        act = np.zeros(0, dtype=np.int64)
         while True:
             # Free slots take the next trials (one that ends in its set-up leaves it free).
             if free and queued:
@@ -885,6 +928,7 @@ class BatchRunner:
                     if slots[s] is not None:
                         free.pop()
                 active = [s for s in range(self.n_slots) if slots[s] is not None]
+                act = np.array(active, dtype=np.int64)
             for _, result in self._ended:
                 yield result
             self._ended.clear()
@@ -894,7 +938,7 @@ class BatchRunner:
                 raise interrupt.Interrupt(stop.signum)
             t0 = time.perf_counter()
             self._gone.clear()
-            self._lock_step(active)
+            self._lock_step(active, act)
             if self._again:
                 self._simulate_again()
             share = (time.perf_counter() - t0) / len(active)
@@ -917,13 +961,15 @@ class BatchRunner:
                 yield result
             ended.clear()
             active = [s for s in range(self.n_slots) if slots[s] is not None]
+            act = np.array(active, dtype=np.int64)
 
     # --- one control step of every active slot ------------------------------------------------
 
-    def _lock_step(self, active: list[int]) -> None:
-        """One control step of the slots ``active``: the serial step's operations in its order
-        (:func:`fittsbench.sim.step.run_steps` and the arm's mix in :mod:`fittsbench.sim.trial`),
-        per trial where a plug-in is called, for the batch at once elsewhere."""
+    def _lock_step(self, active: list[int], act: np.ndarray) -> None:
+        """One control step of the slots ``active`` (``act``, as an int64 array): the serial
+        step's operations in its order (:func:`fittsbench.sim.step.run_steps` and the arm's mix
+        in :mod:`fittsbench.sim.trial`), per trial where a plug-in is called, for the batch at
+        once elsewhere."""
         slots, ast = self.slots, self.arb_state
         for s in self._fresh:  # a target activated: the sequence fields of the batch's rows
             sl = slots[s]
@@ -931,13 +977,9 @@ class BatchRunner:
                 ast.active[s], ast.previous[s] = sl.step.active, sl.step.previous
                 ast.activated[s] = True
         # 1-2. The operator sees the display and moves the stick; the robot's reference.
-        human_t = self.human_obs.t_s
-        act = np.array(active, dtype=np.int64)
-        t_act = self.steps[act] * self.dt  # the serial loop's i * dt, as float64
-        if self.plain_flag[act].all() and not (t_act > self.timeout).any():
+        if _step_times(act, self.steps, self.dt, self.timeout, self.plain_flag, self.human_obs.t_s):
             # Every slot's operator, device and reference batched, none past its time: all
             # in the operator's one call and two compiled ones.
-            human_t[act] = t_act
             live = self._operators(active, act, all_plain=True)
         else:  # i * dt there: the serial loop's float arithmetic
             live = self._operators_per_slot(active, self.steps.tolist())
@@ -1018,25 +1060,8 @@ class BatchRunner:
             ids = np.array(live, dtype=np.int64)
         # The IK's checks and targets, the servo commands with velocity feed-forward and the
         # contact guards' bounds, in one call (two around the joint limits' clipping).
-        limits = self.env.scenario.limits.active
-        servo = (
-            p2,
-            p3,
-            ik.last_residual_m,
-            ik_q,
-            q_ref,
-            self.q_prev,
-            self.tau,
-            self.ctrl,
-            f1,
-            flags,
-            par,
-            ipar,
-            self.qpos,
-            self.g_qc,
-            self.g_w,
-            self.g_slack,
-        )
+        limits = self.limits_active
+        servo = self._servo
         flagged = _to_servo(ids, 1 if limits else 3, *servo)
         if flagged:
             self._ik_faults(ids)
