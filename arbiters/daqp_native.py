@@ -127,7 +127,6 @@ class NativeRows:
         if sense.dtype != np.intc or sense.shape != (m,):
             raise ValueError(f"sense must be ({m},) intc")
         self.fn = fn
-        self.n = n
         self._keep = (P, f, A, bupper, blower, sense)
         self.x = np.zeros((B, n))
         self.lam = np.zeros((B, m))

@@ -207,7 +207,7 @@ class QPArbitrationBatch(BatchArbiter):
         if self.inner is not None:
             return self.inner.command(slots, out)
         st = self.state
-        q, J, pose, pins, terms = self.q, self.J, self.pose, self.pins, self.terms
+        q, J, pose, terms = self.q, self.J, self.pose, self.terms
         P, A, bupper, blower, v = self.P, self.A, self.bupper, self.blower, self.v
         qp_args, settings, solve, native = self.qp_args, self.settings, daqp.solve, self.native
         q_at, stale = self.q_at, self.stale
@@ -218,7 +218,6 @@ class QPArbitrationBatch(BatchArbiter):
         )
         errors: dict[int, Exception] | None = None
         pending = slots
-        jacobian = pin.computeFrameJacobian
         # The arrays of the QP terms and bounds, rows per slot (slot_terms' arguments).
         rows = (
             J,
@@ -242,10 +241,7 @@ class QPArbitrationBatch(BatchArbiter):
             # every slot still iterating has moved).
             if it:
                 n_stale = stale_rows(pending, q_at, q, stale)
-            for s in stale[:n_stale].tolist():
-                model, data, q_s, fid, placement = pins[s]
-                J[s] = jacobian(model, data, q_s, fid, _LWA)  # also updates placement
-                pose[s] = placement.homogeneous
+            self._jacobians(stale[:n_stale])
             if native is not None:  # the iteration in one compiled call
                 n, n_failed = qp_pass_native(
                     pending,
@@ -310,12 +306,18 @@ class QPArbitrationBatch(BatchArbiter):
             done = slots
             out[slots] = q[slots]
         # The Jacobians at the targets: their TCP now, the next step's first Jacobian.
-        for s in stale[: stale_rows(done, q_at, q, stale)].tolist():
+        self._jacobians(stale[: stale_rows(done, q_at, q, stale)])
+        self.tcp[done] = pose[done, :3, 3]
+        return errors
+
+    def _jacobians(self, slots: np.ndarray) -> None:
+        """The rows of ``J`` and ``pose`` of ``slots`` at their rows of ``q``: the call the
+        trial's ``Kinematics.jacobian`` makes, which also updates the placement (a live view)."""
+        J, pose, pins, jacobian = self.J, self.pose, self.pins, pin.computeFrameJacobian
+        for s in slots.tolist():
             model, data, q_s, fid, placement = pins[s]
             J[s] = jacobian(model, data, q_s, fid, _LWA)
             pose[s] = placement.homogeneous
-        self.tcp[done] = pose[done, :3, 3]
-        return errors
 
     def weight(self, slot: int) -> float:
         if self.inner is not None:

@@ -48,7 +48,7 @@ class Kinematics:
     def last_pose(self) -> pin.SE3:
         """TCP placement at the ``q`` of the last :meth:`jacobian` or :meth:`tcp` call (a live
         view into the Pinocchio data)."""
-        return self.data.oMf[self.frame_id]
+        return self._placement
 
     def tcp(self, q: np.ndarray) -> np.ndarray:
         """TCP position [m] at ``q`` (a new array)."""
