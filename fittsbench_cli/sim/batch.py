@@ -1079,7 +1079,7 @@ class BatchRunner:
                     clipped = limiter.clip(q_ref[s], q_prev[s])
                     if clipped is not None:
                         q_ref[s] = clipped
-                        u_world[s] = sl.kin.tcp(q_ref[s])
+                        sl.kin.tcp_into(q_ref[s], u_world[s])
                         if sl.joints_out:
                             ik_q[s] = clipped
                 except Exception as err:
