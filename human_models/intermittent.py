@@ -187,10 +187,11 @@ def _view(
     f: np.ndarray,
     i: np.ndarray,
     seen_buf: np.ndarray,
+    strokes: np.ndarray,
 ) -> int:  # pragma: no cover - compiled
     """The start of :meth:`Intermittent.step` for ``slots``: the seen point into the delay
     buffer; the ``_DUE`` flag where the step has a decision to consider (an activation, or a
-    decision time passed); how many."""
+    decision time passed with the operator ready, :meth:`Intermittent._ready`); how many."""
     count = 0
     for k in range(slots.shape[0]):
         s = slots[k]
@@ -200,7 +201,16 @@ def _view(
         i[s, _SLOT] = b
         seen_buf[s, b, 0] = seen[s, 0]
         seen_buf[s, b, 1] = seen[s, 1]
-        due = activated[s] or t_s[s] >= f[s, _DECIDE_AT]
+        t = t_s[s]
+        due = activated[s]
+        if not due and t >= f[s, _DECIDE_AT]:
+            due = True
+            if not i[s, _PRIMARY]:
+                overlap = f[s, _OVERLAP]
+                for j in range(i[s, _N_STROKES]):
+                    if (t - strokes[s, j, 0]) < overlap * strokes[s, j, 1]:
+                        due = False
+                        break
         i[s, _DUE] = 1 if due else 0
         if due:
             count += 1
@@ -312,7 +322,7 @@ class IntermittentBatch(BatchHumanModel):
 
     def step(self, slots: np.ndarray, out: np.ndarray) -> Mapping[int, Exception] | None:
         o, f, i = self.obs, self.f, self.i
-        if _view(slots, o.t_s, o.seen_2d, o.activated, f, i, self.seen_buf):
+        if _view(slots, o.t_s, o.seen_2d, o.activated, f, i, self.seen_buf, self.strokes):
             for s in slots[i[slots, _DUE] != 0].tolist():
                 self._consider(s)
         _strokes(slots, o.t_s, f, i, self.strokes, self.int_buf, out)
