@@ -688,8 +688,18 @@ def calibrate(
     column: ColumnOption = None,
     units: UnitsOption = None,
     mapping: MappingOption = None,
+    assisted: Annotated[
+        bool,
+        typer.Option(
+            "--assisted",
+            help="Fit on every gamma level (the cross-validation's `all` fold): the gamma = 0 "
+            "calibration, then the model's assistance parameters on the assisted levels and the "
+            "raw logs beside DATA (iterations default 4).",
+        ),
+    ] = False,
 ) -> None:
-    """Fit a human model's population to the real gamma = 0 movements only."""
+    """Fit a human model's population to the real gamma = 0 movements only (or, with
+    --assisted, to every level)."""
     from fittsbench.analysis.calibration import CalibrationOptions, write_population
     from fittsbench.analysis.calibration import calibrate as run_calibration
 
@@ -699,6 +709,14 @@ def calibrate(
         replaced = prepare_file(
             out, (".yaml", ".yml"), force=force, same_kind=is_population_file(out)
         )
+        if assisted:
+            from fittsbench.analysis.protocol import FitOptions, calibrate_all_levels
+
+            fit_options = FitOptions(design=design, iterations=max(iterations, 4), seed=seed)
+            _moved_aside(out, replaced)
+            path = calibrate_all_levels(data, model, fit_options, out)
+            out_console.print(f"calibrated {model} on every level -> {path}", highlight=False)
+            return
         options = CalibrationOptions(
             design=design,
             iterations=iterations,
@@ -781,6 +799,20 @@ def validate(
             "(default: the scenario's `human.sampling`)."
         ),
     ] = None,
+    protocol: Annotated[
+        str | None,
+        typer.Option(
+            help="Run the pre-registered cross-validation: leave-one-gamma-out, participants, "
+            "all, or several separated by commas (each fold fitted on its training data only; "
+            "needs --out). With it, --seeds defaults to 16.",
+        ),
+    ] = None,
+    splits: Annotated[
+        int, typer.Option(min=1, help="--protocol participants: random halves (one seed each).")
+    ] = 20,
+    design: Annotated[
+        int, typer.Option(min=8, help="--protocol: simulated participants of each fold's fit.")
+    ] = 48,
     force: ForceOption = False,
     column: ColumnOption = None,
     units: UnitsOption = None,
@@ -791,6 +823,13 @@ def validate(
 
     from fittsbench.analysis.validation import validate_seeds
     from fittsbench.pipelines import validate as run_validation
+
+    if protocol is not None:
+        _validate_protocol(
+            scenario, data, params, participants, out, jobs, seed, seeds, sampling, protocol,
+            splits, design, force,
+        )
+        return
 
     options: dict = {
         "params": params,
@@ -832,6 +871,71 @@ def validate(
     out_console.print(result.table_text(), highlight=False, markup=False)
     if result.files:
         out_console.print(f"-> {result.files[0].parent}", highlight=False)
+
+
+def _validate_protocol(
+    scenario: Path | None,
+    data: Path,
+    params: Path | None,
+    participants: int | None,
+    out: Path | None,
+    jobs: int,
+    seed: int | None,
+    seeds: int | None,
+    sampling: str | None,
+    protocol: str,
+    splits: int,
+    design: int,
+    force: bool,
+) -> None:
+    """``fittsbench validate --protocol``: see :mod:`fittsbench.analysis.protocol`."""
+    from rich.progress import Progress
+
+    from fittsbench.analysis.protocol import PROTOCOLS, FitOptions, run_protocol
+    from fittsbench.analysis.validation import with_population
+    from fittsbench.config.scenario import SHIPPED_DIR, load_scenario
+    from fittsbench.core.errors import ScenarioError
+    from fittsbench.core.outputs import VALIDATION, prepare_folder
+    from fittsbench.report.protocol_report import write_outputs
+
+    try:
+        names = [p.strip() for p in protocol.split(",") if p.strip()]
+        bad = [p for p in names if p not in PROTOCOLS]
+        if not names or bad:
+            raise ScenarioError(
+                f"--protocol: {protocol!r} is not valid; valid: {', '.join(PROTOCOLS)} "
+                "(several separated by commas)"
+            )
+        if out is None:
+            raise ScenarioError("--protocol: give --out DIR (each fold's population is written there)")
+        sc = load_scenario(scenario if scenario is not None else SHIPPED_DIR / "pan2025.yaml")
+        sc = with_population(sc, params, None, sampling)
+        _moved_aside(out, prepare_folder(out, VALIDATION, force=force, inputs=(data,)))
+        with Progress(console=err_console, transient=True) as bar:
+            task = bar.add_task("cross-validation", total=None)
+
+            def progress(done: int, total: int, what: str) -> None:
+                bar.update(task, completed=done, total=total, description=what)
+
+            result = run_protocol(
+                data,
+                sc,
+                names,
+                out=out,
+                population=params,
+                seeds=seeds or 16,
+                first_seed=seed or 0,
+                participants=participants,
+                splits=splits,
+                options=FitOptions(design=design),
+                jobs=jobs,
+                progress=progress,
+            )
+        result.files = write_outputs(result, out)
+    except FittsbenchError as err:
+        _fail(err)
+    out_console.print(result.table_text(), highlight=False, markup=False)
+    out_console.print(f"-> {out}", highlight=False)
 
 
 @_command()

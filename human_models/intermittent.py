@@ -250,7 +250,7 @@ def _strokes(
                 iy += st[3]
                 continue
             if live != j:
-                for c in range(8):
+                for c in range(strokes.shape[2]):
                     strokes[s, live, c] = st[c]
             live += 1
             if tau > 0.0:

@@ -363,20 +363,33 @@ def simulate_ring_means(
         trials: trials per participant and ring.
         first_movement: ``exclude`` drops each trial's first movement.
     """
-    human = cls()
+    from fittsbench.sim.replay_batch import ReplayTrial, replay_many
+
+    theta = np.asarray(theta, dtype=float)
     out = np.full((len(theta), len(rings)), math.nan)
-    for i, row in enumerate(np.asarray(theta, dtype=float)):
-        params = {**base, names[0]: float(row[0]), names[1]: float(row[1])}
-        for j, ring in enumerate(rings):
-            kept: list[float] = []
-            for k in range(trials):
-                res = kinematic_trial(
-                    human, params, ring, 0.0, np.random.default_rng([seed, i, j, k]), setup
-                )
-                if res.completed:
-                    kept.extend(res.times_s[1:] if first_movement == "exclude" else res.times_s)
-            if kept:
-                out[i, j] = float(np.mean(kept))
+    keys = [(i, j, k) for i in range(len(theta)) for j in range(len(rings)) for k in range(trials)]
+    # Every trial in lock step: bit for bit kinematic_trial with the same generator.
+    results = replay_many(
+        cls,
+        [
+            ReplayTrial(
+                {**base, names[0]: float(theta[i, 0]), names[1]: float(theta[i, 1])},
+                rings[j],
+                0.0,
+                np.random.default_rng([seed, i, j, k]),
+            )
+            for i, j, k in keys
+        ],
+        setup,
+    )
+    kept: dict[tuple[int, int], list[float]] = {}
+    for (i, j, _), (res, _log) in zip(keys, results, strict=True):
+        if res.completed:
+            times = res.times_s[1:] if first_movement == "exclude" else res.times_s
+            kept.setdefault((i, j), []).extend(times)
+    for (i, j), times in kept.items():
+        if times:
+            out[i, j] = float(np.mean(times))
     return out
 
 
@@ -400,6 +413,7 @@ def calibrate(
     cells: pd.DataFrame | None = None,
     column_map: Any = None,
     units: Any = None,
+    base: dict[str, Any] | None = None,
 ) -> CalibrationResult:
     """Fit ``model``'s population to the gamma = 0 movements of ``data``.
 
@@ -412,6 +426,8 @@ def calibrate(
         options: the calibration's settings.
         scenario: rings, device and rates to replay (default: the study replica).
         cells: the gamma = 0 cells already loaded (``data`` is then only named and hashed).
+        base: values of the other parameters (default: the model's population means), e.g.
+            those a cross-validation fold fitted on assisted data.
 
     Raises:
         DataError: for unusable data; ScenarioError: for an unknown model or bad options.
@@ -437,7 +453,7 @@ def calibrate(
     real = cells_matrix(cells, labels)
     setup = KinematicSetup.from_scenario(sc)
     names = tuple(cls.calibration_parameters)  # type: ignore[attr-defined]
-    base = base_parameters(cls)
+    base = base_parameters(cls, base)
     spec = {n: cls.population_defaults[n] for n in names}
     lo = np.array([spec[n][2] for n in names])
     hi = np.array([spec[n][3] for n in names])

@@ -11,7 +11,11 @@ coordinates) every movement gets:
 * ``peak_speed_mps``: the movement's peak speed [m/s];
 * ``time_to_peak_frac``: time from the movement's start to its peak speed, over its duration;
 * ``path_ratio``: length of the command's path over the straight distance from its start to
-  its end point.
+  its end point;
+* ``time_to_start_s``: time from the movement's start until the command is 5 % of that
+  straight distance away from where it started [s];
+* ``reach_speed_frac``: the command's speed at the reach (the movement's last sample) over its
+  peak speed.
 
 The procedure, with its defaults (the settings of the study replica's validation):
 
@@ -46,9 +50,21 @@ KINEMATIC_COLUMNS = (
     "peak_speed_mps",
     "time_to_peak_frac",
     "path_ratio",
+    "time_to_start_s",
+    "reach_speed_frac",
 )
 #: The measures compared between simulation and the study.
-KINEMATIC_MEASURES = ("n_peaks", "single_peak", "peak_speed_mps", "time_to_peak_frac", "path_ratio")
+KINEMATIC_MEASURES = (
+    "n_peaks",
+    "single_peak",
+    "peak_speed_mps",
+    "time_to_peak_frac",
+    "path_ratio",
+    "time_to_start_s",
+    "reach_speed_frac",
+)
+#: The fraction of a movement's straight distance that marks its start (``time_to_start_s``).
+START_FRACTION = 0.05
 
 
 @dataclass(frozen=True)
@@ -140,6 +156,8 @@ def movement_kinematics(
         pa, pb = ai[s : stop + 1], bi[s : stop + 1]
         path = float(np.hypot(np.diff(pa), np.diff(pb)).sum())
         chord = float(np.hypot(pa[-1] - pa[0], pb[-1] - pb[0]))
+        away = np.flatnonzero(np.hypot(pa - pa[0], pb - pb[0]) >= START_FRACTION * chord)
+        started = grid[s + int(away[0])] - grid[s] if chord > 1e-9 and away.size else float("nan")
         rows.append(
             {
                 "movement": movement,
@@ -149,6 +167,8 @@ def movement_kinematics(
                 "peak_speed_mps": peak,
                 "time_to_peak_frac": float(np.argmax(v)) / (e - s),
                 "path_ratio": path / chord if chord > 1e-9 else float("nan"),
+                "time_to_start_s": float(started),
+                "reach_speed_frac": float(speed[stop]) / peak if peak > 0 else float("nan"),
             }
         )
     return pd.DataFrame(rows, columns=list(KINEMATIC_COLUMNS))
@@ -167,6 +187,8 @@ def summarize(kin: pd.DataFrame, by: Iterable[str]) -> pd.DataFrame:
             "peak_speed_mps": g["peak_speed_mps"].mean(),
             "time_to_peak_frac": g["time_to_peak_frac"].mean(),
             "path_ratio": g["path_ratio"].median(),
+            "time_to_start_s": g["time_to_start_s"].mean(),
+            "reach_speed_frac": g["reach_speed_frac"].mean(),
         }
     )
     return out.reset_index()

@@ -158,12 +158,8 @@ def simulate(
         run_trials,
         trial_rng,
     )
-    from fittsbench.sim.replay import (
-        KinematicSetup,
-        kinematic_log,
-        kinematic_supported,
-        kinematic_trial,
-    )
+    from fittsbench.sim.replay import KinematicSetup, kinematic_supported
+    from fittsbench.sim.replay_batch import ReplayTrial, replay_many
     from fittsbench.sim.task import build_rings
     from fittsbench.sim.trial import make_human
 
@@ -217,21 +213,24 @@ def simulate(
         if why:
             raise ScenarioError(f"--engine kinematic: {why}; use --engine mujoco")
         setup = KinematicSetup.from_scenario(scenario)
-        for spec in specs:
-            trial = (
-                make_human(scenario),
-                dict(spec.params),
-                rings[spec.ring_index],
-                scenario.autonomy.levels[spec.gamma_index],
-                trial_rng(scenario, spec),
-                setup,
-            )
-            if kinematics is None:  # no log needed: the plain replay
-                res = kinematic_trial(*trial)
-            else:
-                res, log = kinematic_log(*trial, scenario.rates.log_hz)
-                if res.completed:
-                    keep_log(spec, log[:, 0], log[:, 1], log[:, 2], log[:, 3])
+        # Every trial in lock step (bit for bit kinematic_trial / kinematic_log, one by one).
+        replays = replay_many(
+            lambda: make_human(scenario),
+            [
+                ReplayTrial(
+                    dict(spec.params),
+                    rings[spec.ring_index],
+                    scenario.autonomy.levels[spec.gamma_index],
+                    trial_rng(scenario, spec),
+                )
+                for spec in specs
+            ],
+            setup,
+            scenario.rates.log_hz if kinematics is not None else None,
+        )
+        for spec, (res, log) in zip(specs, replays, strict=True):
+            if log is not None and res.completed:
+                keep_log(spec, log[:, 0], log[:, 1], log[:, 2], log[:, 3])
             keep(spec, res.times_s, res.completed)
     elif engine == "mujoco":
         preflight(scenario)

@@ -50,7 +50,7 @@ def folder_kind(path: Path) -> str | None:
         if names & {"parts", "reaches.parquet", "trials.parquet", "trials.csv"}:
             return RUN
         return BASELINE
-    if "validation.json" in names or "validation_seeds.json" in names:
+    if names & {"validation.json", "validation_seeds.json", "protocol.json"}:
         return VALIDATION
     if names & {"verdict.json", "data_comparison.json"}:
         return COMPARISON

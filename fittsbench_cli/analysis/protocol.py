@@ -1,0 +1,1046 @@
+"""The pre-registered cross-validation of a synthetic operator (``fittsbench validate --protocol``).
+
+The protocol was stated before any fitting (``docs/human_models.md``, "The protocol"):
+
+* ``leave-one-gamma-out``: for each assisted level in turn, fit on the other levels (movement
+  times of every participant, raw-log kinematics of those levels) and predict the left-out one;
+* ``participants``: ``splits`` random halves of the participants (one seed per split): fit on
+  one half at every gamma, predict the other half;
+* ``all``: the population fitted on everything, its figures beside the cross-validated ones.
+
+A fold's fit (:func:`fit_fold`) has two stages, both on the fold's training data only:
+
+1. the gamma = 0 calibration of :mod:`fittsbench.analysis.calibration` (the per-participant
+   speed's mean and SD and the shared accuracy, method of moments on the training
+   participants' gamma = 0 cell means);
+2. the operator's ``assistance_parameters`` (shared by the population), jointly with the
+   population values of the two calibration parameters, by Gauss-Newton on the training
+   levels' cell means (relative errors; gamma = 0 included) and, where the training data has
+   raw logs, the ratio of the hand's peak speed at that level to its peak speed at gamma = 0
+   (median over participants) and the fraction of single-peaked movements; the simulated population is the stage-1 fit with fixed draws
+   (common random numbers).
+
+Stage 1's per-participant spread of the speed is kept.
+Every fold's population is written as a population file a scenario can name.
+
+Prediction simulates the fitted population with the arm-free replay
+(:func:`fittsbench.analysis.validation.simulate`, ``engine="kinematic"``) at every seed and
+computes, per test level, the figures the issue's bars are about (:func:`fold_figures`), each
+beside the **noise floor**: what a model that *is* the real population would get from sampling
+alone (:func:`noise_floor`: cohorts of the simulated size drawn with replacement from the real
+participants, or, for a participants split, the real training half against the real test
+half).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+import yaml
+from fittsbench.config.scenario import Scenario
+from fittsbench.core.errors import DataError, ScenarioError
+from fittsbench.core.fitts import ring_label
+
+PROTOCOLS = ("leave-one-gamma-out", "participants", "all")
+
+#: Bars of the operators issue (each reported over seeds: median and pass fraction).
+BAR_TEST_MAPE_PCT = 5.0
+BAR_SPLIT_MAPE_PCT = 5.5
+BAR_KIN_REL = 0.2
+BAR_SD_RATIO = (0.6, 1.6)
+#: A stochastic bar passes when it holds in at least this many of 16 seeds (14 of 16).
+BAR_SEED_FRACTION = 14 / 16
+
+
+@dataclass(frozen=True)
+class Fold:
+    """One fold of a protocol: who and which gamma levels it fits on and predicts."""
+
+    name: str
+    train_participants: tuple[int, ...]
+    test_participants: tuple[int, ...]
+    train_gammas: tuple[float, ...]
+    test_gammas: tuple[float, ...]
+    #: The seed of the fold's prediction (participant splits: one per split); None: every seed.
+    seed: int | None = None
+
+
+def make_folds(
+    protocol: str,
+    participants: Sequence[int],
+    gammas: Sequence[float],
+    *,
+    splits: int = 20,
+    seed: int = 0,
+) -> list[Fold]:
+    """The folds of ``protocol`` over the real ``participants`` and ``gammas``.
+
+    Raises:
+        ScenarioError: an unknown protocol, no assisted level, or too few participants.
+    """
+    people = tuple(sorted(int(p) for p in participants))
+    levels = tuple(sorted(float(g) for g in gammas))
+    assisted = [g for g in levels if not math.isclose(g, 0.0)]
+    if protocol == "all":
+        return [Fold("all", people, people, levels, levels)]
+    if protocol == "leave-one-gamma-out":
+        if len(assisted) < 2 or not any(math.isclose(g, 0.0) for g in levels):
+            raise ScenarioError(
+                f"--protocol leave-one-gamma-out needs gamma = 0 and at least two assisted "
+                f"levels in the data; found {list(levels)}"
+            )
+        return [
+            Fold(
+                f"test gamma {g:g}",
+                people,
+                people,
+                tuple(x for x in levels if x != g),
+                (g,),
+            )
+            for g in sorted(assisted, reverse=True)
+        ]
+    if protocol == "participants":
+        if len(people) < 4:
+            raise ScenarioError(
+                f"--protocol participants needs at least 4 participants; found {len(people)}"
+            )
+        if splits < 1:
+            raise ScenarioError(f"--splits: {splits} is not valid; valid: 1 or more")
+        out = []
+        for k in range(splits):
+            rng = np.random.default_rng(np.random.SeedSequence([seed, 7, k]))
+            order = rng.permutation(len(people))
+            half = len(people) // 2
+            train = tuple(sorted(people[i] for i in order[:half]))
+            test = tuple(sorted(people[i] for i in order[half:]))
+            out.append(Fold(f"split {k + 1}", train, test, levels, levels, seed=seed + k))
+        return out
+    raise ScenarioError(f"--protocol: {protocol!r} is not valid; valid: {', '.join(PROTOCOLS)}")
+
+
+# --- real data --------------------------------------------------------------------------------
+
+
+@dataclass
+class RealData:
+    """The study's scored movements and, where found, the raw-log kinematics.
+
+    Attributes:
+        movements: one row per scored movement (``participant, ring, gamma, id_bits, radius_m,
+            width_m, mt_s``).
+        kinematics: one row per scored movement of the raw logs (``participant, gamma, ring``
+            and the measures of :mod:`fittsbench.analysis.kinematics`); empty without logs.
+        note: where it came from.
+    """
+
+    movements: pd.DataFrame
+    kinematics: pd.DataFrame
+    note: str
+
+
+def load_real(
+    data: Path | str,
+    raw_logs: Path | str | None = None,
+    first_movement: str = "exclude",
+    column_map: Any = None,
+    units: Any = None,
+) -> RealData:
+    """The real movements of ``data`` and the raw logs beside it (or ``raw_logs``)."""
+    from fittsbench.analysis.scoring.study_data import load_table
+    from fittsbench.analysis.validation import _real_kinematics
+
+    rows, info = load_table(data, column_map, units=units)
+    first = info.first_movement or first_movement
+    if info.first_movement is None and first == "exclude" and "excluded" in rows.columns:
+        rows = rows[~rows["excluded"].fillna(False).astype(bool)]
+    rows = rows.assign(gamma=rows["gamma"].astype(float).round(6), ring=rows["ring"].astype(str))
+    logs = Path(raw_logs) if raw_logs is not None else Path(data).parent / "raw_logs"
+    kin = pd.DataFrame()
+    if logs.is_dir():
+        kin = _real_kinematics(str(logs.resolve()))
+        if first == "exclude":
+            kin = kin[kin["movement"] > 1]
+        kin = kin.assign(gamma=kin["gamma"].astype(float).round(6))
+    return RealData(rows.reset_index(drop=True), kin.reset_index(drop=True), info.note)
+
+
+# --- figures ----------------------------------------------------------------------------------
+
+
+def _participant_cells(rows: pd.DataFrame) -> pd.DataFrame:
+    return (
+        rows.groupby(["participant", "ring", "gamma"], sort=True)
+        .agg(id_bits=("id_bits", "first"), mt_s=("mt_s", "mean"))
+        .reset_index()
+    )
+
+
+def peak_speed_ratio(kin: pd.DataFrame, gamma: float) -> float:
+    """Median over participants of (mean peak speed of the hand at ``gamma``) / (at gamma 0)."""
+    if kin.empty:
+        return math.nan
+    per = kin.groupby(["participant", "gamma"])["peak_speed_mps"].mean().unstack()
+    g0 = [c for c in per.columns if math.isclose(c, 0.0)]
+    gg = [c for c in per.columns if math.isclose(c, gamma)]
+    if not g0 or not gg:
+        return math.nan
+    ratio = (per[gg[0]] / per[g0[0]]).dropna()
+    return float(ratio.median()) if len(ratio) else math.nan
+
+
+def _single_peak(kin: pd.DataFrame, gamma: float) -> float:
+    """The fraction of movements at ``gamma`` with one velocity peak."""
+    k = kin[np.isclose(kin["gamma"], gamma)]
+    return float((k["n_peaks"] == 1).mean()) if len(k) else math.nan
+
+
+def fold_figures(
+    sim_rows: pd.DataFrame,
+    sim_kin: pd.DataFrame,
+    real: RealData,
+    fold: Fold,
+) -> dict[str, Any]:
+    """Every figure of one simulated cohort against the fold's real test data.
+
+    Returns a mapping with ``cells`` (a table: per (ring, gamma), real and simulated mean and
+    SD between participants, the real mean's 95 % interval, the error), ``levels`` (per gamma:
+    MAPE, every test cell inside its interval, kinematics real and simulated, SD ratios) and
+    ``b3`` (real estimate with its interval, simulated estimate).
+    """
+    from scipy.stats import t as student_t
+
+    from fittsbench.analysis.kinematics import summarize
+    from fittsbench.analysis.validation import _coefficients
+
+    test_people = set(fold.test_participants)
+    real_rows = real.movements[real.movements["participant"].isin(test_people)]
+    real_c = _participant_cells(real_rows)
+    sim_c = _participant_cells(sim_rows)
+    rs = real_c.groupby(["ring", "gamma"])["mt_s"].agg(["mean", "std", "count"])
+    ss = sim_c.groupby(["ring", "gamma"])["mt_s"].agg(["mean", "std", "count"])
+    cells = rs.join(ss, lsuffix="_real", rsuffix="_sim", how="inner").reset_index()
+    half = student_t.ppf(0.975, cells["count_real"] - 1) * cells["std_real"] / np.sqrt(
+        cells["count_real"]
+    )
+    cells["ci_low"] = cells["mean_real"] - half
+    cells["ci_high"] = cells["mean_real"] + half
+    cells["error_pct"] = 100.0 * (cells["mean_sim"] / cells["mean_real"] - 1.0)
+    cells["inside_ci"] = (cells["mean_sim"] >= cells["ci_low"]) & (
+        cells["mean_sim"] <= cells["ci_high"]
+    )
+    cells["sd_ratio"] = cells["std_sim"] / cells["std_real"]
+    cells["test"] = [any(math.isclose(g, x) for x in fold.test_gammas) for g in cells["gamma"]]
+    real_kin = real.kinematics
+    if not real_kin.empty:
+        real_kin = real_kin[real_kin["participant"].isin(test_people)]
+    levels: dict[float, dict[str, Any]] = {}
+    for g, grp in cells.groupby("gamma"):
+        entry: dict[str, Any] = {
+            "test": bool(grp["test"].iloc[0]),
+            "mape_pct": float(grp["error_pct"].abs().mean()),
+            "worst_pct": float(grp["error_pct"].abs().max()),
+            "all_inside_ci": bool(grp["inside_ci"].all()),
+            "sd_ratio_min": float(grp["sd_ratio"].min()),
+            "sd_ratio_max": float(grp["sd_ratio"].max()),
+        }
+        for tag, kin in (("real", real_kin), ("sim", sim_kin)):
+            k = kin[np.isclose(kin["gamma"], g)] if not kin.empty else kin
+            if k.empty:
+                continue
+            s = summarize(k, []).iloc[0]
+            for m in ("n_peaks", "single_peak", "peak_speed_mps", "time_to_start_s"):
+                entry[f"{m}_{tag}"] = float(s[m])
+            entry[f"reach_speed_frac_{tag}"] = float(s["reach_speed_frac"])
+            entry[f"peak_speed_ratio_{tag}"] = peak_speed_ratio(kin, float(g))
+        levels[float(g)] = entry
+    b3: dict[str, float] = {}
+    if len(fold.test_gammas) and real.movements["gamma"].nunique() > 1:
+        from fittsbench.analysis.scoring.adapted_fitts import fit_adapted_fitts
+
+        fit = fit_adapted_fitts(_participant_cells(real_rows).assign(arbiter="x"))
+        c = fit.coefficients.get("b3")
+        sim_b3 = _coefficients(sim_c).get("b3")
+        if c is not None and sim_b3 is not None:
+            b3 = {
+                "real": c.estimate,
+                "ci_low": c.ci_low,
+                "ci_high": c.ci_high,
+                "sim": float(sim_b3),
+            }
+    return {"cells": cells, "levels": levels, "b3": b3}
+
+
+def noise_floor(
+    real: RealData,
+    fold: Fold,
+    n_sim: int,
+    draws: int = 2000,
+    seed: int = 0,
+) -> dict[float, dict[str, float]]:
+    """What a model that *is* the real population gets from sampling alone, per gamma level.
+
+    For a fold whose training and test participants are the same (leave one gamma out, all):
+    cohorts of ``n_sim`` participants drawn with replacement from the real test participants,
+    each cohort's cell means against the real means: the median MAPE, the fraction of cohorts
+    with every cell inside the real mean's 95 % interval, and the 5-95 % range of the SD ratio.
+    For a participants split: the real training half's cell means against the real test
+    half's (a model that reproduced its training data exactly), MAPE only.
+    """
+    from scipy.stats import t as student_t
+
+    cells = _participant_cells(real.movements)
+    out: dict[float, dict[str, float]] = {}
+    for g, grp in cells.groupby("gamma"):
+        wide = grp.pivot_table(index="participant", columns="ring", values="mt_s")
+        test = wide.loc[wide.index.isin(fold.test_participants)].dropna()
+        if test.empty:
+            continue
+        x = test.to_numpy(float)
+        real_mean = x.mean(axis=0)
+        if set(fold.train_participants) != set(fold.test_participants):
+            train = wide.loc[wide.index.isin(fold.train_participants)].dropna().to_numpy(float)
+            mape = float(np.mean(np.abs(train.mean(axis=0) / real_mean - 1.0)) * 100.0)
+            out[float(g)] = {"mape_pct": mape}
+            continue
+        rng = np.random.default_rng(np.random.SeedSequence([seed, 11, int(round(1000 * g))]))
+        idx = rng.integers(0, len(x), size=(draws, n_sim))
+        cohorts = x[idx]  # (draws, n_sim, cells)
+        means = cohorts.mean(axis=1)
+        mape = np.mean(np.abs(means / real_mean - 1.0), axis=1) * 100.0
+        half = student_t.ppf(0.975, len(x) - 1) * x.std(axis=0, ddof=1) / math.sqrt(len(x))
+        inside = (np.abs(means - real_mean) <= half).all(axis=1)
+        sd_ratio = cohorts.std(axis=1, ddof=1) / x.std(axis=0, ddof=1)
+        out[float(g)] = {
+            "mape_pct": float(np.median(mape)),
+            "all_inside_ci": float(inside.mean()),
+            "sd_ratio_p05": float(np.quantile(sd_ratio, 0.05)),
+            "sd_ratio_p95": float(np.quantile(sd_ratio, 0.95)),
+        }
+    return out
+
+
+# --- the fit ----------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class FitOptions:
+    """Settings of a fold's fit (recorded in each fold's population file).
+
+    Attributes:
+        design: simulated participants of each stage's population.
+        iterations: Newton iterations of stage 1 and Gauss-Newton iterations of stage 2.
+        seed: seed of the fits' draws and trials (common random numbers).
+        kinematics_weight: weight of a kinematic moment's relative error (the peak-speed ratio,
+            the single-peak fraction) against one cell mean's.
+    """
+
+    design: int = 48
+    iterations: int = 4
+    seed: int = 0
+    kinematics_weight: float = 1.0
+
+
+@dataclass
+class FoldFit:
+    """A fold's fitted population and how it matches its training moments."""
+
+    fold: Fold
+    parameters: dict[str, dict[str, float]]
+    stage2: dict[str, Any] = field(default_factory=dict)
+    path: Path | None = None
+
+
+def _train_cells(real: RealData, fold: Fold, gamma: float) -> pd.DataFrame:
+    rows = real.movements[
+        real.movements["participant"].isin(fold.train_participants)
+        & np.isclose(real.movements["gamma"], gamma)
+    ]
+    cells = (
+        rows.groupby(["participant", "ring"], sort=True)
+        .agg(
+            radius_m=("radius_m", "first"),
+            width_m=("width_m", "first"),
+            id_bits=("id_bits", "first"),
+            mt_s=("mt_s", "mean"),
+        )
+        .reset_index()
+    )
+    return cells
+
+
+def _stage1(
+    model: str,
+    real: RealData,
+    fold: Fold,
+    scenario: Scenario,
+    options: FitOptions,
+    base: dict[str, Any] | None,
+) -> dict[str, dict[str, float]]:
+    from fittsbench.analysis.calibration import CalibrationOptions, calibrate
+
+    cells = _train_cells(real, fold, 0.0)
+    res = calibrate(
+        "training fold",
+        model,
+        CalibrationOptions(design=options.design, iterations=options.iterations, seed=options.seed),
+        scenario=scenario,
+        cells=cells[["participant", "ring", "radius_m", "width_m", "id_bits", "mt_s"]],
+        base=base,
+    )
+    return res.parameters
+
+
+def _design_population(
+    cls: Any, parameters: dict[str, dict[str, float]], n: int, seed: int
+) -> list[dict[str, float]]:
+    """``n`` participants with the per-participant speed at fixed standardised draws (as the
+    stage-1 calibration draws them) and every other parameter at its population mean."""
+    speed, acc = cls.calibration_parameters
+    z = np.random.default_rng(seed).standard_normal(n)
+    z = (z - z.mean()) / z.std(ddof=1)
+    p = parameters[speed]
+    base = {k: float(v["mean"]) for k, v in parameters.items()}
+    return [
+        {**base, speed: float(np.clip(p["mean"] + p["sd"] * zi, p["lower"], p["upper"]))}
+        for zi in z
+    ]
+
+
+def _stage2(
+    model: str,
+    real: RealData,
+    fold: Fold,
+    scenario: Scenario,
+    options: FitOptions,
+    parameters: dict[str, dict[str, float]],
+    progress: Callable[[str], None] | None = None,
+) -> tuple[dict[str, dict[str, float]], dict[str, Any]]:
+    from fittsbench.analysis.calibration import data_rings, model_class
+    from fittsbench.analysis.kinematics import movement_kinematics
+    from fittsbench.sim.replay import KinematicSetup
+    from fittsbench.sim.replay_batch import ReplayTrial, replay_many
+
+    cls = model_class(model)
+    assistance = tuple(getattr(cls, "assistance_parameters", ()))
+    assisted = [g for g in fold.train_gammas if not math.isclose(g, 0.0)]
+    if not assistance or not assisted:
+        return parameters, {}
+    # The calibration parameters' population values are refitted jointly (the assistance
+    # parameters act at gamma = 0 too); the per-participant spread stays stage 1's.
+    names = (*cls.calibration_parameters, *assistance)
+    cells0 = _train_cells(real, fold, 0.0)
+    rings = data_rings(cells0, scenario)
+    labels = [g.label for g in rings]
+    targets: list[float] = []
+    kinds: list[str] = []
+    for g in [0.0, *assisted]:
+        tc = _train_cells(real, fold, g)
+        for lab in labels:
+            v = tc.loc[tc["ring"] == lab, "mt_s"]
+            targets.append(float(v.mean()))
+            kinds.append(f"MT {lab} gamma {g:g}")
+    kin_train = real.kinematics
+    if not kin_train.empty:
+        kin_train = kin_train[kin_train["participant"].isin(fold.train_participants)]
+    use_ratio = not kin_train.empty
+    if use_ratio:
+        for g in assisted:
+            targets.append(peak_speed_ratio(kin_train, g))
+            kinds.append(f"peak-speed ratio gamma {g:g}")
+            targets.append(_single_peak(kin_train, g))
+            kinds.append(f"single-peak fraction gamma {g:g}")
+    target = np.array(targets)
+    setup = KinematicSetup.from_scenario(scenario)
+    levels = [0.0, *assisted]
+    speed = cls.calibration_parameters[0]
+    z = np.random.default_rng(options.seed).standard_normal(options.design)
+    z = (z - z.mean()) / z.std(ddof=1)
+    sp = parameters[speed]
+
+    def moments(x: np.ndarray) -> np.ndarray:
+        over = {n: float(v) for n, v in zip(names, x, strict=True)}
+        base = {k: float(v["mean"]) for k, v in parameters.items()}
+        people = [
+            {
+                **base,
+                **over,
+                speed: float(np.clip(over[speed] + sp["sd"] * zi, sp["lower"], sp["upper"])),
+            }
+            for zi in z
+        ]
+        trials, keys = [], []
+        for i, p in enumerate(people):
+            for j, ring in enumerate(rings):
+                for k, g in enumerate(levels):
+                    trials.append(
+                        ReplayTrial(
+                            p,
+                            ring,
+                            g,
+                            np.random.default_rng([options.seed, 5, i, j, k]),
+                        )
+                    )
+                    keys.append((i, labels[j], g))
+        res = replay_many(cls, trials, setup, 40.0 if use_ratio else None)
+        rows, kins = [], []
+        for (i, lab, g), (r, log) in zip(keys, res, strict=True):
+            times = r.times_s[1:]
+            rows += [{"participant": i, "ring": lab, "gamma": g, "mt_s": t} for t in times]
+            if use_ratio and log is not None and r.completed:
+                kin = movement_kinematics(log[:, 0], log[:, 1], log[:, 2], log[:, 3])
+                kins.append(kin[kin["movement"] > 1].assign(participant=i, gamma=g))
+        df = pd.DataFrame(rows)
+        means = df.groupby(["participant", "ring", "gamma"])["mt_s"].mean().reset_index()
+        out = []
+        for g in levels:
+            for lab in labels:
+                sel = means[(means["ring"] == lab) & np.isclose(means["gamma"], g)]
+                out.append(float(sel["mt_s"].mean()))
+        if use_ratio:
+            kin_all = pd.concat(kins, ignore_index=True)
+            for g in assisted:
+                out.append(peak_speed_ratio(kin_all, g))
+                out.append(_single_peak(kin_all, g))
+        return np.array(out)
+
+    weights = np.array(
+        [options.kinematics_weight if not k.startswith("MT") else 1.0 for k in kinds], dtype=float
+    )
+    spec = {n: cls.population_defaults[n] for n in names}
+    lo = np.array([spec[n][2] for n in names])
+    hi = np.array([spec[n][3] for n in names])
+    x = np.array([float(parameters[n]["mean"]) for n in names])
+    h = np.array([max(0.05 * (b - a), 0.1 * abs(v)) for v, a, b in zip(x, lo, hi, strict=True)])
+    h = np.minimum(h, 0.1 * np.maximum(np.abs(x), 0.1 * (hi - lo)))
+
+    def resid(y: np.ndarray) -> np.ndarray:
+        return weights * (y / target - 1.0)
+
+    y = moments(x)
+    history = [{"x": x.tolist(), "moments": y.tolist()}]
+    damping = 0.1
+    for it in range(options.iterations):
+        if progress:
+            progress(f"{fold.name}: stage 2, iteration {it + 1} of {options.iterations}")
+        r0 = resid(y)
+        jac = np.column_stack(
+            [
+                (resid(moments(x + h[j] * np.eye(len(names))[j])) - r0) / h[j]
+                for j in range(len(names))
+            ]
+        )
+        jtj, jtr = jac.T @ jac, jac.T @ r0
+        scale = np.maximum(np.diag(jtj), 1e-12)
+        for _ in range(3):  # Levenberg-Marquardt: damp more until the step helps
+            step = np.linalg.solve(jtj + damping * np.diag(scale), -jtr)
+            new = np.clip(x + step, lo, hi)
+            y_new = moments(new)
+            if np.sum(resid(y_new) ** 2) < np.sum(r0**2):
+                x, y = new, y_new
+                damping = max(damping / 3.0, 1e-4)
+                history.append({"x": x.tolist(), "moments": y.tolist()})
+                break
+            damping *= 4.0
+        else:
+            break
+    out = {k: dict(v) for k, v in parameters.items()}
+    for n, v in zip(names, x, strict=True):
+        out[n]["mean"] = float(v)
+        if n != speed:
+            out[n]["sd"] = 0.0
+    info = {
+        "parameters": list(names),
+        "moments": kinds,
+        "real": target.tolist(),
+        "simulated": y.tolist(),
+        "history": history,
+    }
+    return out, info
+
+
+def fit_fold(
+    model: str,
+    real: RealData,
+    fold: Fold,
+    scenario: Scenario,
+    options: FitOptions = FitOptions(),
+    progress: Callable[[str], None] | None = None,
+) -> FoldFit:
+    """Fit ``model``'s population on the fold's training data (see the module docstring)."""
+    if progress:
+        progress(f"{fold.name}: stage 1 (gamma = 0)")
+    p1 = _stage1(model, real, fold, scenario, options, None)
+    p2, info = _stage2(model, real, fold, scenario, options, p1, progress)
+    return FoldFit(fold, p2, info)
+
+
+def calibrate_all_levels(
+    data: Path | str, model: str, options: FitOptions, out: Path | str
+) -> Path:
+    """The cross-validation's ``all`` fold fitted (every participant, every level) and written
+    as a population file (``fittsbench calibrate --assisted``)."""
+    from fittsbench.analysis.calibration import calibration_scenario, model_class
+    from fittsbench.analysis.scoring.readers import data_sha256
+
+    cls = model_class(model)
+    if not getattr(cls, "assistance_parameters", None):
+        raise ScenarioError(
+            f"--assisted: operator {model!r} declares no `assistance_parameters`; calibrate it "
+            "on gamma = 0 without --assisted"
+        )
+    real = load_real(data)
+    people = sorted(int(p) for p in real.movements["participant"].unique())
+    gammas = sorted(float(g) for g in real.movements["gamma"].unique())
+    fold = make_folds("all", people, gammas)[0]
+    fit = fit_fold(model, real, fold, calibration_scenario(), options)
+    path = write_fold_population(fit, model, options, Path(out))
+    text = path.read_text(encoding="utf-8")
+    extra = (
+        f"# Command: fittsbench calibrate {Path(data).name} --model {model} --assisted "
+        f"--design {options.design} --iterations {options.iterations} --seed {options.seed}\n"
+        f"# Data sha256: {data_sha256(data)}\n"
+    )
+    path.write_text(extra + text, encoding="utf-8")
+    return path
+
+
+def write_fold_population(fit: FoldFit, model: str, options: FitOptions, path: Path) -> Path:
+    """The fold's population as a file a scenario's ``human.population`` reads."""
+    from fittsbench.core.version import __version__
+
+    f = fit.fold
+    payload = {
+        "model": model,
+        "calibration": {
+            "method": "fittsbench validate --protocol: stage 1 gamma = 0 method of moments, "
+            "stage 2 assistance parameters on the training assisted levels",
+            "fold": f.name,
+            "train_participants": list(f.train_participants),
+            "train_gammas": list(f.train_gammas),
+            "test_participants": list(f.test_participants),
+            "test_gammas": list(f.test_gammas),
+            "options": {
+                "design": options.design,
+                "iterations": options.iterations,
+                "seed": options.seed,
+                "kinematics_weight": options.kinematics_weight,
+            },
+            "stage2": _plain(fit.stage2),
+            "fittsbench_version": __version__,
+        },
+        "parameters": {k: {kk: _num(vv) for kk, vv in v.items()} for k, v in fit.parameters.items()},
+        "correlations": {},
+    }
+    path.parent.mkdir(parents=True, exist_ok=True)
+    header = f"# Population of the {model} operator fitted on one fold's training data only.\n"
+    path.write_text(header + yaml.safe_dump(payload, sort_keys=False, width=100), encoding="utf-8")
+    fit.path = path
+    return path
+
+
+def _num(v: float) -> float:
+    v = float(v)
+    return float(f"{v:.6g}") if math.isfinite(v) else v
+
+
+def _plain(x: Any) -> Any:
+    if isinstance(x, dict):
+        return {str(k): _plain(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [_plain(v) for v in x]
+    if isinstance(x, (float, np.floating)):
+        return _num(float(x))
+    if isinstance(x, (np.integer,)):
+        return int(x)
+    return x
+
+
+__all__ = [
+    "PROTOCOLS",
+    "FitOptions",
+    "Fold",
+    "FoldFit",
+    "RealData",
+    "fit_fold",
+    "fold_figures",
+    "load_real",
+    "make_folds",
+    "noise_floor",
+    "peak_speed_ratio",
+    "ring_label",
+    "write_fold_population",
+    "DataError",
+]
+
+
+# --- the protocol run -------------------------------------------------------------------------
+
+
+@dataclass
+class ProtocolResult:
+    """What :func:`run_protocol` measured.
+
+    Attributes:
+        protocols: the protocols run, in order.
+        folds: name -> the fold.
+        populations: fold name -> its population file (the ``all`` fold: the scenario's).
+        runs: one entry per (fold, seed): the fold, the seed and :func:`fold_figures`' levels,
+            cells (records) and b3.
+        floors: fold name -> :func:`noise_floor`.
+        bars: name -> {value (median over seeds), passes, seeds, pass (the bar), text, floor}.
+        note: the model, the data, the options.
+    """
+
+    protocols: list[str]
+    folds: dict[str, Fold]
+    populations: dict[str, str]
+    runs: list[dict[str, Any]]
+    floors: dict[str, dict[float, dict[str, float]]]
+    bars: dict[str, dict[str, Any]]
+    note: str
+    files: list[Path] = field(default_factory=list)
+
+    def table_text(self) -> str:
+        """The bars, each with its distribution and its noise floor, as plain text."""
+        lines = [self.note, ""]
+        for name, b in self.bars.items():
+            lines.append(f"{'PASS' if b['pass'] else 'FAIL'}  {name}: {b['text']}")
+        return "\n".join(lines)
+
+
+def _evaluate(task: tuple[Any, ...]) -> dict[str, Any]:
+    """One (fold, seed): simulate the fold's population, compute its figures."""
+    from fittsbench.analysis.kinematics import movement_time_shape
+    from fittsbench.analysis.validation import simulate, with_population
+
+    scenario, population, fold, seed, n_sim, sampling, real = task
+    sc = with_population(scenario, Path(population), n_sim, sampling)
+    sc = sc.model_copy(update={"seed": int(seed)})
+    kin: list[pd.DataFrame] = []
+    rows, failed = simulate(sc, "kinematic", kinematics=kin)
+    if rows.empty:
+        raise DataError(f"{fold.name}, seed {seed}: every simulated trial failed")
+    rows["gamma"] = rows["gamma"].astype(float).round(6)
+    sim_kin = pd.concat(kin, ignore_index=True) if kin else pd.DataFrame()
+    if not sim_kin.empty:
+        sim_kin = sim_kin[sim_kin["movement"] > 1].assign(
+            gamma=sim_kin["gamma"].astype(float).round(6)
+        )
+    fig = fold_figures(rows, sim_kin, real, fold)
+    shape = movement_time_shape(rows, ["gamma", "ring"])
+    for g, entry in fig["levels"].items():
+        sk = shape[np.isclose(shape["gamma"], g)]["skewness"]
+        entry["skew_rings_ge1"] = int((sk >= 1.0).sum())
+        entry["skew_rings"] = int(len(sk))
+    return {
+        "fold": fold.name,
+        "seed": int(seed),
+        "failed": int(failed),
+        "levels": fig["levels"],
+        "cells": fig["cells"].to_dict(orient="records"),
+        "b3": fig["b3"],
+    }
+
+
+def _fit_task(task: tuple[Any, ...]) -> tuple[str, str]:
+    model, real, fold, scenario, options, path = task
+    fit = fit_fold(model, real, fold, scenario, options)
+    write_fold_population(fit, model, options, Path(path))
+    return fold.name, str(path)
+
+
+def _pool_map(fn: Callable[[Any], Any], tasks: list[Any], jobs: int, tick: Callable[[], None]) -> list[Any]:
+    """``fn`` over ``tasks`` in order (in ``jobs`` forked processes when more than 1)."""
+    if jobs <= 1 or len(tasks) <= 1:
+        out = []
+        for t in tasks:
+            out.append(fn(t))
+            tick()
+        return out
+    import multiprocessing as mp
+    from concurrent.futures import ProcessPoolExecutor
+
+    results: list[Any] = [None] * len(tasks)
+    with ProcessPoolExecutor(max_workers=jobs, mp_context=mp.get_context("fork")) as pool:
+        futures = {pool.submit(fn, t): i for i, t in enumerate(tasks)}
+        from concurrent.futures import as_completed
+
+        for fut in as_completed(futures):
+            results[futures[fut]] = fut.result()
+            tick()
+    return results
+
+
+def run_protocol(
+    data: Path | str,
+    scenario: Scenario,
+    protocols: Sequence[str],
+    *,
+    out: Path,
+    population: Path | None = None,
+    seeds: int = 16,
+    first_seed: int = 0,
+    participants: int | None = None,
+    splits: int = 20,
+    options: FitOptions = FitOptions(),
+    jobs: int = 1,
+    progress: Callable[[int, int, str], None] | None = None,
+    raw_logs: Path | str | None = None,
+) -> ProtocolResult:
+    """Run the pre-registered protocols on the scenario's operator (see the module docstring).
+
+    Args:
+        data: the real movements (the study's ``all_times/``).
+        scenario: rings, device, rates, operator and its population (the ``all`` fold's).
+        protocols: any of :data:`PROTOCOLS`.
+        out: folder for every fold's population file.
+        population: the ``all`` fold's population file (default: the scenario's).
+        seeds: seeds per fold (leave one gamma out, all); a participants split has its own.
+        first_seed: the first seed.
+        participants: simulated participants per cohort (default: the fold's test participants).
+        splits: participant splits.
+        options: the folds' fits.
+        jobs: worker processes.
+        progress: ``progress(done, total, what)``.
+    """
+    from fittsbench.analysis.calibration import model_class
+    from fittsbench.runner.executor import population_path
+
+    model = scenario.human.name
+    cls = model_class(model)
+    if not getattr(cls, "assistance_parameters", None) and any(p != "all" for p in protocols):
+        raise ScenarioError(
+            f"--protocol: operator {model!r} declares no `assistance_parameters` to fit on "
+            "assisted training data; run --protocol all, or an operator that declares them"
+        )
+    real = load_real(data, raw_logs, scenario.task.first_movement)
+    people = sorted(int(p) for p in real.movements["participant"].unique())
+    gammas = sorted(float(g) for g in real.movements["gamma"].unique())
+    folds: list[Fold] = []
+    for p in protocols:
+        folds += make_folds(p, people, gammas, splits=splits, seed=first_seed)
+    out.mkdir(parents=True, exist_ok=True)
+    pops: dict[str, str] = {}
+    if population is not None:
+        pops["all"] = str(Path(population).resolve())
+    elif scenario.human.population:
+        pops["all"] = str(population_path(scenario))
+    elif any(f.name == "all" for f in folds):
+        raise ScenarioError("--protocol all: the scenario names no population; give --params")
+    fit_tasks = [
+        (model, real, f, scenario, options, out / "populations" / f"{_slug(f.name)}.yaml")
+        for f in folds
+        if f.name != "all"
+    ]
+    eval_seeds = {f.name: [f.seed] if f.seed is not None else [first_seed + k for k in range(seeds)] for f in folds}
+    total = len(fit_tasks) + sum(len(v) for v in eval_seeds.values())
+    done = 0
+
+    def tick(what: str) -> Callable[[], None]:
+        def _t() -> None:
+            nonlocal done
+            done += 1
+            if progress:
+                progress(done, total, what)
+
+        return _t
+
+    for name, path in _pool_map(_fit_task, fit_tasks, jobs, tick("fitting folds")):
+        pops[name] = path
+    eval_tasks = []
+    for f in folds:
+        n_sim = participants or len(f.test_participants)
+        for s in eval_seeds[f.name]:
+            eval_tasks.append((scenario, pops[f.name], f, s, n_sim, None, real))
+    runs = _pool_map(_evaluate, eval_tasks, jobs, tick("simulating"))
+    floors = {
+        f.name: noise_floor(real, f, participants or len(f.test_participants)) for f in folds
+    }
+    bars = _protocol_bars(folds, runs, floors)
+    note = (
+        f"operator {model}; protocols {', '.join(protocols)}; {seeds} seeds from {first_seed} "
+        f"(a participants split: one seed each); simulated participants per cohort: "
+        f"{participants or 'the fold test participants'}; fit design {options.design}, "
+        f"{options.iterations} iterations, seed {options.seed}; real data {real.note}"
+    )
+    return ProtocolResult(list(protocols), {f.name: f for f in folds}, pops, runs, floors, bars, note)
+
+
+def _slug(name: str) -> str:
+    return "".join(c if c.isalnum() or c in ".-" else "-" for c in name).strip("-")
+
+
+def _dist(values: Sequence[float]) -> str:
+    v = np.asarray([x for x in values if x is not None and math.isfinite(x)], dtype=float)
+    if not v.size:
+        return "n/a"
+    return f"median {np.median(v):.3g} (range {v.min():.3g} to {v.max():.3g})"
+
+
+def _protocol_bars(
+    folds: list[Fold], runs: list[dict[str, Any]], floors: dict[str, dict[float, dict[str, float]]]
+) -> dict[str, dict[str, Any]]:
+    """The issue's bars over the runs, each with its distribution and its noise floor."""
+    need = BAR_SEED_FRACTION
+    bars: dict[str, dict[str, Any]] = {}
+
+    def add(name: str, values: list[float], passes: list[bool], rule: str, floor: str, frac: float = need) -> None:
+        n = len(passes)
+        k = int(sum(passes))
+        bars[name] = {
+            "median": float(np.median(values)) if values else math.nan,
+            "min": float(np.min(values)) if values else math.nan,
+            "max": float(np.max(values)) if values else math.nan,
+            "passes": k,
+            "seeds": n,
+            "pass_fraction": k / n if n else math.nan,
+            "pass": bool(n and k >= math.ceil(frac * n - 1e-9)),
+            "text": f"{rule}: {_dist(values)}; passes in {k} of {n} seeds{floor}",
+        }
+
+    by_fold: dict[str, list[dict[str, Any]]] = {}
+    for r in runs:
+        by_fold.setdefault(r["fold"], []).append(r)
+    for f in folds:
+        rs = by_fold.get(f.name, [])
+        fl = floors.get(f.name, {})
+        if f.name.startswith("test gamma"):
+            g = f.test_gammas[0]
+            lv = [r["levels"][g] for r in rs]
+            fg = fl.get(g, {})
+            tag = f"gamma {g:g} held out"
+            mape = [e["mape_pct"] for e in lv]
+            add(
+                f"{tag}: MAPE",
+                mape,
+                [m <= BAR_TEST_MAPE_PCT for m in mape],
+                f"MAPE of the 4 cell means <= {BAR_TEST_MAPE_PCT:g} %",
+                f"; noise floor (a perfect model) {fg.get('mape_pct', math.nan):.2f} %",
+                0.5,
+            )
+            bars[f"{tag}: MAPE"]["pass"] = bool(np.median(mape) <= BAR_TEST_MAPE_PCT)
+            inside = [bool(e["all_inside_ci"]) for e in lv]
+            add(
+                f"{tag}: cells inside the real 95 % interval",
+                [float(x) for x in inside],
+                inside,
+                "every test cell inside its real mean's 95 % interval, in >= 14 of 16 seeds",
+                f"; a perfect model does so in {100 * fg.get('all_inside_ci', math.nan):.0f} % of cohorts",
+            )
+            for m, label in (("peak_speed_ratio", "hand peak-speed ratio to gamma 0"), ("single_peak", "single-peak fraction")):
+                vals = [e.get(f"{m}_sim", math.nan) for e in lv]
+                real_v = lv[0].get(f"{m}_real", math.nan) if lv else math.nan
+                rel = [abs(v / real_v - 1.0) <= BAR_KIN_REL for v in vals]
+                add(
+                    f"{tag}: {label}",
+                    vals,
+                    rel,
+                    f"{label} within {100 * BAR_KIN_REL:g} % of the real {real_v:.3f}",
+                    "",
+                )
+            lo = [e["sd_ratio_min"] for e in lv]
+            hi = [e["sd_ratio_max"] for e in lv]
+            ok = [BAR_SD_RATIO[0] <= a and b <= BAR_SD_RATIO[1] for a, b in zip(lo, hi, strict=True)]
+            add(
+                f"{tag}: between-participant SD",
+                lo,
+                ok,
+                f"SD of participant means / real in {BAR_SD_RATIO[0]:g}-{BAR_SD_RATIO[1]:g} for every "
+                f"test cell (value: the lowest ratio; highest {_dist(hi)})",
+                f"; a perfect model's ratios span {fg.get('sd_ratio_p05', math.nan):.2f}-"
+                f"{fg.get('sd_ratio_p95', math.nan):.2f} (5-95 %)",
+            )
+            b3 = [r["b3"] for r in rs if r["b3"]]
+            inside_b3 = [b["ci_low"] <= b["sim"] <= b["ci_high"] for b in b3]
+            if b3:
+                add(
+                    f"{tag}: b3",
+                    [b["sim"] for b in b3],
+                    inside_b3,
+                    f"b3 inside the real estimate's 95 % interval [{b3[0]['ci_low']:.3f}, "
+                    f"{b3[0]['ci_high']:.3f}] (real {b3[0]['real']:.3f})",
+                    "",
+                )
+        elif f.name == "all":
+            lv0 = [r["levels"].get(0.0) for r in rs if 0.0 in r["levels"]]
+            if lv0:
+                worst = [e["worst_pct"] for e in lv0]
+                add(
+                    "all: gamma 0 cells",
+                    worst,
+                    [w <= 5.0 for w in worst],
+                    "every gamma = 0 cell within 5 % (value: the worst cell)",
+                    f"; noise floor MAPE {fl.get(0.0, {}).get('mape_pct', math.nan):.2f} %",
+                )
+                for m in ("n_peaks", "single_peak", "peak_speed_mps"):
+                    vals = [e.get(f"{m}_sim", math.nan) for e in lv0]
+                    real_v = lv0[0].get(f"{m}_real", math.nan)
+                    add(
+                        f"all: gamma 0 {m}",
+                        vals,
+                        [abs(v / real_v - 1.0) <= BAR_KIN_REL for v in vals],
+                        f"within {100 * BAR_KIN_REL:g} % of the real {real_v:.3f}",
+                        "",
+                    )
+                sk = [e["skew_rings_ge1"] for e in lv0]
+                add(
+                    "all: gamma 0 skewness",
+                    [float(x) for x in sk],
+                    [x >= 3 for x in sk],
+                    "movement-time skewness >= 1.0 in 3 of 4 rings (value: rings)",
+                    "",
+                )
+            for g in sorted(set().union(*[r["levels"].keys() for r in rs])) if rs else []:
+                if math.isclose(g, 0.0):
+                    continue
+                lv = [r["levels"][g] for r in rs if g in r["levels"]]
+                mape = [e["mape_pct"] for e in lv]
+                add(
+                    f"all: gamma {g:g} MAPE (fitted on it)",
+                    mape,
+                    [m <= BAR_TEST_MAPE_PCT for m in mape],
+                    f"MAPE <= {BAR_TEST_MAPE_PCT:g} %",
+                    f"; noise floor {fl.get(g, {}).get('mape_pct', math.nan):.2f} %",
+                    0.5,
+                )
+            b3 = [r["b3"] for r in rs if r["b3"]]
+            if b3:
+                add(
+                    "all: b3",
+                    [b["sim"] for b in b3],
+                    [b["ci_low"] <= b["sim"] <= b["ci_high"] for b in b3],
+                    f"b3 inside the real 95 % interval [{b3[0]['ci_low']:.3f}, {b3[0]['ci_high']:.3f}] "
+                    f"(real {b3[0]['real']:.3f})",
+                    "",
+                )
+    splits = [f for f in folds if f.name.startswith("split")]
+    if splits:
+        mapes, floor_v = [], []
+        for f in splits:
+            for r in by_fold.get(f.name, []):
+                cells = pd.DataFrame(r["cells"])
+                mapes.append(float(cells["error_pct"].abs().mean()))
+            fl = floors.get(f.name, {})
+            per = [v["mape_pct"] for v in fl.values()]
+            if per:
+                floor_v.append(float(np.mean(per)))
+        bars["participants split: MAPE"] = {
+            "median": float(np.median(mapes)),
+            "min": float(np.min(mapes)),
+            "max": float(np.max(mapes)),
+            "passes": int(sum(m <= BAR_SPLIT_MAPE_PCT for m in mapes)),
+            "seeds": len(mapes),
+            "pass_fraction": float(np.mean([m <= BAR_SPLIT_MAPE_PCT for m in mapes])),
+            "pass": bool(np.median(mapes) <= BAR_SPLIT_MAPE_PCT),
+            "floor_median": float(np.median(floor_v)) if floor_v else math.nan,
+            "text": f"median MAPE of the 12 test-half cells over {len(mapes)} splits <= "
+            f"{BAR_SPLIT_MAPE_PCT:g} %: {_dist(mapes)}; noise floor (the real training half "
+            f"against the real test half) {_dist(floor_v)}",
+        }
+    return bars
