@@ -319,7 +319,7 @@ class SpeedAccuracy(Intermittent):
     population_defaults = {
         **Intermittent.population_defaults,
         "gain_prior_sd": (0.5, 0.0, 0.0, 5.0),
-        "precision_exponent": (0.3, 0.0, 0.0, 2.0),
+        "precision_exponent": (0.3, 0.1, 0.0, 2.0),
         "cancel_s": (0.1, 0.0, 0.02, 1.0),
         "undershoot_exponent": (1.0, 0.0, 0.0, 8.0),
         "drift_horizon_s": (0.15, 0.0, 0.0, 0.4),
@@ -333,6 +333,9 @@ class SpeedAccuracy(Intermittent):
         "undershoot_exponent",
         "drift_horizon_s",
     )
+    #: Assistance parameters that vary between participants (their population SD is fitted
+    #: too, on the spread of the participants' assisted movement times).
+    assistance_spread = ("precision_exponent",)
     batched = SpeedAccuracyBatch
 
     def reset(self, ctx: HumanContext) -> None:

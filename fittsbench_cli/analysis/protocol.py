@@ -433,7 +433,8 @@ def _stage2(
         return parameters, {}
     # The calibration parameters' population values are refitted jointly (the assistance
     # parameters act at gamma = 0 too); the per-participant spread stays stage 1's.
-    names = (*cls.calibration_parameters, *assistance)
+    spread = tuple(getattr(cls, "assistance_spread", ()))
+    names = (*cls.calibration_parameters, *assistance, *(f"{n}.sd" for n in spread))
     cells0 = _train_cells(real, fold, 0.0)
     rings = data_rings(cells0, scenario)
     labels = [g.label for g in rings]
@@ -445,6 +446,10 @@ def _stage2(
             v = tc.loc[tc["ring"] == lab, "mt_s"]
             targets.append(float(v.mean()))
             kinds.append(f"MT {lab} gamma {g:g}")
+    for g in assisted if spread else []:
+        tc = _train_cells(real, fold, g)
+        targets.append(float(tc.groupby("participant")["mt_s"].mean().std(ddof=1)))
+        kinds.append(f"SD of participant means gamma {g:g}")
     kin_train = real.kinematics
     if not kin_train.empty:
         kin_train = kin_train[kin_train["participant"].isin(fold.train_participants)]
@@ -462,18 +467,22 @@ def _stage2(
     z = np.random.default_rng(options.seed).standard_normal(options.design)
     z = (z - z.mean()) / z.std(ddof=1)
     sp = parameters[speed]
+    z_spread = np.random.default_rng([options.seed, 3]).standard_normal((options.design, len(spread)))
+    if len(spread):
+        z_spread = (z_spread - z_spread.mean(axis=0)) / z_spread.std(axis=0, ddof=1)
 
     def moments(x: np.ndarray) -> np.ndarray:
-        over = {n: float(v) for n, v in zip(names, x, strict=True)}
+        over = {n: float(v) for n, v in zip(names, x, strict=True) if not n.endswith(".sd")}
         base = {k: float(v["mean"]) for k, v in parameters.items()}
-        people = [
-            {
-                **base,
-                **over,
-                speed: float(np.clip(over[speed] + sp["sd"] * zi, sp["lower"], sp["upper"])),
-            }
-            for zi in z
-        ]
+        people = []
+        for i, zi in enumerate(z):
+            p = {**base, **over}
+            p[speed] = float(np.clip(over[speed] + sp["sd"] * zi, sp["lower"], sp["upper"]))
+            for m, n in enumerate(spread):
+                d = cls.population_defaults[n]
+                sd = float(x[names.index(f"{n}.sd")])
+                p[n] = float(np.clip(over[n] + sd * z_spread[i, m], d[2], d[3]))
+            people.append(p)
         trials, keys = [], []
         for i, p in enumerate(people):
             for j, ring in enumerate(rings):
@@ -502,6 +511,9 @@ def _stage2(
             for lab in labels:
                 sel = means[(means["ring"] == lab) & np.isclose(means["gamma"], g)]
                 out.append(float(sel["mt_s"].mean()))
+        for g in assisted if spread else []:
+            sel = means[np.isclose(means["gamma"], g)]
+            out.append(float(sel.groupby("participant")["mt_s"].mean().std(ddof=1)))
         if use_ratio:
             kin_all = pd.concat(kins, ignore_index=True)
             for g in assisted:
@@ -512,10 +524,21 @@ def _stage2(
     weights = np.array(
         [options.kinematics_weight if not k.startswith("MT") else 1.0 for k in kinds], dtype=float
     )
-    spec = {n: cls.population_defaults[n] for n in names}
-    lo = np.array([spec[n][2] for n in names])
-    hi = np.array([spec[n][3] for n in names])
-    x = np.array([float(parameters[n]["mean"]) for n in names])
+    def bounds(n: str) -> tuple[float, float]:
+        if n.endswith(".sd"):
+            d = cls.population_defaults[n[:-3]]
+            return 0.0, 0.5 * (d[3] - d[2])
+        d = cls.population_defaults[n]
+        return d[2], d[3]
+
+    lo = np.array([bounds(n)[0] for n in names])
+    hi = np.array([bounds(n)[1] for n in names])
+    x = np.array(
+        [
+            float(parameters[n[:-3]]["sd"]) if n.endswith(".sd") else float(parameters[n]["mean"])
+            for n in names
+        ]
+    )
     h = np.array([max(0.05 * (b - a), 0.1 * abs(v)) for v, a, b in zip(x, lo, hi, strict=True)])
     h = np.minimum(h, 0.1 * np.maximum(np.abs(x), 0.1 * (hi - lo)))
 
@@ -551,9 +574,12 @@ def _stage2(
             break
     out = {k: dict(v) for k, v in parameters.items()}
     for n, v in zip(names, x, strict=True):
+        if n.endswith(".sd"):
+            continue
         out[n]["mean"] = float(v)
-        if n != speed:
-            out[n]["sd"] = 0.0
+        out[n]["sd"] = float(x[names.index(f"{n}.sd")]) if n in spread else (
+            out[n]["sd"] if n == speed else 0.0
+        )
     info = {
         "parameters": list(names),
         "moments": kinds,
