@@ -286,9 +286,11 @@ def noise_floor(
     """What a model that *is* the real population gets from sampling alone, per gamma level.
 
     For a fold whose training and test participants are the same (leave one gamma out, all):
-    cohorts of ``n_sim`` participants drawn with replacement from the real test participants,
-    each cohort's cell means against the real means: the median MAPE, the fraction of cohorts
-    with every cell inside the real mean's 95 % interval, and the 5-95 % range of the SD ratio.
+    the real participants stand for the population; each draw takes two independent cohorts
+    from them with replacement, one of the real sample's size (the population's draw that the
+    study happened to get) and one of ``n_sim`` (the simulated cohort), and compares the
+    second's cell means with the first's: the median MAPE, the fraction of draws with every
+    cell inside the first cohort's 95 % interval, and the 5-95 % range of the SD ratio.
     For a participants split: the real training half's cell means against the real test
     half's (a model that reproduced its training data exactly), MAPE only.
     """
@@ -309,13 +311,15 @@ def noise_floor(
             out[float(g)] = {"mape_pct": mape}
             continue
         rng = np.random.default_rng(np.random.SeedSequence([seed, 11, int(round(1000 * g))]))
-        idx = rng.integers(0, len(x), size=(draws, n_sim))
-        cohorts = x[idx]  # (draws, n_sim, cells)
-        means = cohorts.mean(axis=1)
-        mape = np.mean(np.abs(means / real_mean - 1.0), axis=1) * 100.0
-        half = student_t.ppf(0.975, len(x) - 1) * x.std(axis=0, ddof=1) / math.sqrt(len(x))
-        inside = (np.abs(means - real_mean) <= half).all(axis=1)
-        sd_ratio = cohorts.std(axis=1, ddof=1) / x.std(axis=0, ddof=1)
+        # Two independent cohorts per draw: one stands for the real sample (the population's
+        # own draw of len(x) participants), one for the simulated cohort of n_sim.
+        real_c = x[rng.integers(0, len(x), size=(draws, len(x)))]
+        sim_c = x[rng.integers(0, len(x), size=(draws, n_sim))]
+        r_mean, s_mean = real_c.mean(axis=1), sim_c.mean(axis=1)
+        mape = np.mean(np.abs(s_mean / r_mean - 1.0), axis=1) * 100.0
+        half = student_t.ppf(0.975, len(x) - 1) * real_c.std(axis=1, ddof=1) / math.sqrt(len(x))
+        inside = (np.abs(s_mean - r_mean) <= half).all(axis=1)
+        sd_ratio = sim_c.std(axis=1, ddof=1) / real_c.std(axis=1, ddof=1)
         out[float(g)] = {
             "mape_pct": float(np.median(mape)),
             "all_inside_ci": float(inside.mean()),

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from fittsbench.human_models import Intermittent, MinJerk
+from fittsbench.human_models import Intermittent, MinJerk, SpeedAccuracy
 from fittsbench.plugin import (
     BatchObservation,
     HumanContext,
@@ -42,7 +42,11 @@ def _display(hand: np.ndarray, t: float, slot: int, device: InputDevice) -> np.n
     return seen
 
 
-@pytest.mark.parametrize("cls", [MinJerk, Intermittent], ids=["min_jerk", "intermittent"])
+@pytest.mark.parametrize(
+    "cls",
+    [MinJerk, Intermittent, SpeedAccuracy],
+    ids=["min_jerk", "intermittent", "speed_accuracy"],
+)
 def test_a_batched_operator_follows_a_drifting_display_as_its_per_trial_form(
     cls: type[HumanModel],
 ) -> None:
