@@ -826,8 +826,19 @@ def validate(
 
     if protocol is not None:
         _validate_protocol(
-            scenario, data, params, participants, out, jobs, seed, seeds, sampling, protocol,
-            splits, design, force,
+            scenario,
+            data,
+            params,
+            participants,
+            out,
+            jobs,
+            seed,
+            seeds,
+            sampling,
+            protocol,
+            splits,
+            design,
+            force,
         )
         return
 
@@ -889,14 +900,13 @@ def _validate_protocol(
     force: bool,
 ) -> None:
     """``fittsbench validate --protocol``: see :mod:`fittsbench.analysis.protocol`."""
-    from rich.progress import Progress
-
     from fittsbench.analysis.protocol import PROTOCOLS, FitOptions, run_protocol
     from fittsbench.analysis.validation import with_population
     from fittsbench.config.scenario import SHIPPED_DIR, load_scenario
     from fittsbench.core.errors import ScenarioError
     from fittsbench.core.outputs import VALIDATION, prepare_folder
     from fittsbench.report.protocol_report import write_outputs
+    from rich.progress import Progress
 
     try:
         names = [p.strip() for p in protocol.split(",") if p.strip()]
@@ -907,7 +917,9 @@ def _validate_protocol(
                 "(several separated by commas)"
             )
         if out is None:
-            raise ScenarioError("--protocol: give --out DIR (each fold's population is written there)")
+            raise ScenarioError(
+                "--protocol: give --out DIR (each fold's population is written there)"
+            )
         sc = load_scenario(scenario if scenario is not None else SHIPPED_DIR / "pan2025.yaml")
         sc = with_population(sc, params, None, sampling)
         _moved_aside(out, prepare_folder(out, VALIDATION, force=force, inputs=(data,)))

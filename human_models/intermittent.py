@@ -31,13 +31,17 @@ well-documented mechanisms:
   unassisted mapping), prior SD ``gain_prior_sd``, measurement noise its own motor noise over
   that distance (the same ``endpoint_cv`` and ``noise_floor_m`` that scatter its strokes). The
   estimate persists across the movements of a trial and scales the corrections and the
-  Smith predictor; the primary stroke, aimed in the stick's workspace, and the interval it
+  Smith predictor; the primary stroke, aimed through the device's scale, and the interval it
   spans are left out of the estimate. ``gain_prior_sd`` 0 switches the learning off.
 
 It never sees gamma, the robot's command or the arbiter: only the displayed point, the
-targets and its own hand. The primary stroke aims the hand at the target's position in the
-stick's workspace (the mapping learnt in the training trials); corrections aim at the
-predicted error through the gain it has learnt (see above).
+targets and its own hand. Every stroke is aimed at the *predicted display error* (the delayed
+view plus the efference copy): the primary stroke moves the hand by that error over the
+device's scale, short by ``undershoot`` (so under assistance, where the robot has already moved
+the displayed point when the primary is decided, the hand's primary is shorter than the
+distance to the target's stick position); corrections move it by that error through the gain
+it has learnt (see above), and last as long as their hand distance asks, whatever precision
+the display needs (the gap the ``speed_accuracy`` operator closes; see docs/human_models.md).
 
 Every constant was set on the study's gamma = 0 movements only (times of all 24 participants,
 kinematics of the raw logs of participants 1-4), except ``gain_prior_sd``, set from the
@@ -124,8 +128,9 @@ def _stroke(
     """A new stroke decided at ``t`` toward the predicted error (``ex``, ``ey``, its length
     ``err``): [t0, duration, intended dx, dy, actual dx, dy, bulge x, y] (three draws)."""
     ux, uy = ex / err, ey / err
-    # Command-space distance [m]: the primary aims short in the stick's workspace; a
-    # correction commands the seen error through the learnt gain.
+    # Command-space distance [m]: the primary commands the predicted display error through
+    # the device's scale, short by the undershoot; a correction commands it through the
+    # learnt gain.
     dist = err * (1.0 - c.undershoot) if primary else err / gain
     duration = max(c.t_ref * (dist / REFERENCE_DISTANCE_M) ** c.exponent, c.min_d)
     n = rng.standard_normal(3)
@@ -481,7 +486,7 @@ class Intermittent(HumanModel):
         self.ibase_x, self.ibase_y = self.base_x, self.base_y
         self.strokes: list[list[float]] = []
         self.decide_at = math.inf
-        self.primary = False
+        self.primary: bool = False
         # Learnt gain (scalar Kalman filter) and the view at the last correction decision.
         self.gain = 1.0
         self.gain_var = p["gain_prior_sd"] ** 2

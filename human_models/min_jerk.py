@@ -35,9 +35,12 @@ The learned gain ``g`` enters in two places:
   times the hand's mean speed, times the device gain), so the display sees it through the
   true gain.
 
-The primary submovement is aimed through the device gain: the operator aims the hand where it
-must be for the target (in a blend of positions the hand at the target's stick position and
-the robot arrived put the point on the target, whatever gamma). The estimate starts at 1 (the
+The primary submovement is aimed through the device gain, not the learned one: the hand moves
+by the seen error (target minus the displayed point at the moment of planning) over the
+device's scale. Under assistance the robot has already moved the displayed point part of the
+way when the primary is planned, so the hand's primary stroke is shorter than the distance to
+the target's stick position (known gap: people's hands move faster under assistance, this
+operator's barely do; see docs/human_models.md). The estimate starts at 1 (the
 device gain) in every trial and is learned from the trial's first movements on; the study
 dropped the first movement of each trial and ran a training phase per condition, so most of the
 learning happens in movements that are not scored (assumption: no memory across trials).
@@ -325,9 +328,9 @@ class MinJerk(HumanModel):
         assert self.ctx is not None
         corrective = not self.primary
         self.primary = False
-        # Primary: aimed at where the hand must be for the target (the device's mapping, which
-        # the blend keeps: hand at the target's stick position and robot arrived put the point
-        # on it). Correction: the seen error through the learned gain.
+        # Primary: the seen error through the device's gain (the hand moves by what the
+        # display still shows, the robot's progress so far included). Correction: the seen
+        # error through the learned gain.
         gain = self.gain if corrective else 1.0
         self.h0[:] = self.hand
         step_x = err[0] / (self.scale * gain)

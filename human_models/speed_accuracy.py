@@ -162,8 +162,16 @@ def _drift(
     oldest views of its delay line: the seen point's velocity minus the learnt gain times
     the intended hand's velocity [m/s]."""
     return (
-        ((float(seen_next[0]) - float(seen_then[0])) - kg * (float(int_next[0]) - float(int_then[0]))) / dt,
-        ((float(seen_next[1]) - float(seen_then[1])) - kg * (float(int_next[1]) - float(int_then[1]))) / dt,
+        (
+            (float(seen_next[0]) - float(seen_then[0]))
+            - kg * (float(int_next[0]) - float(int_then[0]))
+        )
+        / dt,
+        (
+            (float(seen_next[1]) - float(seen_then[1]))
+            - kg * (float(int_next[1]) - float(int_then[1]))
+        )
+        / dt,
     )
 
 
@@ -341,6 +349,7 @@ class SpeedAccuracy(Intermittent):
     def reset(self, ctx: HumanContext) -> None:
         super().reset(ctx)
         self.precision = _Precision.of(ctx.params)
+        self.dt = ctx.dt_s
 
     def _decide(self, obs: Observation) -> None:
         """Add a stroke (:func:`_plan`); a primary one first cancels the corrections in flight."""
@@ -370,7 +379,7 @@ class SpeedAccuracy(Intermittent):
                 self.int_buf[oldest],
                 self.int_buf[nxt],
                 self.scale * self.gain,
-                self.ctx.dt_s,
+                self.dt,
             )
         stroke = _plan(
             obs.t_s,

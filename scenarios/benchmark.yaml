@@ -43,8 +43,8 @@ arbiters:
   - name: qp_arbitration
     params: {shortcut: true}
 human:
-  name: min_jerk
-  population: min_jerk
+  name: speed_accuracy
+  population: speed_accuracy
   participants: 24
   input_scale: 3.0
 counterbalance: latin_square

@@ -26,11 +26,11 @@ autonomy:
 arbiters:
   - name: linear_blend
 human:
-  # Calibrated on the study's gamma = 0 movements only (`fittsbench calibrate`). Kept as the
-  # default after the held-out gamma = 0.4 / 0.8 cells had been read, where it is the closer of
-  # the shipped operators: a choice made on held-out data (see docs/human_models.md).
-  name: min_jerk
-  population: min_jerk
+  # The speed-accuracy operator, fitted on every level (`fittsbench calibrate --assisted`) and
+  # validated by the pre-registered cross-validation (`fittsbench validate --protocol`; see
+  # docs/human_models.md). `min_jerk` and `intermittent` remain available.
+  name: speed_accuracy
+  population: speed_accuracy
   participants: 24
   input_scale: 3.0
 rates:

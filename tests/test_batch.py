@@ -102,11 +102,12 @@ def serial_and_batched(
     return serial, batched
 
 
-#: The base with the intermittent operator (its batched form: delay buffers, overlapping strokes,
-#: the learnt gain) on the study's smaller rings, where it makes several corrections.
+#: The base with the speed-accuracy operator (the intermittent operator's batched form with its
+#: own decisions: delay buffers, overlapping strokes, the learnt gain, cancelled corrections, the
+#: display's drift) on the study's smaller rings, where it makes several corrections.
 INTERMITTENT: dict[str, Any] = {
     **BASE,
-    "human": {"participants": 3, "name": "intermittent"},
+    "human": {"participants": 3, "name": "speed_accuracy"},
     "task": {
         "trial_timeout_s": 11,
         "rings": [{"radius_m": 0.06, "width_m": 0.01, "reference_duration_s": 0.8}],
@@ -131,7 +132,7 @@ QP: dict[str, Any] = {
 @pytest.mark.parametrize(
     "overrides",
     [BASE, CONDITIONS, INTERMITTENT, QP],
-    ids=["base", "conditions", "intermittent", "qp"],
+    ids=["base", "conditions", "speed_accuracy", "qp"],
 )
 def test_batches_reproduce_the_serial_loop_bit_for_bit(overrides: dict[str, Any]) -> None:
     serial, batched = serial_and_batched(overrides, (2, 5, 32))

@@ -63,7 +63,13 @@ def _synthetic_real(n: int = 24, cv: float = 0.15, seed: int = 0) -> RealData:
             for g in (0.0, 0.8):
                 for _ in range(7):
                     rows.append(
-                        {"participant": p, "ring": ring, "gamma": g, "id_bits": 3.0, "mt_s": mean * f * (1 - 0.3 * g)}
+                        {
+                            "participant": p,
+                            "ring": ring,
+                            "gamma": g,
+                            "id_bits": 3.0,
+                            "mt_s": mean * f * (1 - 0.3 * g),
+                        }
                     )
     return RealData(pd.DataFrame(rows), pd.DataFrame(), "synthetic")
 
@@ -157,7 +163,9 @@ def test_validate_protocol_end_to_end(study_data: Path, tmp_path: Path) -> None:
         (["--protocol", "all"], "--protocol: give --out DIR"),
     ],
 )
-def test_bad_protocol_options_are_user_errors(study_data: Path, args: list[str], message: str) -> None:
+def test_bad_protocol_options_are_user_errors(
+    study_data: Path, args: list[str], message: str
+) -> None:
     res = runner.invoke(app, ["validate", "--data", str(study_data / "all_times"), *args])
     assert res.exit_code == 2
     assert message in res.output
@@ -167,7 +175,9 @@ def test_bad_protocol_options_are_user_errors(study_data: Path, args: list[str],
 def test_shipped_speed_accuracy_population_is_rewritten_by_its_recorded_command(
     study_data: Path, tmp_path: Path
 ) -> None:
-    shipped = Path(__file__).resolve().parents[1] / "human_models" / "populations" / "speed_accuracy.yaml"
+    shipped = (
+        Path(__file__).resolve().parents[1] / "human_models" / "populations" / "speed_accuracy.yaml"
+    )
     text = shipped.read_text()
     options = yaml.safe_load(text)["calibration"]["options"]
     out = tmp_path / "pop.yaml"

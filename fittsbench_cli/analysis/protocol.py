@@ -213,10 +213,9 @@ def fold_figures(
     MAPE, every test cell inside its interval, kinematics real and simulated, SD ratios) and
     ``b3`` (real estimate with its interval, simulated estimate).
     """
-    from scipy.stats import t as student_t
-
     from fittsbench.analysis.kinematics import summarize
     from fittsbench.analysis.validation import _coefficients
+    from scipy.stats import t as student_t
 
     test_people = set(fold.test_participants)
     real_rows = real.movements[real.movements["participant"].isin(test_people)]
@@ -225,8 +224,10 @@ def fold_figures(
     rs = real_c.groupby(["ring", "gamma"])["mt_s"].agg(["mean", "std", "count"])
     ss = sim_c.groupby(["ring", "gamma"])["mt_s"].agg(["mean", "std", "count"])
     cells = rs.join(ss, lsuffix="_real", rsuffix="_sim", how="inner").reset_index()
-    half = student_t.ppf(0.975, cells["count_real"] - 1) * cells["std_real"] / np.sqrt(
-        cells["count_real"]
+    half = (
+        student_t.ppf(0.975, cells["count_real"] - 1)
+        * cells["std_real"]
+        / np.sqrt(cells["count_real"])
     )
     cells["ci_low"] = cells["mean_real"] - half
     cells["ci_high"] = cells["mean_real"] + half
@@ -239,6 +240,12 @@ def fold_figures(
     real_kin = real.kinematics
     if not real_kin.empty:
         real_kin = real_kin[real_kin["participant"].isin(test_people)]
+    from fittsbench.analysis.kinematics import movement_time_shape
+
+    cv = {
+        tag: movement_time_shape(r, ["gamma", "ring"]).groupby("gamma")["cv_within"].mean()
+        for tag, r in (("real", real_rows), ("sim", sim_rows))
+    }
     levels: dict[float, dict[str, Any]] = {}
     for g, grp in cells.groupby("gamma"):
         entry: dict[str, Any] = {
@@ -249,6 +256,9 @@ def fold_figures(
             "sd_ratio_min": float(grp["sd_ratio"].min()),
             "sd_ratio_max": float(grp["sd_ratio"].max()),
         }
+        for tag, series in cv.items():
+            hit = [v for k, v in series.items() if math.isclose(float(k), float(g))]
+            entry[f"cv_within_{tag}"] = float(hit[0]) if hit else math.nan
         for tag, kin in (("real", real_kin), ("sim", sim_kin)):
             k = kin[np.isclose(kin["gamma"], g)] if not kin.empty else kin
             if k.empty:
@@ -320,8 +330,10 @@ def noise_floor(
         half = student_t.ppf(0.975, len(x) - 1) * real_c.std(axis=1, ddof=1) / math.sqrt(len(x))
         inside = (np.abs(s_mean - r_mean) <= half).all(axis=1)
         sd_ratio = sim_c.std(axis=1, ddof=1) / real_c.std(axis=1, ddof=1)
+        worst = np.max(np.abs(s_mean / r_mean - 1.0), axis=1) * 100.0
         out[float(g)] = {
             "mape_pct": float(np.median(mape)),
+            "all_within_5pct": float((worst <= BAR_TEST_MAPE_PCT).mean()),
             "all_inside_ci": float(inside.mean()),
             "sd_ratio_p05": float(np.quantile(sd_ratio, 0.05)),
             "sd_ratio_p95": float(np.quantile(sd_ratio, 0.95)),
@@ -400,22 +412,6 @@ def _stage1(
     return res.parameters
 
 
-def _design_population(
-    cls: Any, parameters: dict[str, dict[str, float]], n: int, seed: int
-) -> list[dict[str, float]]:
-    """``n`` participants with the per-participant speed at fixed standardised draws (as the
-    stage-1 calibration draws them) and every other parameter at its population mean."""
-    speed, acc = cls.calibration_parameters
-    z = np.random.default_rng(seed).standard_normal(n)
-    z = (z - z.mean()) / z.std(ddof=1)
-    p = parameters[speed]
-    base = {k: float(v["mean"]) for k, v in parameters.items()}
-    return [
-        {**base, speed: float(np.clip(p["mean"] + p["sd"] * zi, p["lower"], p["upper"]))}
-        for zi in z
-    ]
-
-
 def _stage2(
     model: str,
     real: RealData,
@@ -438,7 +434,8 @@ def _stage2(
     # The calibration parameters' population values are refitted jointly (the assistance
     # parameters act at gamma = 0 too); the per-participant spread stays stage 1's.
     spread = tuple(getattr(cls, "assistance_spread", ()))
-    names = (*cls.calibration_parameters, *assistance, *(f"{n}.sd" for n in spread))
+    calibrated = tuple(getattr(cls, "calibration_parameters", ()))
+    names = (*calibrated, *assistance, *(f"{n}.sd" for n in spread))
     cells0 = _train_cells(real, fold, 0.0)
     rings = data_rings(cells0, scenario)
     labels = [g.label for g in rings]
@@ -467,11 +464,13 @@ def _stage2(
     target = np.array(targets)
     setup = KinematicSetup.from_scenario(scenario)
     levels = [0.0, *assisted]
-    speed = cls.calibration_parameters[0]
+    speed = calibrated[0]
     z = np.random.default_rng(options.seed).standard_normal(options.design)
     z = (z - z.mean()) / z.std(ddof=1)
     sp = parameters[speed]
-    z_spread = np.random.default_rng([options.seed, 3]).standard_normal((options.design, len(spread)))
+    z_spread = np.random.default_rng([options.seed, 3]).standard_normal(
+        (options.design, len(spread))
+    )
     if len(spread):
         z_spread = (z_spread - z_spread.mean(axis=0)) / z_spread.std(axis=0, ddof=1)
 
@@ -528,6 +527,7 @@ def _stage2(
     weights = np.array(
         [options.kinematics_weight if not k.startswith("MT") else 1.0 for k in kinds], dtype=float
     )
+
     def bounds(n: str) -> tuple[float, float]:
         if n.endswith(".sd"):
             d = cls.population_defaults[n[:-3]]
@@ -581,8 +581,10 @@ def _stage2(
         if n.endswith(".sd"):
             continue
         out[n]["mean"] = float(v)
-        out[n]["sd"] = float(x[names.index(f"{n}.sd")]) if n in spread else (
-            out[n]["sd"] if n == speed else 0.0
+        out[n]["sd"] = (
+            float(x[names.index(f"{n}.sd")])
+            if n in spread
+            else (out[n]["sd"] if n == speed else 0.0)
         )
     info = {
         "parameters": list(names),
@@ -664,7 +666,9 @@ def write_fold_population(fit: FoldFit, model: str, options: FitOptions, path: P
             "stage2": _plain(fit.stage2),
             "fittsbench_version": __version__,
         },
-        "parameters": {k: {kk: _num(vv) for kk, vv in v.items()} for k, v in fit.parameters.items()},
+        "parameters": {
+            k: {kk: _num(vv) for kk, vv in v.items()} for k, v in fit.parameters.items()
+        },
         "correlations": {},
     }
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -785,7 +789,9 @@ def _fit_task(task: tuple[Any, ...]) -> tuple[str, str]:
     return fold.name, str(path)
 
 
-def _pool_map(fn: Callable[[Any], Any], tasks: list[Any], jobs: int, tick: Callable[[], None]) -> list[Any]:
+def _pool_map(
+    fn: Callable[[Any], Any], tasks: list[Any], jobs: int, tick: Callable[[], None]
+) -> list[Any]:
     """``fn`` over ``tasks`` in order (in ``jobs`` forked processes when more than 1)."""
     if jobs <= 1 or len(tasks) <= 1:
         out = []
@@ -868,7 +874,10 @@ def run_protocol(
         for f in folds
         if f.name != "all"
     ]
-    eval_seeds = {f.name: [f.seed] if f.seed is not None else [first_seed + k for k in range(seeds)] for f in folds}
+    eval_seeds = {
+        f.name: [f.seed] if f.seed is not None else [first_seed + k for k in range(seeds)]
+        for f in folds
+    }
     total = len(fit_tasks) + sum(len(v) for v in eval_seeds.values())
     done = 0
 
@@ -889,9 +898,7 @@ def run_protocol(
         for s in eval_seeds[f.name]:
             eval_tasks.append((scenario, pops[f.name], f, s, n_sim, None, real))
     runs = _pool_map(_evaluate, eval_tasks, jobs, tick("simulating"))
-    floors = {
-        f.name: noise_floor(real, f, participants or len(f.test_participants)) for f in folds
-    }
+    floors = {f.name: noise_floor(real, f, participants or len(f.test_participants)) for f in folds}
     bars = _protocol_bars(folds, runs, floors)
     note = (
         f"operator {model}; protocols {', '.join(protocols)}; {seeds} seeds from {first_seed} "
@@ -899,7 +906,9 @@ def run_protocol(
         f"{participants or 'the fold test participants'}; fit design {options.design}, "
         f"{options.iterations} iterations, seed {options.seed}; real data {real.note}"
     )
-    return ProtocolResult(list(protocols), {f.name: f for f in folds}, pops, runs, floors, bars, note)
+    return ProtocolResult(
+        list(protocols), {f.name: f for f in folds}, pops, runs, floors, bars, note
+    )
 
 
 def _slug(name: str) -> str:
@@ -920,7 +929,14 @@ def _protocol_bars(
     need = BAR_SEED_FRACTION
     bars: dict[str, dict[str, Any]] = {}
 
-    def add(name: str, values: list[float], passes: list[bool], rule: str, floor: str, frac: float = need) -> None:
+    def add(
+        name: str,
+        values: list[float],
+        passes: list[bool],
+        rule: str,
+        floor: str,
+        frac: float = need,
+    ) -> None:
         n = len(passes)
         k = int(sum(passes))
         bars[name] = {
@@ -963,7 +979,10 @@ def _protocol_bars(
                 "every test cell inside its real mean's 95 % interval, in >= 14 of 16 seeds",
                 f"; a perfect model does so in {100 * fg.get('all_inside_ci', math.nan):.0f} % of cohorts",
             )
-            for m, label in (("peak_speed_ratio", "hand peak-speed ratio to gamma 0"), ("single_peak", "single-peak fraction")):
+            for m, label in (
+                ("peak_speed_ratio", "hand peak-speed ratio to gamma 0"),
+                ("single_peak", "single-peak fraction"),
+            ):
                 vals = [e.get(f"{m}_sim", math.nan) for e in lv]
                 real_v = lv[0].get(f"{m}_real", math.nan) if lv else math.nan
                 rel = [abs(v / real_v - 1.0) <= BAR_KIN_REL for v in vals]
@@ -976,7 +995,9 @@ def _protocol_bars(
                 )
             lo = [e["sd_ratio_min"] for e in lv]
             hi = [e["sd_ratio_max"] for e in lv]
-            ok = [BAR_SD_RATIO[0] <= a and b <= BAR_SD_RATIO[1] for a, b in zip(lo, hi, strict=True)]
+            ok = [
+                BAR_SD_RATIO[0] <= a and b <= BAR_SD_RATIO[1] for a, b in zip(lo, hi, strict=True)
+            ]
             add(
                 f"{tag}: between-participant SD",
                 lo,
@@ -1006,7 +1027,9 @@ def _protocol_bars(
                     worst,
                     [w <= 5.0 for w in worst],
                     "every gamma = 0 cell within 5 % (value: the worst cell)",
-                    f"; noise floor MAPE {fl.get(0.0, {}).get('mape_pct', math.nan):.2f} %",
+                    f"; noise floor MAPE {fl.get(0.0, {}).get('mape_pct', math.nan):.2f} %, a "
+                    f"perfect model passes in "
+                    f"{100 * fl.get(0.0, {}).get('all_within_5pct', math.nan):.0f} % of cohorts",
                 )
                 for m in ("n_peaks", "single_peak", "peak_speed_mps"):
                     vals = [e.get(f"{m}_sim", math.nan) for e in lv0]
@@ -1032,7 +1055,7 @@ def _protocol_bars(
                 lv = [r["levels"][g] for r in rs if g in r["levels"]]
                 mape = [e["mape_pct"] for e in lv]
                 add(
-                    f"all: gamma {g:g} MAPE (fitted on it)",
+                    f"all: gamma {g:g} MAPE",
                     mape,
                     [m <= BAR_TEST_MAPE_PCT for m in mape],
                     f"MAPE <= {BAR_TEST_MAPE_PCT:g} %",

@@ -91,7 +91,9 @@ class ValidationResult:
                     f"single {r.single_peak_real:4.2f}/{r.single_peak_sim:4.2f}  peak speed "
                     f"{r.peak_speed_mps_real:5.3f}/{r.peak_speed_mps_sim:5.3f} m/s  t-peak "
                     f"{r.time_to_peak_frac_real:4.2f}/{r.time_to_peak_frac_sim:4.2f}  path "
-                    f"{r.path_ratio_real:4.2f}/{r.path_ratio_sim:4.2f}"
+                    f"{r.path_ratio_real:4.2f}/{r.path_ratio_sim:4.2f}  start "
+                    f"{r.time_to_start_s_real:4.2f}/{r.time_to_start_s_sim:4.2f} s  reach speed "
+                    f"{r.reach_speed_frac_real:4.2f}/{r.reach_speed_frac_sim:4.2f}"
                 )
         if not self.shape.empty:
             lines += ["", "movement-time shape (real / simulated):"]

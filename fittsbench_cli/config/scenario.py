@@ -249,7 +249,7 @@ class HumanSpec(PluginSpec):
     population: str | None = Field(
         None,
         description="Calibrated population parameters: the name of a shipped population "
-        "(`min_jerk`, `visual_feedback`, from `fittsbench calibrate`) or a YAML file (relative to "
+        "(`speed_accuracy`, `intermittent`, `min_jerk`, `visual_feedback`, from `fittsbench calibrate`) or a YAML file (relative to "
         "the scenario).",
     )
     sampling: Literal["random", "stratified"] = Field(

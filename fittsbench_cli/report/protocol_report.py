@@ -98,8 +98,8 @@ def _markdown(result: ProtocolResult, levels: pd.DataFrame, png: Path | None) ->
             "## Kinematics and movement times per level (median over seeds, simulated / real)",
             "",
             "| fold | gamma | test | MAPE % | peaks | single-peak | peak speed m/s | peak-speed ratio | "
-            "time to start s | reach speed / peak | SD ratio (min-max) |",
-            "|---|---|---|---|---|---|---|---|---|---|---|",
+            "time to start s | reach speed / peak | within-participant CV | SD ratio (min-max) |",
+            "|---|---|---|---|---|---|---|---|---|---|---|---|",
         ]
         for r in levels.itertuples():
 
@@ -111,7 +111,8 @@ def _markdown(result: ProtocolResult, levels: pd.DataFrame, png: Path | None) ->
                 f"| {r.fold} | {r.gamma:g} | {'yes' if r.test else ''} | {r.mape_pct:.1f} | "
                 f"{pair('n_peaks')} | {pair('single_peak')} | {pair('peak_speed_mps')} | "
                 f"{pair('peak_speed_ratio')} | {pair('time_to_start_s')} | "
-                f"{pair('reach_speed_frac')} | {r.sd_ratio_min:.2f}-{r.sd_ratio_max:.2f} |"
+                f"{pair('reach_speed_frac')} | {pair('cv_within')} | "
+                f"{r.sd_ratio_min:.2f}-{r.sd_ratio_max:.2f} |"
             )
     lines += [
         "",

@@ -32,6 +32,9 @@ from fittsbench.plugin.batch import human_batch_form
 from fittsbench.sim.replay import KinematicSetup, ReplayResult
 from numba import njit
 
+#: The study replica's device, rates and reference (the default of :func:`replay_many`).
+DEFAULT_SETUP = KinematicSetup()
+
 
 @dataclass(frozen=True)
 class ReplayTrial:
@@ -157,7 +160,7 @@ def _blend_step(
 def replay_many(
     model: type[HumanModel] | Callable[[], HumanModel],
     trials: Sequence[ReplayTrial],
-    setup: KinematicSetup = KinematicSetup(),
+    setup: KinematicSetup = DEFAULT_SETUP,
     log_hz: float | None = None,
     batch_size: int = 1024,
 ) -> list[tuple[ReplayResult, np.ndarray | None]]:

@@ -34,7 +34,14 @@ def _pure_gain_trial(gain: float, params: dict[str, float], seed: int = 0) -> di
     op = SpeedAccuracy()
     op.reset(
         HumanContext(
-            params, targets, tuple(range(9)), 0.01, device, DT, np.random.default_rng(seed), np.zeros(2)
+            params,
+            targets,
+            tuple(range(9)),
+            0.01,
+            device,
+            DT,
+            np.random.default_rng(seed),
+            np.zeros(2),
         )
     )
     obs = Observation(seen_2d=np.zeros(2), target_2d=targets[1], active=1, activated=True)
@@ -126,9 +133,7 @@ def _peak_speed(name: str, gamma: float, over: dict[str, float]) -> tuple[float,
         for j, r in enumerate(rings)
     ]
     res = replay_many(cls, trials, setup, log_hz=40.0)
-    kin = pd.concat(
-        [movement_kinematics(lg[:, 0], lg[:, 1], lg[:, 2], lg[:, 3]) for _, lg in res]
-    )
+    kin = pd.concat([movement_kinematics(lg[:, 0], lg[:, 1], lg[:, 2], lg[:, 3]) for _, lg in res])
     mt = np.mean([np.mean(r.times_s[1:]) for r, _ in res])
     return float(kin[kin["movement"] > 1]["peak_speed_mps"].mean()), float(mt)
 
