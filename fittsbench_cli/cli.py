@@ -711,11 +711,14 @@ def calibrate(
         )
         if assisted:
             from fittsbench.analysis.protocol import FitOptions, calibrate_all_levels
+            from fittsbench.core.io import write_text_atomic
 
             fit_options = FitOptions(design=design, iterations=max(iterations, 4), seed=seed)
+            text = calibrate_all_levels(data, model, fit_options)
             _moved_aside(out, replaced)
-            path = calibrate_all_levels(data, model, fit_options, out)
-            out_console.print(f"calibrated {model} on every level -> {path}", highlight=False)
+            out.parent.mkdir(parents=True, exist_ok=True)
+            write_text_atomic(out, text)
+            out_console.print(f"calibrated {model} on every level -> {out}", highlight=False)
             return
         options = CalibrationOptions(
             design=design,

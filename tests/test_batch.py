@@ -109,7 +109,7 @@ INTERMITTENT: dict[str, Any] = {
     **BASE,
     "human": {"participants": 3, "name": "speed_accuracy"},
     "task": {
-        "trial_timeout_s": 11,
+        "trial_timeout_s": 9,
         "rings": [{"radius_m": 0.06, "width_m": 0.01, "reference_duration_s": 0.8}],
     },
 }

@@ -612,11 +612,9 @@ def fit_fold(
     return FoldFit(fold, p2, info)
 
 
-def calibrate_all_levels(
-    data: Path | str, model: str, options: FitOptions, out: Path | str
-) -> Path:
-    """The cross-validation's ``all`` fold fitted (every participant, every level) and written
-    as a population file (``fittsbench calibrate --assisted``)."""
+def calibrate_all_levels(data: Path | str, model: str, options: FitOptions) -> str:
+    """The cross-validation's ``all`` fold fitted (every participant, every level): the text of
+    its population file (``fittsbench calibrate --assisted``)."""
     from fittsbench.analysis.calibration import calibration_scenario, model_class
     from fittsbench.analysis.scoring.readers import data_sha256
 
@@ -631,19 +629,25 @@ def calibrate_all_levels(
     gammas = sorted(float(g) for g in real.movements["gamma"].unique())
     fold = make_folds("all", people, gammas)[0]
     fit = fit_fold(model, real, fold, calibration_scenario(), options)
-    path = write_fold_population(fit, model, options, Path(out))
-    text = path.read_text(encoding="utf-8")
+    text = population_text(fit, model, options)
     extra = (
         f"# Command: fittsbench calibrate {Path(data).name} --model {model} --assisted "
         f"--design {options.design} --iterations {options.iterations} --seed {options.seed}\n"
         f"# Data sha256: {data_sha256(data)}\n"
     )
-    path.write_text(extra + text, encoding="utf-8")
-    return path
+    return extra + text
 
 
 def write_fold_population(fit: FoldFit, model: str, options: FitOptions, path: Path) -> Path:
     """The fold's population as a file a scenario's ``human.population`` reads."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(population_text(fit, model, options), encoding="utf-8")
+    fit.path = path
+    return path
+
+
+def population_text(fit: FoldFit, model: str, options: FitOptions) -> str:
+    """The text of the fold's population file."""
     from fittsbench.core.version import __version__
 
     f = fit.fold
@@ -671,11 +675,8 @@ def write_fold_population(fit: FoldFit, model: str, options: FitOptions, path: P
         },
         "correlations": {},
     }
-    path.parent.mkdir(parents=True, exist_ok=True)
     header = f"# Population of the {model} operator fitted on one fold's training data only.\n"
-    path.write_text(header + yaml.safe_dump(payload, sort_keys=False, width=100), encoding="utf-8")
-    fit.path = path
-    return path
+    return header + yaml.safe_dump(payload, sort_keys=False, width=100)
 
 
 def _num(v: float) -> float:
