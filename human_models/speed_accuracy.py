@@ -33,6 +33,13 @@ responds to what the operator has learnt about the display:
   launches its primary stroke toward it, the corrections still in flight toward the old target
   are cancelled: each stops within ``cancel_s`` where it is (its remaining amplitude dropped,
   its position kept).
+* **Drift-aware corrections**: the predicted display error of a correction includes the
+  display's velocity that the operator's own commands do not explain (the two oldest views of
+  its delay line, minus the learnt gain times its intended hand velocity), over
+  ``drift_horizon_s``: a point seen still moving toward the target is not corrected for.
+* The primary stroke's undershoot shrinks with the learnt gain, ``undershoot * g **
+  undershoot_exponent`` (a hedge against overshooting that a display moving less than the
+  hand makes cheaper).
 * The gain's prior SD ``gain_prior_sd`` (how far from the unassisted mapping the operator is
   prepared to find the display) is a parameter, fitted on training data like the others; no
   constant here is computed from the protocol's gamma levels.
@@ -318,6 +325,11 @@ class SpeedAccuracy(Intermittent):
             on training data (no default computed from a protocol).
         cancel_s: a correction in flight when the next primary stroke starts stops within
             this time [s].
+        undershoot_exponent: the primary stroke aims short by ``undershoot * g **
+            undershoot_exponent`` [-]. Fitted on training data.
+        drift_horizon_s: a correction's predicted display error includes the display's motion
+            not explained by the operator's own commands over this horizon [s]. Fitted on
+            training data.
 
     Population defaults are the intermittent operator's gamma = 0 constants and neutral values
     of the new ones; the calibrated population ships in
