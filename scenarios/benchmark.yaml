@@ -43,8 +43,11 @@ arbiters:
   - name: qp_arbitration
     params: {shortcut: true}
 human:
-  name: speed_accuracy
-  population: speed_accuracy
+  # Kept on min_jerk for now: with speed_accuracy (the study replica's operator) 31 of 1296
+  # trials fail at seed 2026 (linear_blend 17, qp_arbitration 14, policy_blend 0; gamma 0.8,
+  # time-outs after 1-7 movements and IK errors), see docs/human_models.md.
+  name: min_jerk
+  population: min_jerk
   participants: 24
   input_scale: 3.0
 counterbalance: latin_square
