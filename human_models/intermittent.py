@@ -133,9 +133,26 @@ def _stroke(
     # learnt gain.
     dist = err * (1.0 - c.undershoot) if primary else err / gain
     duration = max(c.t_ref * (dist / REFERENCE_DISTANCE_M) ** c.exponent, c.min_d)
+    return stroke_row(t, ux, uy, dist, duration, 1.0, primary, c, rng)
+
+
+def stroke_row(
+    t: float,
+    ux: float,
+    uy: float,
+    dist: float,
+    duration: float,
+    noise_scale: float,
+    primary: bool,
+    c: _StrokeConstants,
+    rng: np.random.Generator,
+) -> list[float]:
+    """A stroke decided at ``t`` along the unit direction (``ux``, ``uy``) over the command
+    distance ``dist`` lasting ``duration``, its end-point SDs times ``noise_scale`` (three
+    draws): [t0, duration, intended dx, dy, actual dx, dy, bulge x, y]."""
     n = rng.standard_normal(3)
-    sd_along = math.hypot(c.cv * dist, c.floor)
-    sd_across = math.hypot(c.across * c.cv * dist, c.floor)
+    sd_along = noise_scale * math.hypot(c.cv * dist, c.floor)
+    sd_across = noise_scale * math.hypot(c.across * c.cv * dist, c.floor)
     along = (dist + sd_along * n[0]) / c.scale
     across = sd_across * n[1] / c.scale
     bulge = c.curvature * dist * n[2] / c.scale if primary else 0.0

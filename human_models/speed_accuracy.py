@@ -64,6 +64,7 @@ from fittsbench.human_models.intermittent import (
     _gain_update,
     _StrokeConstants,
     _wider,
+    stroke_row,
 )
 from fittsbench.plugin import HumanContext, HumanModel, Observation
 
@@ -111,24 +112,9 @@ def _stroke(
     ux, uy = ex / err, ey / err
     nominal = max(c.t_ref * (dist / REFERENCE_DISTANCE_M) ** c.exponent, c.min_d)
     duration = max(nominal * gain**exponent, c.min_d)
-    speed_up = nominal / duration
-    n = rng.standard_normal(3)
-    sd_along = speed_up * math.hypot(c.cv * dist, c.floor)
-    sd_across = speed_up * math.hypot(c.across * c.cv * dist, c.floor)
-    along = (dist + sd_along * n[0]) / c.scale
-    across = sd_across * n[1] / c.scale
-    bulge = c.curvature * dist * n[2] / c.scale if primary else 0.0
-    d = dist / c.scale
     return [
-        t,
-        duration,
-        ux * d,
-        uy * d,
-        ux * along - uy * across,
-        uy * along + ux * across,
-        -uy * bulge,
-        ux * bulge,
-        1.0 if primary else 0.0,
+        *stroke_row(t, ux, uy, dist, duration, nominal / duration, primary, c, rng),
+        float(primary),
     ]
 
 

@@ -139,7 +139,14 @@ def load_gamma0_cells(
     for col in ("radius_m", "width_m"):
         if col not in table.columns:
             table = table.assign(**{col: np.nan})
-    cells = (
+    cells = participant_ring_means(table)
+    note = f"{info.note}; gamma = 0 rows only ({len(table)} rows, {cells['participant'].nunique()} participants)"
+    return cells[list(CELL_COLUMNS)], note
+
+
+def participant_ring_means(table: pd.DataFrame) -> pd.DataFrame:
+    """Each participant's mean movement time per ring, with the ring's R, W and ID."""
+    return (
         table.groupby(["participant", "ring"], sort=True)
         .agg(
             radius_m=("radius_m", "first"),
@@ -149,8 +156,6 @@ def load_gamma0_cells(
         )
         .reset_index()
     )
-    note = f"{info.note}; gamma = 0 rows only ({len(table)} rows, {cells['participant'].nunique()} participants)"
-    return cells[list(CELL_COLUMNS)], note
 
 
 def _cells_from_lines(path: Path, scenario: Scenario) -> tuple[pd.DataFrame, str]:

@@ -377,17 +377,9 @@ def _train_cells(real: RealData, fold: Fold, gamma: float) -> pd.DataFrame:
         real.movements["participant"].isin(fold.train_participants)
         & np.isclose(real.movements["gamma"], gamma)
     ]
-    cells = (
-        rows.groupby(["participant", "ring"], sort=True)
-        .agg(
-            radius_m=("radius_m", "first"),
-            width_m=("width_m", "first"),
-            id_bits=("id_bits", "first"),
-            mt_s=("mt_s", "mean"),
-        )
-        .reset_index()
-    )
-    return cells
+    from fittsbench.analysis.calibration import participant_ring_means
+
+    return participant_ring_means(rows)
 
 
 def _stage1(
