@@ -3,7 +3,7 @@
 Usage::
 
     python bench/verdict_seeds.py scenarios/benchmark.yaml --seeds 2026,2027,2028,2029,2030 \\
-        --root runs/verdict-seeds --random-effects intercept+cell [--jobs 2] [--json out.json]
+        --root runs/verdict-seeds --random-effects paired [--jobs 2] [--json out.json]
 
 Runs every seed into ``ROOT/seed-S`` (a finished folder is reused), fits the verdict of each
 (:mod:`fittsbench.analysis.verdicts`) and prints, per compared arbiter and value (delta a, b1,
@@ -31,7 +31,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("scenario", type=Path)
     parser.add_argument("--seeds", default="2026,2027,2028,2029,2030")
     parser.add_argument("--root", type=Path, default=Path("runs/verdict-seeds"))
-    parser.add_argument("--random-effects", default="intercept+cell")
+    parser.add_argument("--random-effects", default="paired")
     parser.add_argument("--participants", type=int, default=None, help="override the scenario's")
     parser.add_argument("--jobs", type=int, default=None)
     parser.add_argument("--json", type=Path, default=None)

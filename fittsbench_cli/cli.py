@@ -559,11 +559,13 @@ def compare(
     random_effects: Annotated[
         str,
         typer.Option(
-            help="Random effects of the verdict model, one for all arbiters: intercept (the "
-            "study's model) | intercept+id | intercept+gamma | intercept+gamma+id | "
-            "intercept+arbiter | intercept+cell (pairs each participant's cell across arbiters)."
+            help="Model of the verdict: paired (the default: each participant's cells paired "
+            "across arbiters, t over participants) or a mixed model with random effects, one "
+            "for all arbiters: intercept (the study's model) | intercept+id | intercept+gamma | "
+            "intercept+gamma+id | intercept+arbiter | intercept+cell; a mixed fit that fails "
+            "its checks falls back to a simpler structure, and finally to paired."
         ),
-    ] = "intercept",
+    ] = "paired",
     margin: Annotated[
         float | None,
         typer.Option(
@@ -1039,14 +1041,14 @@ def power(
     pool: Annotated[
         int | None,
         typer.Option(
-            min=2, help="Synthetic participants simulated (default: the largest candidate)."
+            min=3, help="Synthetic participants simulated (default: twice the largest candidate)."
         ),
     ] = None,
     draws: Annotated[int, typer.Option(min=1, help="Subsets of participants per candidate.")] = 40,
     target: Annotated[float, typer.Option(min=0.5, max=0.99, help="Power aimed at.")] = 0.8,
     random_effects: Annotated[
         str, typer.Option(help="Random effects of the verdict model (see `compare`).")
-    ] = "intercept",
+    ] = "paired",
     seed: Annotated[
         int | None, typer.Option(min=0, help="Seed of the simulation (default: the scenario's).")
     ] = None,
@@ -1064,7 +1066,7 @@ def power(
     """How many synthetic participants a comparison of two arbiters needs, by simulation."""
     from fittsbench.analysis.power import VALUES, power_from_means
     from fittsbench.analysis.verdicts import run_means
-    from fittsbench.config.scenario import PluginSpec, load_scenario
+    from fittsbench.config.scenario import ArbiterSpec, load_scenario
     from fittsbench.core.errors import ScenarioError
     from fittsbench.runner.executor import ExecutorOptions, default_jobs
     from fittsbench.runner.session import default_out_dir
@@ -1094,8 +1096,8 @@ def power(
             ) from None
         sc = load_scenario(scenario)
         by_label = {a.display: a for a in sc.arbiters}
-        specs = [by_label.get(n) or PluginSpec(name=n) for n in names]
-        size_pool = pool or max(grid)
+        specs = [by_label.get(n) or ArbiterSpec(name=n) for n in names]
+        size_pool = pool or 2 * max(grid)
         sc = sc.model_copy(
             update={
                 "arbiters": specs,
@@ -1110,7 +1112,7 @@ def power(
             else default_out_dir(sc).with_name("power-" + default_out_dir(sc).name)
         )
         run_scenario(sc, out_dir, ExecutorOptions(jobs=jobs or default_jobs()), progress=True)
-        means, _ = run_means(out_dir)
+        means = run_means(out_dir)[0]
         labels = [a.display for a in specs]
         result = power_from_means(
             means,

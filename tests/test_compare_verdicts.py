@@ -11,7 +11,7 @@ import numpy as np
 import pandas as pd
 import pytest
 from fittsbench.analysis.compare import compare_paths
-from fittsbench.analysis.verdicts import VerdictOptions, verdict_from_folders
+from fittsbench.analysis.verdicts import VerdictOptions, fit_verdict, verdict_from_folders
 from fittsbench.cli import app
 from fittsbench.config.scenario import parse_scenario
 from fittsbench.core.errors import ResultsError
@@ -54,8 +54,12 @@ KNOWN_ANSWER = {
             "label": "same",
             "params": {"goal_known": True, "weight": "constant"},
         },
+        # more of the robot's command: faster at gamma 0, the linear blend at gamma 1
+        {"name": "tests.plugins.known_answers:MoreAssisted", "label": "assisted"},
+        # gives up on any movement longer than 1 s: fails trials, its completed movements fast
+        {"name": "tests.plugins.known_answers:GivesUp", "label": "gives_up"},
     ],
-    "human": {"population": "min_jerk", "participants": 3},
+    "human": {"population": "min_jerk", "participants": 4},
 }
 
 
@@ -86,7 +90,7 @@ def test_delayed_arbiter_is_found_slower_by_the_known_constant(known_runs) -> No
     verdict, _ = verdict_from_folders(
         [known_runs["all"]], VerdictOptions(random_effects="intercept+cell", margin_s=0.01)
     )
-    assert verdict.arbiters == ["linear_blend", "delayed", "same"]
+    assert verdict.arbiters == ["linear_blend", "delayed", "same", "assisted", "gives_up"]
     cells = verdict.cells[verdict.cells["arbiter"] == "delayed"]
     at_one = cells[cells["gamma"] == 1.0]
     assert np.allclose(at_one["diff"], DELAY_S, atol=1e-9)
@@ -103,21 +107,65 @@ def test_delayed_arbiter_is_found_slower_by_the_known_constant(known_runs) -> No
         assert abs(row["estimate"]) < 1e-6 and row["ci_low"] - 1e-9 <= 0.0 <= row["ci_high"] + 1e-9
     mean = verdict.mean_mt.set_index("arbiter").loc["delayed"]  # over gamma 0 and 1: half
     assert mean["diff"] == pytest.approx(DELAY_S / 2, abs=1e-6)
-    assert verdict.ranking.iloc[-1]["arbiter"] == "delayed"
+    rank = verdict.ranking.set_index("arbiter")["rank"]
+    assert rank["delayed"] > rank["linear_blend"] and rank["delayed"] > rank["same"]
 
 
-@pytest.mark.parametrize("structure", ["intercept", "intercept+cell"])
+@pytest.mark.parametrize("structure", ["paired", "intercept", "intercept+cell"])
 def test_identical_arbiter_is_equivalent_within_a_small_margin(known_runs, structure) -> None:
-    verdict, _ = verdict_from_folders(
-        [known_runs["all"]], VerdictOptions(random_effects=structure, margin_s=0.01)
+    _, means = verdict_from_folders([known_runs["all"]], VerdictOptions())
+    # the mixed models pool one residual variance over the arbiters compared: without the
+    # failing arbiter's penalised cells, which would widen every interval
+    verdict = fit_verdict(
+        means,
+        ["linear_blend", "delayed", "same"],
+        VerdictOptions(random_effects=structure, margin_s=0.01),
     )
     same = verdict.cells[verdict.cells["arbiter"] == "same"]
     assert (same["diff"] == 0.0).all() and (same["p_tost"] < 0.05).all()
     b2 = verdict.differences.set_index(["arbiter", "term"]).loc[("delayed", "b2")]
-    assert b2["ci_low"] <= DELAY_S <= b2["ci_high"]  # the known constant in its interval
-    if structure == "intercept+cell":  # paired by cell: the mean difference is tested too
-        mean = verdict.mean_mt.set_index("arbiter").loc["same"]
-        assert abs(mean["diff"]) < 1e-9 and mean["p_tost"] < 0.05
+    assert b2["ci_low"] - 1e-9 <= DELAY_S <= b2["ci_high"] + 1e-9  # the known constant
+    mean = verdict.mean_mt.set_index("arbiter").loc["same"]
+    assert abs(mean["diff"]) < 1e-9 and mean["diff_ci_low"] <= 0.0 <= mean["diff_ci_high"]
+    if structure == "paired":  # the design's model: the mean difference is equivalent too
+        assert mean["p_tost"] < 0.05 and mean["diff_se"] == 0.0
+
+
+def test_known_answer_arbiters_get_the_verdicts_their_construction_implies(known_runs) -> None:
+    verdict, means = verdict_from_folders([known_runs["all"]], VerdictOptions(margin_s=0.02))
+    assert verdict.random_effects == "paired"
+    mean = verdict.mean_mt.set_index("arbiter")
+    labels = verdict.verdict_labels()
+    rank = verdict.ranking.set_index("arbiter")["rank"]
+    # identical: no difference at all, equivalent within 0.02 s, no failures
+    assert mean.loc["same", "diff"] == 0.0 and mean.loc["same", "p_tost"] < 0.05
+    assert set(labels["same"].values()) == {"n.s."}
+    # slower by a known delay at gamma 1: half of it over gamma 0 and 1
+    assert mean.loc["delayed", "diff"] == pytest.approx(DELAY_S / 2, abs=1e-6)
+    assert rank["delayed"] > rank["linear_blend"]
+    # more assisted: faster, its interval below zero
+    assert mean.loc["assisted", "diff_ci_high"] < 0.0 and labels["assisted"]["mean_mt"] == "lower"
+    assert rank["assisted"] < rank["linear_blend"]
+    # failing: its failures counted and tested, never ranked ahead of the reference
+    totals = verdict.outcome_totals().set_index("arbiter")
+    assert totals.loc["gives_up", "failed"] > 0 and totals.loc["linear_blend", "failed"] == 0
+    assert "error" in totals.loc["gives_up", "kinds"]
+    success = verdict.success.set_index("arbiter")
+    assert success.loc["gives_up", "only_arbiter_failed"] == totals.loc["gives_up", "failed"]
+    assert rank["gives_up"] > rank["linear_blend"]
+    assert verdict.ranking.set_index("arbiter").loc["gives_up", "p_best"] == 0.0
+    assert mean.loc["gives_up", "diff"] > 0.0  # the penalty: it is not faster on time either
+    failed_cells = means[means["failed"]]
+    assert set(failed_cells["arbiter"]) == {"gives_up"}
+    text = verdict.to_text()
+    assert "failed only here vs only in reference" in text and "penalised" in text
+    # completed movements alone would have made it look fast
+    done = means[(means["arbiter"] == "gives_up") & ~means["failed"]]
+    assert (done["mt_s"] < 1.0 + 1e-9).all()
+    # no printed interval is wider than 100x the observed spread of the cell means
+    spread = float(means["mt_s"].std())
+    for frame in (verdict.differences, verdict.coefficients):
+        assert ((frame["ci_high"] - frame["ci_low"]) < 100 * spread).all()
 
 
 def test_runs_differing_only_in_arbiters_are_compared_paired(known_runs) -> None:
@@ -248,6 +296,6 @@ def test_cli_power_finds_participants_by_simulation(write_scenario, tmp_path) ->
     assert "Power to detect a difference of 0.5 s in mean_mt" in result.output
     assert "participants needed" in result.output or "no n up to 3" in result.output
     manifest = json.loads((out / "manifest.json").read_text())
-    assert manifest["scenario"]["human"]["participants"] == 3
+    assert manifest["scenario"]["human"]["participants"] == 6  # larger than the largest size
     bad = CliRunner().invoke(app, ["power", str(scenario), "--arbiters", "linear_blend"])
     assert bad.exit_code == 2 and "two arbiters" in bad.output

@@ -192,24 +192,30 @@ def test_combine_means_dedupes_identical_and_labels_conflicts(three_arbiters) ->
 
 def test_power_by_simulation_finds_the_participants_needed(three_arbiters) -> None:
     from fittsbench.analysis.power import power_from_means
+    from scipy import stats
 
     result = power_from_means(
         three_arbiters,
         ("linear_blend", "slow"),
         value="mean_mt",
         effect=SLOWER_S / 10,
-        participants=(2, 4, 10),
-        draws=4,
-        random_effects="intercept+cell",
+        participants=(2, 4, 8),
+        draws=6,
     )
     table = result.table.set_index("n")
-    assert list(table["draws"]) == [4, 4, 1]  # the whole pool is one subset
+    assert list(table["draws"]) == [6, 6, 6]  # several subsets at every size
     assert table["se"].is_monotonic_decreasing and table["power"].is_monotonic_increasing
-    assert table.loc[10, "mdd"] == pytest.approx(MDD_FACTOR * table.loc[10, "se"])
-    assert result.needed in (2, 4, 10) and "participants needed" in result.to_text()
+    tq = stats.t.ppf(0.975, 7) + stats.t.ppf(0.8, 7)  # t-based, n - 1 df
+    assert table.loc[8, "mdd"] == pytest.approx(tq * table.loc[8, "se"])
+    assert (table["power_low"] <= table["power"]).all()
+    assert (table["power"] <= table["power_high"]).all()
+    assert result.needed in (2, 4, 8) and "participants needed" in result.to_text()
+    assert "Clopper-Pearson" in result.to_text()
     empirical = power_from_means(
-        three_arbiters, ("linear_blend", "slow"), value="b1", participants=(4, 10), draws=3
+        three_arbiters, ("linear_blend", "slow"), value="b1", participants=(4, 8), draws=3
     )
     assert empirical.effect is None and (empirical.table["power"] <= 1).all()
-    with pytest.raises(DataError, match="pool holds 10"):
-        power_from_means(three_arbiters, ("linear_blend", "slow"), participants=(12,))
+    with pytest.raises(DataError, match="pool holds 10: the pool must be larger"):
+        power_from_means(three_arbiters, ("linear_blend", "slow"), participants=(10,))
+    with pytest.raises(DataError, match="draws must be at least 2"):
+        power_from_means(three_arbiters, ("linear_blend", "slow"), participants=(4,), draws=1)

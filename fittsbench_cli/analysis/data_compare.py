@@ -283,7 +283,7 @@ def _pairs(sim_groups: Sequence[str], data_groups: Sequence[str]) -> tuple[list,
 
 def compare_with_data(run_dir: Path, data: DataSide) -> DataComparison:
     """The simulation of ``run_dir`` beside ``data`` (see the module docstring)."""
-    sim_means, rule = run_means(run_dir, first_movement=data.first_movement)
+    sim_means, rule, _, _ = run_means(run_dir, first_movement=data.first_movement, penalise=False)
     notes = []
     if data.note:
         notes.append(f"data: {data.note}")

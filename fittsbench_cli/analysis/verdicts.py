@@ -1,32 +1,36 @@
-"""Arbiter verdicts: one mixed model over several arbiters, their differences, a ranking.
+"""Arbiter verdicts: several arbiters compared on one design, their differences, a ranking.
 
 The arbiters of a comparison were run on the same synthetic participants with common random
 numbers (one result folder holding several arbiters, or folders run on the same scenario and
-seed with other arbiters), so the comparison is a within-subject design. One model is fitted
-to the participant x condition means of every arbiter at once,
+seed with other arbiters), so the comparison is a within-subject design, and its default
+model is the design's own (``paired``, :mod:`.paired_design`): per participant, the adapted
+Fitts' law ``MT = a + b1 ID + b2 gamma + b3 gamma ID`` fitted to its cell means under each
+arbiter, the differences from the reference taken participant by participant, Student's t
+over participants. ``bench/verdict_calibration.py`` checks by simulation that its intervals
+cover and its tests hold their level. The study's mixed models (``MT ~ (ID * gamma) *
+arbiter`` with participant random effects, :data:`RANDOM_EFFECTS`) remain available; their
+fits are checked and refused when broken (:mod:`.verdict_mixed`), and what was used is
+recorded.
 
-    MT ~ (ID * gamma) * arbiter    + participant random effects,
-
-with treatment coding against a reference arbiter: the reference's own a, b1, b2, b3 and, for
-every other arbiter k, delta a_k, delta b1_k, delta b2_k, delta b3_k (its coefficient minus
-the reference's). One random-effects structure is used for every arbiter
-(:data:`RANDOM_EFFECTS`; ``intercept``, the default, is the study's model), and it is recorded
-with the fit; it is never changed silently (a non-converged fit is flagged).
+Failed trials are outcomes (:mod:`.outcomes`): the verdict counts them per arbiter and cell,
+tests the success rates paired (McNemar's exact test), analyses time with a stated penalty for
+the movements a failed trial did not complete, and ranks an arbiter that failed more cells
+behind one that failed fewer, whatever its time.
 
 What a :class:`Verdict` holds:
 
-* ``differences``: each delta with its Wald standard error, 95 % interval, p-value,
-  Holm-adjusted p-value (the family: every delta of the table), the smallest difference the
-  run could detect at 80 % power, ``(z_.975 + z_.8) * SE``, and, with a margin, the two
-  one-sided tests of equivalence (TOST);
-* ``mean_mt``: each arbiter's predicted MT averaged over the design's ID x gamma cells, and
-  its difference from the reference (same columns as ``differences``);
-* ``ranking``: arbiters by predicted mean MT (lower is better) with the uncertainty of a
-  parametric bootstrap from the fixed effects' covariance (probability of being best, mean
-  rank, 95 % intervals), overall and per gamma level;
-* ``cells``: paired contrasts of MT per ring x gamma cell (arbiter minus reference, paired by
-  participant), with t intervals, paired t-tests, Holm-adjusted p-values (the family: every
-  cell of the table) and, with a margin, TOST.
+* ``outcomes``, ``success``: trials run, succeeded and failed per arbiter x cell (failure
+  kinds), and the paired test of each arbiter's successes against the reference's;
+* ``differences``: each delta with its standard error, t 95 % interval, p-value, effect size
+  (d_z), the Holm-adjusted p-value (the family: every delta and every mean-MT difference), the
+  smallest difference detectable at 80 % power, ``(t.975 + t.8) * SE``, and with a margin the
+  two one-sided tests of equivalence (TOST);
+* ``mean_mt``: each arbiter's mean MT over the design's cells and its difference from the
+  reference (same columns);
+* ``ranking``: arbiters by failed cells, then mean MT, with a bootstrap of the participants
+  (probability of being best, mean rank, 95 % intervals), overall and per gamma level;
+* ``cells``: paired contrasts of MT per ring x gamma cell, with t intervals, effect sizes,
+  paired t-tests, Holm-adjusted p-values (the family: every cell) and, with a margin, TOST.
 
 Everything is deterministic: the rows are sorted before fitting and the bootstrap draws come
 from a generator seeded by ``VerdictOptions.seed``.
@@ -43,14 +47,29 @@ from typing import Any
 
 import numpy as np
 import pandas as pd
-from fittsbench.analysis.scoring.adapted_fitts import best_reml_fit
+from fittsbench.analysis.outcomes import (
+    Penalty,
+    normalise_outcomes,
+    outcome_table,
+    penalised_means,
+    success_tests,
+)
+from fittsbench.analysis.paired_design import (
+    TStat,
+    bootstrap_ranking,
+    paired_array,
+    participant_coefficients,
+    t_summary,
+)
 from fittsbench.analysis.scoring.means import condition_means
+from fittsbench.analysis.verdict_mixed import fit_checked
 from fittsbench.core.errors import DataError
 from scipy import stats
-from statsmodels.regression.mixed_linear_model import MixedLM, VCSpec
 
 #: Random-effects structures of the verdict model (per participant).
 RANDOM_EFFECTS: dict[str, str] = {
+    "paired": "each participant's cells paired across arbiters: per-participant differences, "
+    "t over participants (the design's own model)",
     "intercept": "a random intercept per participant (the study's model)",
     "intercept+id": "random intercept and ID slope (correlated)",
     "intercept+gamma": "random intercept and gamma slope (correlated)",
@@ -86,12 +105,12 @@ class VerdictOptions:
         margin_s: Equivalence margin for movement-time differences [s] (mean MT, cells,
             delta a, delta b2); ``None``: no TOST.
         margin_s_per_bit: Equivalence margin for slope differences [s/bit] (delta b1, b3).
-        bootstrap: Parametric bootstrap draws for the ranking.
+        bootstrap: Bootstrap draws (resampled participants) for the ranking.
         seed: Seed of the bootstrap.
     """
 
     reference: str | None = None
-    random_effects: str = "intercept"
+    random_effects: str = "paired"
     margin_s: float | None = None
     margin_s_per_bit: float | None = None
     bootstrap: int = 4000
@@ -118,18 +137,24 @@ class Verdict:
     Attributes:
         reference: The reference arbiter.
         arbiters: Every arbiter, the reference first.
-        random_effects: The structure used.
-        converged: Whether the fit converged.
+        random_effects: The structure used (``paired``, or a mixed model that passed its
+            checks); ``options.random_effects`` is the one asked for.
+        converged: True (a verdict never rests on a fit that failed its checks).
         model: ``adapted`` (all four terms), ``fitts_line`` (one gamma level), ``gamma_line``
             (one ID level) or ``mean`` (one cell).
-        n_participants: Participants (common to every arbiter).
-        n_observations: Participant x condition x arbiter means fitted.
+        n_participants: Participants (every cell under every arbiter).
+        n_observations: Participant x condition x arbiter means analysed.
         ids: ID levels of the design [bits]; gammas: its gamma levels.
-        coefficients: Per arbiter, its own a, b1, b2, b3 (reference + delta) with intervals.
+        coefficients: Per arbiter, its own a, b1, b2, b3 with intervals.
         differences, mean_mt, ranking, ranking_by_gamma, cells: The tables.
         precision: Per compared arbiter, the smallest detectable delta b3 [s/bit] and
             difference in mean MT [s] at 80 % power.
-        notes: Things the reader must know (non-convergence, dropped participants, ...).
+        notes: Things the reader must know (the failure rule, refused fits, dropped
+            participants, ...).
+        outcomes: Trials run / succeeded / failed per arbiter x cell (empty: not counted).
+        success: The paired test of each arbiter's successes against the reference's.
+        fit_attempts: Each mixed-model fit tried and why it was refused or accepted.
+        optimizer: The optimiser of the accepted mixed-model fit ("" for ``paired``).
     """
 
     reference: str
@@ -151,17 +176,43 @@ class Verdict:
     precision: dict[str, dict[str, float]]
     options: VerdictOptions
     notes: list[str] = field(default_factory=list)
+    outcomes: pd.DataFrame = field(default_factory=pd.DataFrame)
+    success: pd.DataFrame = field(default_factory=pd.DataFrame)
+    fit_attempts: list[str] = field(default_factory=list)
+    optimizer: str = ""
 
     # --- output ----------------------------------------------------------------------------
+
+    def model_text(self) -> str:
+        """One sentence: the model used, and how it was chosen."""
+        if self.random_effects == "paired":
+            how = (
+                "paired design: per participant, the adapted Fitts' law fitted to its cell means "
+                "under each arbiter; differences from the reference taken participant by "
+                f"participant; Student's t over participants ({self.n_participants - 1} df)"
+            )
+        else:
+            how = (
+                f"mixed model MT ~ (ID * gamma) * arbiter, random effects "
+                f"'{self.random_effects}' ({RANDOM_EFFECTS[self.random_effects]}), REML "
+                f"({self.optimizer}; every check passed); t with {self.n_participants - 1} df"
+            )
+        return (
+            f"{how}; {self.n_participants} participants paired across arbiters, "
+            f"{self.n_observations} condition means ({self.model})"
+        )
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready form (NaN as ``None``)."""
         return {
             "reference": self.reference,
             "arbiters": list(self.arbiters),
-            "model": "MT ~ (ID * gamma) * arbiter, participant random effects (REML)",
+            "model": self.model_text(),
             "terms": self.model,
             "random_effects": self.random_effects,
+            "random_effects_asked": self.options.random_effects,
+            "fit_attempts": list(self.fit_attempts),
+            "optimizer": self.optimizer,
             "converged": self.converged,
             "n_participants": self.n_participants,
             "n_observations": self.n_observations,
@@ -174,9 +225,14 @@ class Verdict:
                 "margin_s_per_bit": self.options.margin_s_per_bit,
                 "bootstrap": self.options.bootstrap,
                 "seed": self.options.seed,
-                "holm_family": "every row of a table (differences; cells)",
+                "holm_family": "differences: every delta and every mean-MT difference; "
+                "cells: every cell; success: every compared arbiter",
+                "ranking": "fewer failed cells first, then lower mean MT (bootstrap of "
+                "participants)",
             },
             "precision": self.precision,
+            "outcomes": _records(self.outcomes),
+            "success": _records(self.success),
             "coefficients": _records(self.coefficients),
             "differences": _records(self.differences),
             "mean_mt": _records(self.mean_mt),
@@ -198,7 +254,7 @@ class Verdict:
             out.setdefault(row.arbiter, {})[row.term] = _label(row.estimate, row.p_holm)
         for row in self.mean_mt.itertuples():
             if row.arbiter != self.reference:
-                out.setdefault(row.arbiter, {})["mean_mt"] = _label(row.diff, row.p)
+                out.setdefault(row.arbiter, {})["mean_mt"] = _label(row.diff, row.p_holm)
         return out
 
     def precision_lines(self) -> list[str]:
@@ -210,24 +266,81 @@ class Verdict:
             lines.append(
                 f"{arbiter} vs {self.reference}: with {self.n_participants} participants this "
                 f"comparison detects, at 80 % power and two-sided alpha = .05, a difference of "
-                f"{b3_text}{p['mean_mt_s']:.3f} s in mean MT ((z.975 + z.8) x SE)."
+                f"{b3_text}{p['mean_mt_s']:.3f} s in mean MT ((t.975 + t.8) x SE)."
             )
         return lines
+
+    def outcome_totals(self) -> pd.DataFrame:
+        """Trials run, succeeded and failed per arbiter, with the failure kinds."""
+        rows = []
+        for name in self.arbiters:
+            block = self.outcomes[self.outcomes["arbiter"] == name] if len(self.outcomes) else None
+            if block is None or block.empty:
+                continue
+            kinds: dict[str, int] = {}
+            for text in block["kinds"]:
+                for part in filter(None, str(text).split(", ")):
+                    kind, count = part.rsplit(" ", 1)
+                    kinds[kind] = kinds.get(kind, 0) + int(count)
+            run, ok = int(block["run"].sum()), int(block["ok"].sum())
+            rows.append(
+                {
+                    "arbiter": name,
+                    "run": run,
+                    "ok": ok,
+                    "failed": run - ok,
+                    "kinds": ", ".join(f"{k} {v}" for k, v in sorted(kinds.items())),
+                }
+            )
+        return pd.DataFrame(rows, columns=["arbiter", "run", "ok", "failed", "kinds"])
 
     def to_text(self, markdown: bool = False) -> str:
         """The verdict as plain-text (or Markdown) tables."""
         table = _md_table if markdown else _text_table
         out = [
             f"Arbiter verdict: {', '.join(self.arbiters)} (reference {self.reference})",
-            (
-                f"model: MT ~ (ID * gamma) * arbiter ({self.model}), random effects "
-                f"'{self.random_effects}' ({RANDOM_EFFECTS[self.random_effects]}), REML; "
-                f"{self.n_participants} participants paired across arbiters, "
-                f"{self.n_observations} condition means; converged: "
-                f"{'yes' if self.converged else 'NO'}"
-            ),
+            f"model: {self.model_text()}",
+        ]
+        if self.fit_attempts:
+            out.append("fits tried: " + "; ".join(self.fit_attempts))
+        totals = self.outcome_totals()
+        if len(totals):
+            out += ["", "Trials (failures are outcomes; see the notes for how time counts them):"]
+            success = self.success.set_index("arbiter") if len(self.success) else None
+            rows = []
+            for r in totals.itertuples():
+                test = "—"
+                if success is not None and r.arbiter in success.index:
+                    s = success.loc[r.arbiter]
+                    test = (
+                        f"{int(s.only_arbiter_failed)} vs {int(s.only_reference_failed)}, "
+                        f"p (Holm) {_p(s.p_holm)}"
+                    )
+                rows.append([r.arbiter, r.run, r.ok, r.failed, r.kinds or "—", test])
+            out.append(
+                table(
+                    [
+                        "arbiter",
+                        "run",
+                        "ok",
+                        "failed",
+                        "failure kinds",
+                        "failed only here vs only in reference (McNemar exact)",
+                    ],
+                    rows,
+                )
+            )
+            failing = self.outcomes[self.outcomes["failed"] > 0]
+            if len(failing):
+                rows = [
+                    [r.arbiter, r.ring, f"{r.gamma:g}", r.run, r.failed, r.kinds]
+                    for r in failing.itertuples()
+                ]
+                out += ["", table(["arbiter", "ring", "gamma", "run", "failed", "kinds"], rows)]
+        out += [
             "",
-            "Differences from the reference (arbiter - reference), Wald 95 % CI, Holm over the table:",
+            "Differences from the reference (arbiter - reference), t 95 % CI, d_z effect size, "
+            "Holm over every delta and mean-MT difference:",
         ]
         rows = []
         for r in self.differences.itertuples():
@@ -237,6 +350,7 @@ class Verdict:
                     f"delta {r.term} [{TERM_UNITS[r.term]}]",
                     _f(r.estimate),
                     _ci(r.ci_low, r.ci_high),
+                    _f(r.effect_size, 2),
                     _p(r.p),
                     _p(r.p_holm),
                     _f(r.mdd),
@@ -250,6 +364,7 @@ class Verdict:
                     "difference",
                     "estimate",
                     "95 % CI",
+                    "d_z",
                     "p",
                     "p (Holm)",
                     "MDD 80 %",
@@ -258,31 +373,46 @@ class Verdict:
                 rows,
             )
         )
-        out += ["", "Predicted mean MT over the design's ID x gamma cells:"]
+        out += ["", "Mean MT over the design's ID x gamma cells:"]
         rows = []
         for r in self.mean_mt.itertuples():
+            is_ref = r.arbiter == self.reference
             rows.append(
                 [
                     r.arbiter,
                     _f(r.mean_mt_s),
                     _ci(r.ci_low, r.ci_high),
-                    "—" if r.arbiter == self.reference else _f(r.diff),
-                    "—" if r.arbiter == self.reference else _ci(r.diff_ci_low, r.diff_ci_high),
-                    "—" if r.arbiter == self.reference else _p(r.p),
-                    "—" if r.arbiter == self.reference else _tost(r),
+                    "—" if is_ref else _f(r.diff),
+                    "—" if is_ref else _ci(r.diff_ci_low, r.diff_ci_high),
+                    "—" if is_ref else _f(r.effect_size, 2),
+                    "—" if is_ref else _p(r.p_holm),
+                    "—" if is_ref else _tost(r),
                 ]
             )
         out.append(
             table(
-                ["arbiter", "mean MT [s]", "95 % CI", "diff [s]", "diff 95 % CI", "p", "TOST"],
+                [
+                    "arbiter",
+                    "mean MT [s]",
+                    "95 % CI",
+                    "diff [s]",
+                    "diff 95 % CI",
+                    "d_z",
+                    "p (Holm)",
+                    "TOST",
+                ],
                 rows,
             )
         )
-        out += ["", "Ranking by predicted mean MT (parametric bootstrap of the fixed effects):"]
+        out += [
+            "",
+            "Ranking: fewer failed cells first, then lower mean MT (bootstrap of participants):",
+        ]
         rows = [
             [
                 int(r.rank),
                 r.arbiter,
+                int(r.failed_cells),
                 _f(r.mean_mt_s),
                 _ci(r.ci_low, r.ci_high),
                 f"{r.p_best:.3f}",
@@ -293,7 +423,16 @@ class Verdict:
         ]
         out.append(
             table(
-                ["rank", "arbiter", "mean MT [s]", "95 % CI", "P(best)", "mean rank", "rank 95 %"],
+                [
+                    "rank",
+                    "arbiter",
+                    "failed cells",
+                    "mean MT [s]",
+                    "95 % CI",
+                    "P(best)",
+                    "mean rank",
+                    "rank 95 %",
+                ],
                 rows,
             )
         )
@@ -302,7 +441,7 @@ class Verdict:
                 [f"{r.gamma:g}", r.best, f"{r.p_best:.3f}", r.order]
                 for r in self.ranking_by_gamma.itertuples()
             ]
-            out += ["", table(["gamma", "best", "P(best)", "order (predicted MT)"], rows)]
+            out += ["", table(["gamma", "best", "P(best)", "order (mean MT)"], rows)]
         out += [
             "",
             "Paired contrasts of MT per ring x gamma cell (arbiter - reference, t 95 % CI):",
@@ -317,6 +456,7 @@ class Verdict:
                 _f(r.mt_s),
                 _f(r.diff),
                 _ci(r.ci_low, r.ci_high),
+                _f(r.effect_size, 2),
                 _p(r.p_holm),
                 _tost(r),
             ]
@@ -333,6 +473,7 @@ class Verdict:
                     "MT",
                     "diff [s]",
                     "95 % CI",
+                    "d_z",
                     "p (Holm)",
                     "TOST",
                 ],
@@ -481,54 +622,6 @@ def _design(
     return np.column_stack(cols)
 
 
-def _fit_mixed(
-    y: np.ndarray,
-    x: np.ndarray,
-    groups: np.ndarray,
-    ids: np.ndarray,
-    gammas: np.ndarray,
-    arbiter_idx: np.ndarray,
-    structure: str,
-    cells: np.ndarray,
-) -> tuple[np.ndarray, np.ndarray, float, bool, str]:
-    """Fixed effects, their covariance, the residual variance, convergence and a problem note."""
-    ones = np.ones_like(y)
-    vc = None
-    if structure == "intercept":
-        z = ones[:, None]
-    elif structure == "intercept+id":
-        z = np.column_stack([ones, ids])
-    elif structure == "intercept+gamma":
-        z = np.column_stack([ones, gammas])
-    elif structure == "intercept+gamma+id":
-        z = np.column_stack([ones, gammas, ids])
-    else:  # participant x arbiter, or participant x cell, intercepts as a variance component
-        z = ones[:, None]
-        level = arbiter_idx if structure == "intercept+arbiter" else cells
-        names = np.unique(level)
-        mats, colnames = [], []
-        for g in np.unique(groups):  # MixedLM's group order: sorted labels
-            rows = groups == g
-            mats.append(np.column_stack([(level[rows] == v).astype(float) for v in names]))
-            colnames.append([f"v{i}" for i in range(len(names))])
-        vc = VCSpec([structure.split("+")[1]], [colnames], [mats])
-    model = MixedLM(y, x, groups, exog_re=z, exog_vc=vc)
-    best, best_messages = best_reml_fit(model)
-    if best is None:
-        raise DataError(f"the verdict model with random effects '{structure}' could not be fitted")
-    k_fe = x.shape[1]
-    beta = np.asarray(best.fe_params, dtype=float)
-    cov = np.asarray(best.cov_params(), dtype=float)[:k_fe, :k_fe]
-    problem = ""
-    if not best.converged:
-        problem = "did not converge"
-    elif any("not positive definite" in m for m in best_messages) or not np.all(
-        np.isfinite(np.diag(cov))
-    ):
-        problem = "Hessian not positive definite (standard errors unreliable)"
-    return beta, cov, float(best.scale), bool(best.converged), problem
-
-
 def _prepare(means: pd.DataFrame, arbiters: Sequence[str]) -> tuple[pd.DataFrame, list[str]]:
     """Rows of the compared arbiters, participants present under every arbiter only."""
     required = {"arbiter", "participant", "ring", "gamma", "id_bits", "mt_s"}
@@ -555,23 +648,57 @@ def _prepare(means: pd.DataFrame, arbiters: Sequence[str]) -> tuple[pd.DataFrame
     return data.reset_index(drop=True), notes
 
 
+def _t_row(est: float, se: float, df: int) -> dict[str, float]:
+    """Interval, test and detectable difference of an estimate with a t reference."""
+    tq = float(stats.t.ppf(0.975, df))
+    return {
+        "estimate": est,
+        "se": se,
+        "df": df,
+        "ci_low": est - tq * se,
+        "ci_high": est + tq * se,
+        "p": _two_sided(est, se, df),
+        "mdd": (tq + float(stats.t.ppf(0.8, df))) * se,
+    }
+
+
+def _stat_row(s: TStat) -> dict[str, float]:
+    return {
+        "estimate": s.estimate,
+        "se": s.se,
+        "df": s.df,
+        "ci_low": s.ci_low,
+        "ci_high": s.ci_high,
+        "p": s.p,
+        "mdd": s.mdd,
+    }
+
+
 def fit_verdict(
     means: pd.DataFrame,
     arbiters: Sequence[str] | None = None,
     options: VerdictOptions | None = None,
+    outcomes: pd.DataFrame | None = None,
+    failure_rule: str = "",
 ) -> Verdict:
-    """Fit the verdict model to participant x condition means of several arbiters.
+    """The verdict over participant x condition means of several arbiters.
 
     Args:
         means: One row per arbiter x participant x ring x gamma with ``arbiter``,
-            ``participant``, ``ring``, ``gamma``, ``id_bits`` and ``mt_s`` [s].
+            ``participant``, ``ring``, ``gamma``, ``id_bits`` and ``mt_s`` [s]; an optional
+            boolean ``failed`` marks cells of failed trials (their MT penalised,
+            :mod:`.outcomes`), which rank an arbiter behind those that failed less.
         arbiters: The arbiters to compare, in order (default: as they first appear); the
             reference is ``options.reference`` or the first.
         options: See :class:`VerdictOptions`.
+        outcomes: One row per trial (:func:`fittsbench.analysis.outcomes.normalise_outcomes`):
+            the success counts and their paired test. ``None``: failures are not assessed,
+            which the verdict says.
+        failure_rule: The sentence stating how failed trials entered ``means``.
 
     Raises:
         DataError: Fewer than two arbiters or two participants, an unknown reference or
-            structure, or a model that cannot be fitted.
+            structure.
     """
     options = options or VerdictOptions()
     names = (
@@ -587,163 +714,182 @@ def fit_verdict(
     if len(names) < 2:
         raise DataError(f"a verdict needs at least two arbiters, got {names}")
     data, notes = _prepare(means, names)
-    n_participants = int(data["participant"].nunique())
-    if n_participants < 2:
+    paired, paired_notes = paired_array(data, names)
+    notes += paired_notes
+    n = len(paired.participants)
+    if n < 2:
         raise DataError(
-            f"a verdict needs at least two participants with data under every arbiter, got "
-            f"{n_participants}"
+            f"a verdict needs at least two participants with every cell under every arbiter, "
+            f"got {n}"
         )
+    data = data[data["participant"].isin(paired.participants)].reset_index(drop=True)
     k = len(names)
     reference = names[0]
-    ids = data["id_bits"].to_numpy(float)
-    gammas = data["gamma"].to_numpy(float)
-    arbiter_idx = data["_a"].to_numpy(int)
-    groups = data["participant"].to_numpy(str)
-    y = data["mt_s"].to_numpy(float)
-    id_levels = sorted(set(np.round(ids, 9)))
-    gamma_levels = sorted(set(gammas))
+    id_levels = sorted(set(np.round(paired.ids, 9)))
+    gamma_levels = sorted(set(paired.gammas))
     terms, model_name = _base_terms(len(id_levels) > 1, len(gamma_levels) > 1)
-    x = _design(ids, gammas, arbiter_idx, terms, k)
-    cells = (data["ring"] + "|" + data["gamma"].map(lambda g: f"{g:g}")).to_numpy(str)
-    beta, cov, scale, converged, problem = _fit_mixed(
-        y, x, groups, ids, gammas, arbiter_idx, options.random_effects, cells
-    )
-    if problem:
-        notes.append(
-            f"random effects '{options.random_effects}': {problem}; the structure was kept "
-            "(choose another with --random-effects)"
+    df = n - 1
+    beta_pp = participant_coefficients(paired, terms)  # (k, n, terms)
+    mean_pp = paired.y.mean(axis=2)  # (k, n)
+
+    structure, attempts, mixed = "paired", [], None
+    if options.random_effects != "paired":
+        kk, nn, mm = paired.y.shape
+        arbiter_idx = np.repeat(np.arange(kk), nn * mm)
+        groups = np.tile(np.repeat(np.array(paired.participants), mm), kk)
+        ids = np.tile(paired.ids, kk * nn)
+        gammas = np.tile(paired.gammas, kk * nn)
+        y = paired.y.reshape(-1)
+        cell_labels = np.tile(np.array([f"{r}|{g:g}" for r, g in paired.cells]), kk * nn)
+        x = _design(ids, gammas, arbiter_idx, terms, k)
+        spread = float(np.std(y, ddof=1)) if len(y) > 1 else 0.0
+        mixed, attempts = fit_checked(
+            y, x, groups, ids, gammas, arbiter_idx, options.random_effects, cell_labels, spread
         )
+        structure = mixed.structure if mixed is not None else "paired"
+        if structure != options.random_effects:
+            notes.append(
+                f"random effects '{options.random_effects}' refused (every optimiser's fit "
+                f"failed a check); the verdict uses '{structure}'"
+            )
     nt = len(terms)
 
     def contrast(vec: np.ndarray) -> tuple[float, float]:
-        est = float(vec @ beta)
-        var = float(vec @ cov @ vec)
-        return est, math.sqrt(max(var, 0.0))
+        assert mixed is not None
+        est = float(vec @ mixed.beta)
+        return est, math.sqrt(max(float(vec @ mixed.cov @ vec), 0.0))
 
-    # Each arbiter's own coefficients, and the deltas.
-    coef_rows, diff_rows = [], []
+    grid_ids = np.repeat(np.array(id_levels), len(gamma_levels))
+    grid_gammas = np.tile(np.array(gamma_levels), len(id_levels))
+
+    def mean_vector(j: int) -> np.ndarray:
+        rows = _design(grid_ids, grid_gammas, np.full(len(grid_ids), j), terms, k)
+        return rows.mean(axis=0)
+
+    coef_rows, diff_rows, mean_rows = [], [], []
     for j, name in enumerate(names):
         for t_i, term in enumerate(terms):
-            vec = np.zeros(len(beta))
-            vec[t_i] = 1.0
-            if j > 0:
-                vec[j * nt + t_i] = 1.0
-            est, se = contrast(vec)
-            coef_rows.append(
-                {
-                    "arbiter": name,
-                    "term": term,
-                    "estimate": est,
-                    "se": se,
-                    "ci_low": est - Z_975 * se,
-                    "ci_high": est + Z_975 * se,
-                }
-            )
+            if mixed is None:
+                own = _stat_row(t_summary(beta_pp[j, :, t_i]))
+            else:
+                vec = np.zeros(len(mixed.beta))
+                vec[t_i] = 1.0
+                if j > 0:
+                    vec[j * nt + t_i] = 1.0
+                own = _t_row(*contrast(vec), df)
+            coef_rows.append({"arbiter": name, "term": term, **own})
             if j == 0:
                 continue
-            dvec = np.zeros(len(beta))
-            dvec[j * nt + t_i] = 1.0
-            d, dse = contrast(dvec)
+            paired_diff = t_summary(beta_pp[j, :, t_i] - beta_pp[0, :, t_i])
+            if mixed is None:
+                row = _stat_row(paired_diff)
+            else:
+                dvec = np.zeros(len(mixed.beta))
+                dvec[j * nt + t_i] = 1.0
+                row = _t_row(*contrast(dvec), df)
             margin = options.margin_s if term in ("a", "b2") else options.margin_s_per_bit
             diff_rows.append(
                 {
                     "arbiter": name,
                     "term": term,
-                    "estimate": d,
-                    "se": dse,
-                    "ci_low": d - Z_975 * dse,
-                    "ci_high": d + Z_975 * dse,
-                    "p": _two_sided(d, dse),
-                    "mdd": MDD_FACTOR * dse,
+                    **row,
+                    "effect_size": paired_diff.effect_size,
                     "margin": margin if margin is not None else float("nan"),
-                    "p_tost": tost_p(d, dse, margin),
+                    "p_tost": tost_p(row["estimate"], row["se"], margin, df),
                 }
             )
-    differences = pd.DataFrame(diff_rows)
-    differences.insert(7, "p_holm", holm(differences["p"].to_numpy()))
-    coefficients = pd.DataFrame(coef_rows)
-
-    # Predicted MT averaged over the design's cells (every ID x gamma level).
-    grid_ids = np.repeat(np.array(id_levels), len(gamma_levels))
-    grid_gammas = np.tile(np.array(gamma_levels), len(id_levels))
-
-    def mean_vector(j: int, cell_ids: np.ndarray, cell_gammas: np.ndarray) -> np.ndarray:
-        rows = _design(cell_ids, cell_gammas, np.full(len(cell_ids), j), terms, k)
-        return rows.mean(axis=0)
-
-    vectors = [mean_vector(j, grid_ids, grid_gammas) for j in range(k)]
-    mean_rows = []
-    for j, name in enumerate(names):
-        est, se = contrast(vectors[j])
-        row: dict[str, Any] = {
+        if mixed is None:
+            own_mean = _stat_row(t_summary(mean_pp[j]))
+        else:
+            own_mean = _t_row(*contrast(mean_vector(j)), df)
+        mrow: dict[str, Any] = {
             "arbiter": name,
-            "mean_mt_s": est,
-            "se": se,
-            "ci_low": est - Z_975 * se,
-            "ci_high": est + Z_975 * se,
+            "mean_mt_s": own_mean["estimate"],
+            "se": own_mean["se"],
+            "ci_low": own_mean["ci_low"],
+            "ci_high": own_mean["ci_high"],
         }
         if j == 0:
-            row.update(
+            nan = float("nan")
+            mrow.update(
                 diff=0.0,
                 diff_se=0.0,
                 diff_ci_low=0.0,
                 diff_ci_high=0.0,
-                p=float("nan"),
-                mdd=float("nan"),
-                p_tost=float("nan"),
+                df=df,
+                p=nan,
+                effect_size=nan,
+                mdd=nan,
+                p_tost=nan,
             )
         else:
-            d, dse = contrast(vectors[j] - vectors[0])
-            row.update(
-                diff=d,
-                diff_se=dse,
-                diff_ci_low=d - Z_975 * dse,
-                diff_ci_high=d + Z_975 * dse,
-                p=_two_sided(d, dse),
-                mdd=MDD_FACTOR * dse,
-                p_tost=tost_p(d, dse, options.margin_s),
+            paired_mean = t_summary(mean_pp[j] - mean_pp[0])
+            if mixed is None:
+                d = _stat_row(paired_mean)
+            else:
+                d = _t_row(*contrast(mean_vector(j) - mean_vector(0)), df)
+            mrow.update(
+                diff=d["estimate"],
+                diff_se=d["se"],
+                diff_ci_low=d["ci_low"],
+                diff_ci_high=d["ci_high"],
+                df=df,
+                p=d["p"],
+                effect_size=paired_mean.effect_size,
+                mdd=d["mdd"],
+                p_tost=tost_p(d["estimate"], d["se"], options.margin_s, df),
             )
-        mean_rows.append(row)
-    mean_mt = pd.DataFrame(mean_rows)
+        mean_rows.append(mrow)
+    # Holm over the whole family: every delta of every arbiter and every mean-MT difference.
+    family = np.array([r["p"] for r in diff_rows] + [r["p"] for r in mean_rows[1:]], float)
+    adjusted = holm(family)
+    for i, row in enumerate(diff_rows):
+        row["p_holm"] = float(adjusted[i])
+    mean_rows[0]["p_holm"] = float("nan")
+    for i, row in enumerate(mean_rows[1:]):
+        row["p_holm"] = float(adjusted[len(diff_rows) + i])
+    differences = pd.DataFrame(diff_rows, columns=_DIFF_COLUMNS)
+    mean_mt = pd.DataFrame(mean_rows, columns=_MEAN_COLUMNS)
+    coefficients = pd.DataFrame(coef_rows)
 
-    # Ranking: parametric bootstrap of the fixed effects.
+    # Ranking: fewer failed cells first, then lower mean MT; a bootstrap of the participants.
     rng = np.random.default_rng(np.random.SeedSequence([options.seed, 12]))
-    draws = _mvn_draws(rng, beta, cov, options.bootstrap)
-    pred = draws @ np.array(vectors).T  # (B, k)
-    ranks = _ranks(pred)
-    ranking = pd.DataFrame(
-        {
-            "arbiter": names,
-            "mean_mt_s": [float(v @ beta) for v in vectors],
-            "ci_low": np.percentile(pred, 2.5, axis=0),
-            "ci_high": np.percentile(pred, 97.5, axis=0),
-            "p_best": (ranks == 1).mean(axis=0),
-            "mean_rank": ranks.mean(axis=0),
-            "rank_low": np.percentile(ranks, 2.5, axis=0, method="lower"),
-            "rank_high": np.percentile(ranks, 97.5, axis=0, method="higher"),
-        }
-    )
-    ranking = ranking.sort_values(["mean_mt_s", "arbiter"], kind="stable").reset_index(drop=True)
-    ranking.insert(0, "rank", np.arange(1, k + 1))
+    failures = paired.failed.sum(axis=2).astype(float)
+    ranking = bootstrap_ranking(failures, mean_pp, names, options.bootstrap, rng)
     by_gamma = []
     for g in gamma_levels:
-        cell_ids = np.array(id_levels)
-        vecs = [mean_vector(j, cell_ids, np.full(len(cell_ids), g)) for j in range(k)]
-        pg = draws @ np.array(vecs).T
-        point = np.array([float(v @ beta) for v in vecs])
-        best = int(np.argmin(point))
-        order = sorted(range(k), key=lambda j: (point[j], names[j]))
+        mask = paired.gammas == g
+        table = bootstrap_ranking(
+            paired.failed[:, :, mask].sum(axis=2).astype(float),
+            paired.y[:, :, mask].mean(axis=2),
+            names,
+            options.bootstrap,
+            rng,
+        )
         by_gamma.append(
             {
                 "gamma": g,
-                "best": names[best],
-                "p_best": float((_ranks(pg)[:, best] == 1).mean()),
-                "order": " < ".join(f"{names[j]} ({point[j]:.3f} s)" for j in order),
+                "best": table["arbiter"].iloc[0],
+                "p_best": float(table["p_best"].iloc[0]),
+                "order": " < ".join(
+                    f"{r.arbiter} ({r.mean_mt_s:.3f} s"
+                    + (f", {r.failed_cells} failed" if r.failed_cells else "")
+                    + ")"
+                    for r in table.itertuples()
+                ),
             }
         )
     ranking_by_gamma = pd.DataFrame(by_gamma)
 
     cells = _cell_contrasts(data, names, options.margin_s)
+    if outcomes is not None:
+        outcome_cells = outcome_table(outcomes, names)
+        success = success_tests(outcomes, names)
+    else:
+        outcome_cells, success = pd.DataFrame(), pd.DataFrame()
+        notes.append("no trials table given: failures were not counted")
+    if failure_rule:
+        notes.insert(0, failure_rule)
     precision: dict[str, dict[str, float]] = {}
     for row in diff_rows:
         if row["term"] == "b3":
@@ -753,14 +899,14 @@ def fit_verdict(
     return Verdict(
         reference=reference,
         arbiters=names,
-        random_effects=options.random_effects,
-        converged=converged,
+        random_effects=structure,
+        converged=True,
         model=model_name,
-        n_participants=n_participants,
-        n_observations=len(data),
+        n_participants=n,
+        n_observations=int(paired.y.size),
         ids=[float(v) for v in id_levels],
         gammas=[float(g) for g in gamma_levels],
-        residual_variance=scale,
+        residual_variance=mixed.scale if mixed is not None else float("nan"),
         coefficients=coefficients,
         differences=differences,
         mean_mt=mean_mt,
@@ -770,20 +916,45 @@ def fit_verdict(
         precision={a: {k2: float(v) for k2, v in p.items()} for a, p in precision.items()},
         options=options,
         notes=notes,
+        outcomes=outcome_cells,
+        success=success,
+        fit_attempts=attempts,
+        optimizer=mixed.optimizer if mixed is not None else "",
     )
 
 
-def _mvn_draws(rng: np.random.Generator, mean: np.ndarray, cov: np.ndarray, n: int) -> np.ndarray:
-    """Multivariate normal draws through the eigen-decomposition (tolerates a singular cov)."""
-    sym = 0.5 * (cov + cov.T)
-    values, vectors = np.linalg.eigh(sym)
-    root = vectors * np.sqrt(np.clip(values, 0.0, None))
-    return mean + rng.standard_normal((n, len(mean))) @ root.T
-
-
-def _ranks(pred: np.ndarray) -> np.ndarray:
-    """Rank (1 = lowest MT) of each column in every row; ties share the lower rank."""
-    return (pred[:, None, :] < pred[:, :, None]).sum(axis=2) + 1
+_DIFF_COLUMNS = [
+    "arbiter",
+    "term",
+    "estimate",
+    "se",
+    "df",
+    "ci_low",
+    "ci_high",
+    "p",
+    "p_holm",
+    "effect_size",
+    "mdd",
+    "margin",
+    "p_tost",
+]
+_MEAN_COLUMNS = [
+    "arbiter",
+    "mean_mt_s",
+    "se",
+    "ci_low",
+    "ci_high",
+    "diff",
+    "diff_se",
+    "diff_ci_low",
+    "diff_ci_high",
+    "df",
+    "p",
+    "p_holm",
+    "effect_size",
+    "mdd",
+    "p_tost",
+]
 
 
 def _cell_contrasts(data: pd.DataFrame, names: list[str], margin: float | None) -> pd.DataFrame:
@@ -816,6 +987,9 @@ def _cell_contrasts(data: pd.DataFrame, names: list[str], margin: float | None) 
                     "ci_low": mean - tq * se,
                     "ci_high": mean + tq * se,
                     "p": _two_sided(mean, se, df) if n > 1 else float("nan"),
+                    "effect_size": (mean / sd if sd > 0 else (0.0 if mean == 0 else float("nan")))
+                    if n > 1
+                    else float("nan"),
                     "mdd": (float(stats.t.ppf(0.975, df)) + float(stats.t.ppf(0.8, df))) * se
                     if n > 1
                     else float("nan"),
@@ -836,37 +1010,65 @@ def _cell_contrasts(data: pd.DataFrame, names: list[str], margin: float | None) 
 # --- inputs: result folders -----------------------------------------------------------------
 
 
-def run_means(folder: Path, first_movement: str | None = None) -> tuple[pd.DataFrame, str]:
-    """Participant x condition means of a result folder's reaches (failed trials dropped).
+def run_means(
+    folder: Path, first_movement: str | None = None, penalise: bool = True
+) -> tuple[pd.DataFrame, str, pd.DataFrame | None, str]:
+    """Participant x condition means of a result folder, failed trials penalised.
 
     Args:
         folder: A result folder of ``fittsbench run``.
         first_movement: The first-movement rule (default: the scenario's).
+        penalise: Add the penalised cells of failed trials (``False``: the succeeded trials'
+            cells only, as a comparison with people's data needs).
 
     Returns:
-        The means (``arbiter`` holds the analysis group) and the rule applied.
+        The means (``arbiter`` holds the analysis group; ``failed`` marks the cells of failed
+        trials, whose MT is penalised, :mod:`fittsbench.analysis.outcomes`), the rule applied,
+        the trial outcomes (``None`` without a trials table) and the failure rule's sentence.
 
     Raises:
         ResultsError / DataError: the folder has no readable reaches table.
     """
+    from fittsbench.config.scenario import TaskSpec
     from fittsbench.runner.results import read_manifest, read_table
 
     manifest = read_manifest(folder)
-    rule = first_movement or (
-        manifest.get("scenario", {}).get("task", {}).get("first_movement") or "exclude"
-    )
+    task = manifest.get("scenario", {}).get("task", {}) or {}
+    rule = first_movement or (task.get("first_movement") or "exclude")
     reaches = read_table(folder, "reaches.parquet")
     trials_path = folder / "trials.parquet"
     trials = read_table(folder, "trials.parquet") if trials_path.is_file() else None
     result = condition_means(reaches, [], first_movement=rule, trials=trials, source=str(folder))
     means = result.means.drop(columns=["arbiter"]).rename(columns={"group": "arbiter"})
+    outcomes, failure_rule = None, ""
+    if trials is not None and len(trials):
+        trials = trials.assign(arbiter=_trial_groups(trials, reaches))
+        outcomes = normalise_outcomes(trials)
+        try:
+            spec = TaskSpec.model_validate(task)
+            moves = len(spec.visiting_order()) - (1 if rule == "exclude" else 0)
+            penalty = Penalty(float(spec.trial_timeout_s), max(moves, 1))
+        except (ValueError, TypeError) as err:
+            raise DataError(f"{folder}: the manifest's task cannot be read ({err})") from None
+        if penalise:
+            means = penalised_means(reaches, outcomes, trials, means, penalty, rule)
+            failure_rule = penalty.describe()
     # The scenario's order of arbiters (its first is the default reference).
     specs = manifest.get("scenario", {}).get("arbiters") or []
     labels = [str(a.get("label") or a.get("name")) for a in specs if isinstance(a, dict)]
     rank = {label: i for i, label in enumerate(labels)}
     key = means["arbiter"].map(lambda a: (rank.get(str(a).split("+")[0], len(rank)), str(a)))
     means = means.iloc[sorted(range(len(means)), key=lambda i: key.iloc[i])]
-    return means.reset_index(drop=True), rule
+    return means.reset_index(drop=True), rule, outcomes, failure_rule
+
+
+def _trial_groups(trials: pd.DataFrame, reaches: pd.DataFrame) -> pd.Series:
+    """The analysis group of each trial, as :func:`condition_means` labels its reaches."""
+    from fittsbench.analysis.scoring.means import group_labels
+
+    if "human_model" not in trials.columns:
+        return trials["arbiter"].astype(str)
+    return group_labels(trials)
 
 
 def combine_means(
@@ -939,7 +1141,7 @@ def summary_rows(verdict: Verdict) -> list[dict[str, Any]]:
                 "estimate": float(row.diff),
                 "ci_low": float(row.diff_ci_low),
                 "ci_high": float(row.diff_ci_high),
-                "p_holm": float(row.p),
+                "p_holm": float(row.p_holm),
                 "verdict": labels[row.arbiter]["mean_mt"],
             }
         )
@@ -953,11 +1155,31 @@ def verdict_from_folders(
 ) -> tuple[Verdict, pd.DataFrame]:
     """The verdict over every arbiter of ``folders`` (checked by the caller to share a
     scenario apart from the arbiters, and a seed). Returns the verdict and the merged means."""
-    tables = []
+    tables, outcome_tables, rules = [], [], []
     for folder in folders:
-        means, _ = run_means(Path(folder))
-        tables.append(((labels or {}).get(folder, Path(folder).name or str(folder)), means))
+        means, _, outcomes, rule = run_means(Path(folder))
+        label = (labels or {}).get(folder, Path(folder).name or str(folder))
+        tables.append((label, means))
+        outcome_tables.append((label, outcomes))
+        rules.append(rule)
     merged, order, notes = combine_means(tables)
-    verdict = fit_verdict(merged, order, options)
+    outcomes = _merge_outcomes(outcome_tables, merged, order)
+    verdict = fit_verdict(merged, order, options, outcomes, rules[0] if rules else "")
     verdict.notes[:0] = notes
     return verdict, merged
+
+
+def _merge_outcomes(
+    tables: Sequence[tuple[str, pd.DataFrame | None]], merged: pd.DataFrame, order: list[str]
+) -> pd.DataFrame | None:
+    """The outcome tables of several folders under the labels :func:`combine_means` gave."""
+    if any(t is None for _, t in tables):
+        return None
+    parts = []
+    for label, table in tables:
+        assert table is not None
+        for arbiter in dict.fromkeys(table["arbiter"]):
+            name = arbiter if arbiter in order else f"{arbiter} ({label})"
+            if name in order and not any((p["arbiter"] == name).any() for p in parts):
+                parts.append(table[table["arbiter"] == arbiter].assign(arbiter=name))
+    return pd.concat(parts, ignore_index=True) if parts else None

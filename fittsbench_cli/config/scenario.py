@@ -241,6 +241,22 @@ class PluginSpec(_Strict):
         return self.label or self.name
 
 
+class ArbiterSpec(PluginSpec):
+    """An arbiter of the comparison, and the noise it meets."""
+
+    noise_stream: int = Field(
+        0,
+        ge=0,
+        le=2**31 - 1,
+        exclude_if=lambda v: v == 0,
+        description="Which draw of the trial noise the arbiter meets: 0 (the default) is the "
+        "common random numbers every arbiter shares, so differences between arbiters are "
+        "theirs alone; another number gives an independent replicate of the operator's noise "
+        "for the same participants (e.g. an arbiter against itself, to measure the run-to-run "
+        "noise or to calibrate a comparison).",
+    )
+
+
 class HumanSpec(PluginSpec):
     """The synthetic operator and the population it is drawn from."""
 
@@ -369,8 +385,8 @@ class Scenario(_Strict):
     ring: RingPlacement = Field(default_factory=RingPlacement)
     task: TaskSpec
     autonomy: AutonomySpec = Field(default_factory=AutonomySpec)
-    arbiters: list[PluginSpec] = Field(
-        default_factory=lambda: [PluginSpec(name="linear_blend")], min_length=1
+    arbiters: list[ArbiterSpec] = Field(
+        default_factory=lambda: [ArbiterSpec(name="linear_blend")], min_length=1
     )
     human: HumanSpec = Field(default_factory=HumanSpec)
     rates: RatesSpec = Field(default_factory=RatesSpec)

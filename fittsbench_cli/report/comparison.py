@@ -16,7 +16,7 @@ from typing import Any
 
 import numpy as np
 import pandas as pd
-from fittsbench.analysis.verdicts import RANDOM_EFFECTS, TERM_UNITS, Verdict
+from fittsbench.analysis.verdicts import TERM_UNITS, Verdict
 from fittsbench.core.io import write_csv_atomic, write_text_atomic
 from fittsbench.report.figures import render_figures, save_figure_atomic, write_rendered
 from fittsbench.report.markdown import PLOTS_DIR, REPORT_NAME, append_section, fmt, fmt_p, md_table
@@ -129,16 +129,55 @@ def verdict_markdown(verdict: Verdict, plots: dict[str, str], level: int = 2) ->
         f"{h} Arbiter comparison",
         "",
         (
-            f"One linear mixed model over every arbiter, MT ~ (ID × γ) × arbiter "
-            f"({verdict.model}), REML, with random effects `{verdict.random_effects}` "
-            f"({RANDOM_EFFECTS[verdict.random_effects]}) for all arbiters; "
-            f"{verdict.n_participants} participants paired across arbiters (common random "
-            f"numbers), {verdict.n_observations} condition means; reference "
-            f"**{verdict.reference}**; converged: {fmt(verdict.converged)}. Wald 95 % "
-            "intervals; Holm-adjusted p over each table."
+            f"Model: {verdict.model_text()}; reference **{verdict.reference}**. t 95 % "
+            "intervals; d_z effect sizes (paired mean / SD); Holm-adjusted p over every "
+            "difference and mean-MT difference (and, separately, over the cells)."
         ),
         "",
     ]
+    if verdict.fit_attempts:
+        out += ["Fits tried: " + "; ".join(verdict.fit_attempts), ""]
+    totals = verdict.outcome_totals()
+    if len(totals):
+        success = verdict.success.set_index("arbiter") if len(verdict.success) else None
+        rows = []
+        for r in totals.itertuples():
+            test = "—"
+            if success is not None and r.arbiter in success.index:
+                t = success.loc[r.arbiter]
+                test = (
+                    f"{int(t.only_arbiter_failed)} vs {int(t.only_reference_failed)}, "
+                    f"p (Holm) {fmt_p(t.p_holm)}"
+                )
+            rows.append([r.arbiter, r.run, r.ok, r.failed, r.kinds or "—", test])
+        out += [
+            f"{h}# Trials: successes and failures",
+            "",
+            md_table(
+                [
+                    "arbiter",
+                    "run",
+                    "succeeded",
+                    "failed",
+                    "failure kinds",
+                    "failed only here vs only in the reference (McNemar exact)",
+                ],
+                rows,
+            ),
+            "",
+        ]
+        failing = verdict.outcomes[verdict.outcomes["failed"] > 0]
+        if len(failing):
+            out += [
+                md_table(
+                    ["arbiter", "ring", "γ", "run", "failed", "kinds"],
+                    [
+                        [r.arbiter, r.ring, f"{r.gamma:g}", r.run, r.failed, r.kinds]
+                        for r in failing.itertuples()
+                    ],
+                ),
+                "",
+            ]
     out += [f"- {line}" for line in verdict.precision_lines()]
     out += [f"- Note: {n}" for n in verdict.notes]
     out += [""]
@@ -153,6 +192,7 @@ def verdict_markdown(verdict: Verdict, plots: dict[str, str], level: int = 2) ->
                 f"Δ{r.term} [{TERM_UNITS[r.term]}]",
                 fmt(r.estimate),
                 f"[{fmt(r.ci_low)}, {fmt(r.ci_high)}]",
+                fmt(r.effect_size, 2),
                 fmt_p(r.p),
                 fmt_p(r.p_holm),
                 fmt(r.mdd),
@@ -168,35 +208,57 @@ def verdict_markdown(verdict: Verdict, plots: dict[str, str], level: int = 2) ->
                 "Δ mean MT [s]",
                 fmt(r.diff),
                 f"[{fmt(r.diff_ci_low)}, {fmt(r.diff_ci_high)}]",
+                fmt(r.effect_size, 2),
                 fmt_p(r.p),
-                "—",
+                fmt_p(r.p_holm),
                 fmt(r.mdd),
                 _tost(r.p_tost),
             ]
         )
     out += [
         md_table(
-            ["arbiter", "difference", "estimate", "95 % CI", "p", "p (Holm)", "MDD (80 %)", "TOST"],
+            [
+                "arbiter",
+                "difference",
+                "estimate",
+                "95 % CI",
+                "d_z",
+                "p",
+                "p (Holm)",
+                "MDD (80 %)",
+                "TOST",
+            ],
             rows,
         ),
         "",
-        "MDD: the smallest difference this run detects at 80 % power, (z.975 + z.8) × SE.",
+        "MDD: the smallest difference this run detects at 80 % power, (t.975 + t.8) × SE.",
         "",
-        f"{h}# Ranking by predicted mean MT",
+        f"{h}# Ranking",
         "",
         (
-            "Predicted MT averaged over the design's ID × γ cells; uncertainty from "
-            f"{verdict.options.bootstrap} parametric bootstrap draws of the fixed effects."
+            "Fewer failed cells first, then lower mean MT over the design's cells; uncertainty "
+            f"from {verdict.options.bootstrap} bootstrap resamples of the participants. An "
+            "arbiter that failed more is never ranked ahead on time."
         ),
         "",
     ]
     out += [
         md_table(
-            ["rank", "arbiter", "mean MT [s]", "95 % CI", "P(best)", "mean rank", "rank 95 %"],
+            [
+                "rank",
+                "arbiter",
+                "failed cells",
+                "mean MT [s]",
+                "95 % CI",
+                "P(best)",
+                "mean rank",
+                "rank 95 %",
+            ],
             [
                 [
                     int(r.rank),
                     r.arbiter,
+                    int(r.failed_cells),
                     fmt(r.mean_mt_s),
                     f"[{fmt(r.ci_low)}, {fmt(r.ci_high)}]",
                     fmt(r.p_best),
@@ -211,7 +273,7 @@ def verdict_markdown(verdict: Verdict, plots: dict[str, str], level: int = 2) ->
     if len(verdict.gammas) > 1:
         out += [
             md_table(
-                ["γ", "best", "P(best)", "order (predicted MT)"],
+                ["γ", "best", "P(best)", "order (mean MT)"],
                 [
                     [f"{r.gamma:g}", r.best, fmt(r.p_best), r.order]
                     for r in verdict.ranking_by_gamma.itertuples()
@@ -254,7 +316,7 @@ def verdict_markdown(verdict: Verdict, plots: dict[str, str], level: int = 2) ->
         ),
         "",
         "Files: `verdict.json`, `verdict_differences.csv`, `verdict_cells.csv`, "
-        "`verdict_ranking.csv`.",
+        "`verdict_ranking.csv`, `verdict_outcomes.csv`.",
         "",
     ]
     return "\n".join(out)
@@ -295,6 +357,7 @@ def write_verdict_files(
     write_csv_atomic(out_dir / "verdict_differences.csv", verdict.differences)
     write_csv_atomic(out_dir / "verdict_cells.csv", verdict.cells)
     write_csv_atomic(out_dir / "verdict_ranking.csv", verdict.ranking)
+    write_csv_atomic(out_dir / "verdict_outcomes.csv", verdict.outcomes)
     if rendered is None:
         return _verdict_plots(out_dir, verdict, means)
     plots, files = rendered

@@ -148,12 +148,11 @@ def expand_trials(scenario: Scenario) -> list[TrialSpec]:
 
 
 def trial_rng(scenario: Scenario, spec: TrialSpec) -> np.random.Generator:
-    """The trial's generator: keyed by seed, participant and condition (not by arbiter)."""
-    return np.random.default_rng(
-        np.random.SeedSequence(
-            [scenario.seed, 2, spec.participant, spec.ring_index, spec.gamma_index]
-        )
-    )
+    """The trial's generator: keyed by seed, participant and condition, not by arbiter (common
+    random numbers), unless the arbiter asks for another noise stream."""
+    key = [scenario.seed, 2, spec.participant, spec.ring_index, spec.gamma_index]
+    stream = getattr(scenario.arbiters[spec.arbiter_index], "noise_stream", 0)
+    return np.random.default_rng(np.random.SeedSequence(key + ([stream] if stream else [])))
 
 
 def validate_plugins(scenario: Scenario) -> None:
