@@ -39,6 +39,11 @@ from fittsbench.analysis.scoring.fitts_line import effective_id, fitts_lines
 from fittsbench.analysis.scoring.iso import iso_throughput
 from fittsbench.analysis.scoring.learning import LEARNING_COLUMNS, learning_effects
 from fittsbench.analysis.scoring.means import condition_means, gamma_key, group_labels
+from fittsbench.analysis.scoring.shared_control import (
+    SHARED_CONTROL_MEASURES,
+    TRAJECTORY_NEEDS,
+    shared_control_measures,
+)
 from fittsbench.analysis.scoring.study_data import TableInfo, load_table
 from fittsbench.analysis.scoring.units import describe_units
 from fittsbench.core.errors import DataError
@@ -266,7 +271,11 @@ def score_tables(
     measures = list(dict.fromkeys([MT_COLUMN, *measures]))  # measures add to MT, never replace it
     if trajectories is not None and len(trajectories):
         reaches = effort_from_trajectories(reaches, trajectories)
-    effort_cols = [c for c in EFFORT_MEASURES if c in reaches.columns and c not in measures]
+    effort_cols = [
+        c
+        for c in (*EFFORT_MEASURES, *SHARED_CONTROL_MEASURES, "limit_clipped_steps")
+        if c in reaches.columns and c not in measures
+    ]
     result = condition_means(
         reaches, [*measures, *effort_cols], first_movement=first_movement, trials=trials
     )
@@ -723,6 +732,13 @@ def score_run(run: RunTables) -> None:
 
     out_dir, scenario, trials, manifest = run.out_dir, run.scenario, run.trials, run.manifest
     reaches, failures = run.reaches, run.failures
+    # The shared-control measures of every movement, from the trials' trajectories.
+    trajectories = results.read_trajectory_columns(out_dir, trials, TRAJECTORY_NEEDS)
+    if trajectories is not None:
+        reaches = shared_control_measures(reaches, trajectories)
+    if "limit_clipped_steps" in trials.columns:  # a trial's count, on each of its movements
+        per_trial = trials.set_index("trial")["limit_clipped_steps"].astype(float)
+        reaches = reaches.assign(limit_clipped_steps=reaches["trial"].map(per_trial))
     lines = [
         f"- scenario sha256: `{manifest['scenario_sha256']}`",
         f"- seed: {scenario.seed}",

@@ -162,6 +162,14 @@ def test_known_answer_arbiters_get_the_verdicts_their_construction_implies(known
     # completed movements alone would have made it look fast
     done = means[(means["arbiter"] == "gives_up") & ~means["failed"]]
     assert (done["mt_s"] < 1.0 + 1e-9).all()
+    # shared-control measures beside time: more assistance is a larger robot share
+    measures = verdict.measures.set_index(["arbiter", "measure"])
+    assert measures.loc[("assisted", "robot_share"), "ci_low"] > 0.0
+    assert measures.loc[("same", "robot_share"), "diff"] == 0.0
+    assert measures.loc[("same", "path_efficiency"), "diff"] == 0.0
+    efficiency = measures.xs("path_efficiency", level="measure")["value"]
+    assert ((efficiency > 0.3) & (efficiency <= 1.0)).all()
+    assert "Shared-control measures" in text and "disagreement_m" in text
     # no printed interval is wider than 100x the observed spread of the cell means
     spread = float(means["mt_s"].std())
     for frame in (verdict.differences, verdict.coefficients):

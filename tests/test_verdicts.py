@@ -219,3 +219,54 @@ def test_power_by_simulation_finds_the_participants_needed(three_arbiters) -> No
         power_from_means(three_arbiters, ("linear_blend", "slow"), participants=(10,))
     with pytest.raises(DataError, match="draws must be at least 2"):
         power_from_means(three_arbiters, ("linear_blend", "slow"), participants=(4,), draws=1)
+
+
+def test_broken_mixed_fits_are_refused_and_the_fallback_recorded(three_arbiters) -> None:
+    verdict = fit_verdict(
+        three_arbiters,
+        ["linear_blend", "slow", "same"],
+        VerdictOptions(random_effects="intercept+arbiter"),
+    )
+    # the participant x arbiter variance is zero for an identical arbiter: a boundary fit
+    assert verdict.random_effects != "intercept+arbiter"
+    assert any("refused" in a for a in verdict.fit_attempts)
+    assert verdict.fit_attempts[-1].endswith("accepted")
+    assert any("refused" in n and verdict.random_effects in n for n in verdict.notes)
+    assert "fits tried:" in verdict.to_text()
+    spread = float(three_arbiters["mt_s"].std())
+    assert ((verdict.coefficients["ci_high"] - verdict.coefficients["ci_low"]) < 100 * spread).all()
+
+
+def test_fit_checks_name_what_is_wrong(three_arbiters) -> None:
+    from types import SimpleNamespace
+
+    from fittsbench.analysis.verdict_mixed import fit_problem
+    from statsmodels.regression.mixed_linear_model import MixedLM
+
+    data = three_arbiters[three_arbiters["arbiter"] == "linear_blend"]
+    x = np.column_stack([np.ones(len(data)), data["id_bits"], data["gamma"]])
+    fit = MixedLM(data["mt_s"].to_numpy(), x, data["participant"].astype(str)).fit(reml=True)
+    spread = float(data["mt_s"].std())
+    assert fit_problem(fit, 3, spread) == ""
+
+    def altered(**changes):
+        attrs = {
+            "llf": fit.llf,
+            "converged": True,
+            "cov_params": fit.cov_params,
+            "scale": fit.scale,
+            "cov_re": fit.cov_re,
+            "vcomp": [],
+        }
+        return SimpleNamespace(**(attrs | changes))
+
+    assert "log-likelihood inf" in fit_problem(altered(llf=float("inf")), 3, spread)
+    assert "did not converge" in fit_problem(altered(converged=False), 3, spread)
+    huge = np.diag([1.2e6**2, 1.0, 1.0])
+    assert "100x" in fit_problem(altered(cov_params=lambda: huge), 3, spread)
+    flat = np.ones((3, 3))
+    assert "not positive definite" in fit_problem(altered(cov_params=lambda: flat), 3, spread)
+    zero = np.zeros((1, 1))
+    assert "boundary" in fit_problem(altered(cov_re=zero), 3, spread)
+    perfect = np.array([[1.0, 1.0], [1.0, 1.0]]) * fit.scale
+    assert "+-1" in fit_problem(altered(cov_re=perfect), 3, spread)

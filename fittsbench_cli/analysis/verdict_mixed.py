@@ -59,28 +59,30 @@ def fit_problem(result, k_fe: int, spread: float) -> str:
     if not np.all(np.isfinite(cov)):
         return "non-finite covariance of the fixed effects"
     sym = 0.5 * (cov + cov.T)
+    se = np.sqrt(np.clip(np.diag(sym), 0.0, None))
+    if spread > 0 and se.max() > SE_SPREAD_LIMIT * spread:
+        return f"a standard error of {se.max():.3g} s, over {SE_SPREAD_LIMIT:g}x the cell means' SD"
     eig = np.linalg.eigvalsh(sym)
     if eig.min() <= 1e-12 * max(eig.max(), 1e-300):
         return "covariance of the fixed effects not positive definite"
-    se = np.sqrt(np.diag(sym))
-    if spread > 0 and se.max() > SE_SPREAD_LIMIT * spread:
-        return f"a standard error of {se.max():.3g} s, over {SE_SPREAD_LIMIT:g}x the cell means' SD"
     scale = float(result.scale)
     cov_re = np.asarray(result.cov_re, dtype=float)
     if cov_re.size:
         rel = cov_re / scale
-        try:
-            chol = np.linalg.cholesky(rel)
-            if np.min(np.abs(np.diag(chol))) < SINGULAR_TOL:
-                return "a random-effect variance on the boundary (singular fit)"
-        except np.linalg.LinAlgError:
-            return "random-effects covariance not positive definite (correlation at +-1)"
-        sd = np.sqrt(np.clip(np.diag(cov_re), 0, None))
+        if np.min(np.diag(rel)) < SINGULAR_TOL**2:
+            return "a random-effect variance on the boundary (zero)"
+        sd = np.sqrt(np.diag(cov_re))
         if len(sd) > 1:
             corr = cov_re / np.outer(sd, sd)
             off = np.abs(corr[~np.eye(len(sd), dtype=bool)])
             if off.size and off.max() > 0.999:
                 return "a correlation of random effects at +-1"
+        try:
+            chol = np.linalg.cholesky(rel)
+        except np.linalg.LinAlgError:
+            return "random-effects covariance not positive definite"
+        if np.min(np.abs(np.diag(chol))) < SINGULAR_TOL:
+            return "random effects on the boundary (singular fit)"
     vcomp = np.asarray(getattr(result, "vcomp", []), dtype=float)
     if vcomp.size and np.min(vcomp) / scale < SINGULAR_TOL**2:
         return "a variance component on the boundary (singular fit)"

@@ -154,6 +154,8 @@ class Verdict:
         outcomes: Trials run / succeeded / failed per arbiter x cell (empty: not counted).
         success: The paired test of each arbiter's successes against the reference's.
         fit_attempts: Each mixed-model fit tried and why it was refused or accepted.
+        measures: Shared-control measures per arbiter and their paired differences from the
+            reference (t intervals, d_z, Holm over the table).
         optimizer: The optimiser of the accepted mixed-model fit ("" for ``paired``).
     """
 
@@ -180,6 +182,7 @@ class Verdict:
     success: pd.DataFrame = field(default_factory=pd.DataFrame)
     fit_attempts: list[str] = field(default_factory=list)
     optimizer: str = ""
+    measures: pd.DataFrame = field(default_factory=pd.DataFrame)
 
     # --- output ----------------------------------------------------------------------------
 
@@ -239,6 +242,7 @@ class Verdict:
             "ranking": _records(self.ranking),
             "ranking_by_gamma": _records(self.ranking_by_gamma),
             "cells": _records(self.cells),
+            "measures": _records(self.measures),
             "notes": list(self.notes),
         }
 
@@ -404,6 +408,30 @@ class Verdict:
                 rows,
             )
         )
+        if len(self.measures):
+            out += [
+                "",
+                "Shared-control measures (succeeded movements; arbiter - reference, paired t "
+                "95 % CI, Holm over the table):",
+            ]
+            rows = [
+                [
+                    r.arbiter,
+                    f"{r.measure} [{r.unit}]",
+                    _f(r.value),
+                    "—" if r.arbiter == self.reference else _f(r.diff),
+                    "—" if r.arbiter == self.reference else _ci(r.ci_low, r.ci_high),
+                    "—" if r.arbiter == self.reference else _f(r.effect_size, 2),
+                    "—" if r.arbiter == self.reference else _p(r.p_holm),
+                ]
+                for r in self.measures.itertuples()
+            ]
+            out.append(
+                table(
+                    ["arbiter", "measure", "mean", "diff", "diff 95 % CI", "d_z", "p (Holm)"],
+                    rows,
+                )
+            )
         out += [
             "",
             "Ranking: fewer failed cells first, then lower mean MT (bootstrap of participants):",
@@ -680,6 +708,7 @@ def fit_verdict(
     options: VerdictOptions | None = None,
     outcomes: pd.DataFrame | None = None,
     failure_rule: str = "",
+    measures: pd.DataFrame | None = None,
 ) -> Verdict:
     """The verdict over participant x condition means of several arbiters.
 
@@ -695,6 +724,8 @@ def fit_verdict(
             the success counts and their paired test. ``None``: failures are not assessed,
             which the verdict says.
         failure_rule: The sentence stating how failed trials entered ``means``.
+        measures: Condition means of the shared-control measures (:func:`measure_means`):
+            each arbiter's difference from the reference, paired by participant.
 
     Raises:
         DataError: Fewer than two arbiters or two participants, an unknown reference or
@@ -890,6 +921,11 @@ def fit_verdict(
         notes.append("no trials table given: failures were not counted")
     if failure_rule:
         notes.insert(0, failure_rule)
+    measure_table = (
+        _measure_differences(measures, names, paired.participants)
+        if measures is not None
+        else pd.DataFrame()
+    )
     precision: dict[str, dict[str, float]] = {}
     for row in diff_rows:
         if row["term"] == "b3":
@@ -920,6 +956,7 @@ def fit_verdict(
         success=success,
         fit_attempts=attempts,
         optimizer=mixed.optimizer if mixed is not None else "",
+        measures=measure_table,
     )
 
 
@@ -955,6 +992,92 @@ _MEAN_COLUMNS = [
     "mdd",
     "p_tost",
 ]
+
+
+#: Measures of a run's reaches compared beside time (each arbiter's mean over its cells).
+VERDICT_MEASURES = {
+    "path_efficiency": "-",
+    "human_path_m": "m",
+    "human_mean_speed_mps": "m/s",
+    "robot_share": "-",
+    "disagreement_m": "m",
+    "limit_clipped_steps": "steps per trial",
+}
+
+
+def _measure_differences(
+    measures: pd.DataFrame, names: Sequence[str], participants: Sequence[str]
+) -> pd.DataFrame:
+    """Each arbiter's mean of every measure, and its paired difference from the reference."""
+    data = measures.assign(participant=measures["participant"].astype(str))
+    data = data[data["participant"].isin(participants)]
+    rows = []
+    for measure, unit in VERDICT_MEASURES.items():
+        if measure not in data.columns or data[measure].isna().all():
+            continue
+        per = data.groupby(["arbiter", "participant"])[measure].mean()
+        if names[0] not in per.index.get_level_values(0):
+            continue
+        ref = per.loc[names[0]]
+        for name in names:
+            if name not in per.index.get_level_values(0):
+                continue
+            own = per.loc[name]
+            row: dict[str, Any] = {
+                "arbiter": name,
+                "measure": measure,
+                "unit": unit,
+                "value": float(own.mean()),
+            }
+            if name == names[0]:
+                nan = float("nan")
+                row.update(diff=nan, se=nan, ci_low=nan, ci_high=nan, p=nan, effect_size=nan)
+            else:
+                diff = (own - ref.reindex(own.index)).dropna().to_numpy(float)
+                stat = t_summary(diff)
+                row.update(
+                    diff=stat.estimate,
+                    se=stat.se,
+                    ci_low=stat.ci_low,
+                    ci_high=stat.ci_high,
+                    p=stat.p,
+                    effect_size=stat.effect_size,
+                )
+            rows.append(row)
+    table = pd.DataFrame(rows)
+    if table.empty:
+        return table
+    table["p_holm"] = holm(table["p"].to_numpy(float))
+    return table
+
+
+def measure_means(folder: Path, first_movement: str) -> pd.DataFrame | None:
+    """Condition means of :data:`VERDICT_MEASURES` over the succeeded trials of a result
+    folder (``None`` without trajectories).
+
+    The trajectories are read from the trials' parts where the folder has them (a run's
+    verdict is computed while ``trajectories.parquet`` is still being written), otherwise from
+    ``trajectories.parquet``: the same rows either way.
+    """
+    from fittsbench.analysis.scoring.shared_control import (
+        TRAJECTORY_NEEDS,
+        shared_control_measures,
+    )
+    from fittsbench.runner.results import read_table, read_trajectory_columns
+
+    reaches = read_table(folder, "reaches.parquet")
+    trials = read_table(folder, "trials.parquet") if (folder / "trials.parquet").is_file() else None
+    trajectories = read_trajectory_columns(folder, trials, TRAJECTORY_NEEDS)
+    if trajectories is None:
+        return None
+    enriched = shared_control_measures(reaches, trajectories)
+    if trials is not None and "limit_clipped_steps" in trials.columns:
+        # a trial's count, spread over its movements so that the cell mean is the trial's
+        per_trial = trials.set_index("trial")["limit_clipped_steps"].astype(float)
+        enriched["limit_clipped_steps"] = enriched["trial"].map(per_trial)
+    present = [m for m in VERDICT_MEASURES if m in enriched.columns]
+    result = condition_means(enriched, present, first_movement=first_movement, trials=trials)
+    return result.means.drop(columns=["arbiter"]).rename(columns={"group": "arbiter"})
 
 
 def _cell_contrasts(data: pd.DataFrame, names: list[str], margin: float | None) -> pd.DataFrame:
@@ -1155,21 +1278,25 @@ def verdict_from_folders(
 ) -> tuple[Verdict, pd.DataFrame]:
     """The verdict over every arbiter of ``folders`` (checked by the caller to share a
     scenario apart from the arbiters, and a seed). Returns the verdict and the merged means."""
-    tables, outcome_tables, rules = [], [], []
+    tables, outcome_tables, rules, measure_tables = [], [], [], []
     for folder in folders:
-        means, _, outcomes, rule = run_means(Path(folder))
+        means, first_movement, outcomes, rule = run_means(Path(folder))
         label = (labels or {}).get(folder, Path(folder).name or str(folder))
         tables.append((label, means))
         outcome_tables.append((label, outcomes))
         rules.append(rule)
+        measure_tables.append((label, measure_means(Path(folder), first_movement)))
     merged, order, notes = combine_means(tables)
-    outcomes = _merge_outcomes(outcome_tables, merged, order)
-    verdict = fit_verdict(merged, order, options, outcomes, rules[0] if rules else "")
+    outcomes = _merge_by_label(outcome_tables, merged, order)
+    measures = _merge_by_label(measure_tables, merged, order)
+    verdict = fit_verdict(
+        merged, order, options, outcomes, rules[0] if rules else "", measures=measures
+    )
     verdict.notes[:0] = notes
     return verdict, merged
 
 
-def _merge_outcomes(
+def _merge_by_label(
     tables: Sequence[tuple[str, pd.DataFrame | None]], merged: pd.DataFrame, order: list[str]
 ) -> pd.DataFrame | None:
     """The outcome tables of several folders under the labels :func:`combine_means` gave."""

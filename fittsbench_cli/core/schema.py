@@ -146,3 +146,4 @@ class TrialResult:
     steps: int
     max_ik_error_m: float
     info: dict[str, Any] = field(default_factory=dict)
+    limit_clipped_steps: int = 0  # control steps in which the joint limits clipped the targets

@@ -233,6 +233,7 @@ def verdict_markdown(verdict: Verdict, plots: dict[str, str], level: int = 2) ->
         "",
         "MDD: the smallest difference this run detects at 80 % power, (t.975 + t.8) × SE.",
         "",
+        *_measures_section(verdict, h),
         f"{h}# Ranking",
         "",
         (
@@ -316,10 +317,44 @@ def verdict_markdown(verdict: Verdict, plots: dict[str, str], level: int = 2) ->
         ),
         "",
         "Files: `verdict.json`, `verdict_differences.csv`, `verdict_cells.csv`, "
-        "`verdict_ranking.csv`, `verdict_outcomes.csv`.",
+        "`verdict_ranking.csv`, `verdict_outcomes.csv`, `verdict_measures.csv`.",
         "",
     ]
     return "\n".join(out)
+
+
+def _measures_section(verdict: Verdict, h: str) -> list[str]:
+    """The shared-control measures beside time (empty without trajectories)."""
+    if not len(verdict.measures):
+        return []
+    rows = []
+    for r in verdict.measures.itertuples():
+        is_ref = r.arbiter == verdict.reference
+        rows.append(
+            [
+                r.arbiter,
+                f"{r.measure} [{r.unit}]",
+                fmt(r.value),
+                "—" if is_ref else fmt(r.diff),
+                "—" if is_ref else f"[{fmt(r.ci_low)}, {fmt(r.ci_high)}]",
+                "—" if is_ref else fmt(r.effect_size, 2),
+                "—" if is_ref else fmt_p(r.p_holm),
+            ]
+        )
+    return [
+        f"{h}# Shared-control measures",
+        "",
+        "Per movement of the succeeded trials: path efficiency of the TCP (straight line / "
+        "path), the operator's command path length and mean speed (effort), the robot's mean "
+        "share of the blend, the mean distance between the operator's and the robot's commands "
+        "(disagreement). Differences paired by participant, t 95 % CI, Holm over the table.",
+        "",
+        md_table(
+            ["arbiter", "measure", "mean", "Δ", "95 % CI", "d_z", "p (Holm)"],
+            rows,
+        ),
+        "",
+    ]
 
 
 def _tost(p: Any) -> str:
@@ -358,6 +393,7 @@ def write_verdict_files(
     write_csv_atomic(out_dir / "verdict_cells.csv", verdict.cells)
     write_csv_atomic(out_dir / "verdict_ranking.csv", verdict.ranking)
     write_csv_atomic(out_dir / "verdict_outcomes.csv", verdict.outcomes)
+    write_csv_atomic(out_dir / "verdict_measures.csv", verdict.measures)
     if rendered is None:
         return _verdict_plots(out_dir, verdict, means)
     plots, files = rendered

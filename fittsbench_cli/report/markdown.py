@@ -613,7 +613,15 @@ def build_report(
                 effort_rows.append([group, measure, gamma, fmt(value, 4)])
     if effort_rows:
         out += [
-            "## Human effort",
+            "## Human effort and shared control",
+            "",
+            "Per γ, the mean over condition means: the operator's command speed "
+            "(`human_*_speed_mps`), how far the robot's command leads it (`robot_lead_m`), "
+            "the TCP's path efficiency (straight line / path), the operator's command path "
+            "length (`human_path_m`), the robot's mean share of the blend (`robot_share`) and "
+            "the mean distance between the two commands (`disagreement_m`) and the control "
+            "steps per trial in which the joint limits clipped the targets "
+            "(`limit_clipped_steps`).",
             "",
             md_table(["arbiter", "measure", "γ", "mean"], effort_rows),
             "",

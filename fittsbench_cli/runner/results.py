@@ -16,7 +16,7 @@ leaves whole files only; the parts make ``--resume`` possible.
 from __future__ import annotations
 
 import json
-from collections.abc import Iterable
+from collections.abc import Iterable, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -63,6 +63,7 @@ TRIAL_COLUMNS = (
     "n_movements",
     "steps",
     "max_ik_error_m",
+    "limit_clipped_steps",
     "wall_s",
 )
 
@@ -102,6 +103,7 @@ def trial_row(
         "n_movements": len(result.reaches),
         "steps": result.steps,
         "max_ik_error_m": result.max_ik_error_m,
+        "limit_clipped_steps": result.limit_clipped_steps,
         "wall_s": result.wall_s,
     }
 
@@ -200,6 +202,35 @@ def assemble(
     if trajectories:
         write_trajectories(folder, trials)
     return reaches, trials_df
+
+
+def read_trajectory_columns(
+    folder: Path, trials: pd.DataFrame | None, columns: Sequence[str]
+) -> pd.DataFrame | None:
+    """Some columns of a run's trajectories (``trial`` among them), from the trials' parts where
+    the folder has every one (a run's scoring and verdict read them while
+    ``trajectories.parquet`` is still being written), otherwise from ``trajectories.parquet``;
+    the same rows either way. ``None`` when neither is there or a column is missing."""
+    columns = list(columns)
+    try:
+        if trials is not None and len(trials):
+            stems = [
+                part_stem(folder, int(t)).with_suffix(".traj.parquet") for t in trials["trial"]
+            ]
+            if all(p.is_file() for p in stems):
+                tables = [_read_part_columns(p, columns) for p in stems]
+                return pa.concat_tables(tables).to_pandas() if tables else None
+        path = folder / "trajectories.parquet"
+        if not path.is_file():
+            return None
+        return pq.read_table(path, columns=columns).to_pandas()
+    except (KeyError, ValueError, OSError, pa.ArrowException):
+        return None
+
+
+def _read_part_columns(path: Path, columns: list[str]) -> pa.Table:
+    with pq.ParquetFile(path) as handle:
+        return handle.read(columns=columns)
 
 
 def write_trajectories(folder: Path, trials: Iterable[int]) -> None:

@@ -838,6 +838,7 @@ class BatchRunner:
             steps=arm.steps,
             max_ik_error_m=arm.max_ik_error,
             info=sl.info,
+            limit_clipped_steps=arm.limiter.clipped_steps if arm.limiter is not None else 0,
         )
 
     def _end(self, s: int, err: Exception) -> None:

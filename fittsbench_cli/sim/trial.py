@@ -187,6 +187,7 @@ def run_trial(
         steps=arm.steps,
         max_ik_error_m=arm.max_ik_error,
         info=info,
+        limit_clipped_steps=arm.limiter.clipped_steps if arm.limiter is not None else 0,
     )
 
 

@@ -34,6 +34,9 @@ class MoreAssisted(Arbiter):
     def command(self, state: StepState) -> np.ndarray:
         return self.blend(self._gamma, state.u_r, state.u_h, self._out)
 
+    def weight(self) -> float:
+        return self._gamma
+
 
 class GivesUp(Arbiter):
     """The linear blend that gives up on any movement longer than ``limit_s``."""

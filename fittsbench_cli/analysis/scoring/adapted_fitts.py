@@ -239,7 +239,7 @@ def _information(loglik: float, k: int, n: int) -> tuple[float, float]:
 
 
 def best_reml_fit(model: MixedLM) -> tuple[Any, list[str]]:
-    """REML fit with each of :data:`OPTIMIZERS`, keeping the converged fit of highest
+    """REML fit with each of :data:`OPTIMIZERS`, keeping the converged fit of highest finite
     likelihood (quasi-Newton methods stop early on the flat likelihoods of small random
     slopes), and the warnings that fit raised; ``(None, [])`` when every optimizer fails."""
     result, messages = None, []
@@ -250,6 +250,8 @@ def best_reml_fit(model: MixedLM) -> tuple[Any, list[str]]:
                 candidate = model.fit(reml=True, method=method)
             except (np.linalg.LinAlgError, ValueError):
                 continue
+        if not np.isfinite(candidate.llf):
+            continue  # an optimiser can report +inf: never the best fit
         if result is None or (candidate.converged, candidate.llf) > (result.converged, result.llf):
             result, messages = candidate, [str(w.message) for w in caught]
     return result, messages
