@@ -51,12 +51,27 @@ def main(argv: list[str] | None = None) -> int:
             run_scenario(sc, out, ExecutorOptions(jobs=args.jobs or default_jobs()), progress=False)
         folders.append(out)
     table: dict[tuple[str, str], dict[int, dict]] = {}
+    failures: dict[int, str] = {}
+    rankings: dict[int, str] = {}
+    tost: dict[tuple[str, int], float] = {}
     for seed, folder in zip(seeds, folders, strict=True):
         verdict, _ = verdict_from_folders(
-            [folder], VerdictOptions(random_effects=args.random_effects)
+            [folder], VerdictOptions(random_effects=args.random_effects, margin_s=0.02)
         )
         for row in summary_rows(verdict):
             table.setdefault((row["arbiter"], row["value"]), {})[seed] = row
+        totals = verdict.outcome_totals()
+        failures[seed] = ", ".join(
+            f"{r.arbiter} {r.failed}" + (f" ({r.kinds})" if r.kinds else "")
+            for r in totals.itertuples()
+        )
+        rankings[seed] = " < ".join(
+            f"{r.arbiter}" + (f" [{r.failed_cells} failed]" if r.failed_cells else "")
+            for r in verdict.ranking.itertuples()
+        )
+        for r in verdict.mean_mt.itertuples():
+            if r.arbiter != verdict.reference:
+                tost[(r.arbiter, seed)] = float(r.p_tost)
     header = ["arbiter", "value", *[f"seed {s}" for s in seeds], "stable"]
     lines = ["| " + " | ".join(header) + " |", "|" + "|".join("---" for _ in header) + "|"]
     stable_all = True
@@ -76,6 +91,15 @@ def main(argv: list[str] | None = None) -> int:
     )
     print("\n".join(lines))
     print("every verdict the same at every seed" if stable_all else "some verdicts differ")
+    print("\nmean MT within +- 0.02 s of the reference (TOST p):")
+    for arbiter in dict.fromkeys(a for a, _ in tost):
+        print(f"- {arbiter}: " + ", ".join(f"seed {s} {tost[(arbiter, s)]:.3f}" for s in seeds))
+    print("\nfailed trials per arbiter:")
+    for seed in seeds:
+        print(f"- seed {seed}: {failures[seed]}")
+    print("\nranking (failed cells first, then mean MT):")
+    for seed in seeds:
+        print(f"- seed {seed}: {rankings[seed]}")
     if args.json:
         args.json.write_text(
             json.dumps(

@@ -98,10 +98,10 @@ def null_comparisons(
     ids = sorted(data["participant"].unique(), key=lambda p: (len(p), p))
     groups = [ids[i : i + n] for i in range(0, len(ids) - n + 1, n)]
     options = VerdictOptions(random_effects=random_effects, margin_s=margin_s, bootstrap=100)
-    covered = {v: [] for v in VALUES}
-    significant = {v: [] for v in VALUES}
-    labelled = {v: [] for v in VALUES}
-    equivalent = []
+    covered: dict[str, list[bool]] = {v: [] for v in VALUES}
+    significant: dict[str, list[bool]] = {v: [] for v in VALUES}
+    labelled: dict[str, list[bool]] = {v: [] for v in VALUES}
+    equivalent: list[bool] = []
     for i, group in enumerate(groups):
         block = data[data["participant"].isin(group)]
         verdict = fit_verdict(block, [reference, replicate], options)

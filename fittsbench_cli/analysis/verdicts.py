@@ -579,7 +579,7 @@ def _md_table(header: Sequence[str], rows: Sequence[Sequence[Any]]) -> str:
 # --- statistics -----------------------------------------------------------------------------
 
 
-def holm(pvalues: Sequence[float]) -> np.ndarray:
+def holm(pvalues: Sequence[float] | np.ndarray) -> np.ndarray:
     """Holm-Bonferroni adjusted p-values (NaN entries stay NaN and do not count)."""
     p = np.asarray(pvalues, dtype=float)
     out = np.full_like(p, np.nan)
@@ -763,7 +763,9 @@ def fit_verdict(
     beta_pp = participant_coefficients(paired, terms)  # (k, n, terms)
     mean_pp = paired.y.mean(axis=2)  # (k, n)
 
-    structure, attempts, mixed = "paired", [], None
+    structure: str = "paired"
+    attempts: list[str] = []
+    mixed = None
     if options.random_effects != "paired":
         kk, nn, mm = paired.y.shape
         arbiter_idx = np.repeat(np.arange(kk), nn * mm)
@@ -797,9 +799,12 @@ def fit_verdict(
         rows = _design(grid_ids, grid_gammas, np.full(len(grid_ids), j), terms, k)
         return rows.mean(axis=0)
 
-    coef_rows, diff_rows, mean_rows = [], [], []
+    coef_rows: list[dict[str, Any]] = []
+    diff_rows: list[dict[str, Any]] = []
+    mean_rows: list[dict[str, Any]] = []
     for j, name in enumerate(names):
         for t_i, term in enumerate(terms):
+            own: dict[str, Any]
             if mixed is None:
                 own = _stat_row(t_summary(beta_pp[j, :, t_i]))
             else:
@@ -927,11 +932,11 @@ def fit_verdict(
         else pd.DataFrame()
     )
     precision: dict[str, dict[str, float]] = {}
-    for row in diff_rows:
-        if row["term"] == "b3":
-            precision.setdefault(row["arbiter"], {})["b3_s_per_bit"] = row["mdd"]
-    for row in mean_rows[1:]:
-        precision.setdefault(row["arbiter"], {})["mean_mt_s"] = row["mdd"]
+    for drow in diff_rows:
+        if drow["term"] == "b3":
+            precision.setdefault(drow["arbiter"], {})["b3_s_per_bit"] = drow["mdd"]
+    for mrow_ in mean_rows[1:]:
+        precision.setdefault(mrow_["arbiter"], {})["mean_mt_s"] = mrow_["mdd"]
     return Verdict(
         reference=reference,
         arbiters=names,
@@ -1302,7 +1307,7 @@ def _merge_by_label(
     """The outcome tables of several folders under the labels :func:`combine_means` gave."""
     if any(t is None for _, t in tables):
         return None
-    parts = []
+    parts: list[pd.DataFrame] = []
     for label, table in tables:
         assert table is not None
         for arbiter in dict.fromkeys(table["arbiter"]):
