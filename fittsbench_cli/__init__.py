@@ -29,6 +29,32 @@ if _sys.argv and _sys.argv[0].replace("\\", "/").rsplit("/", 1)[-1] in (
     _interrupt.install(startup=True)
 
 from fittsbench.api import Result, compare, load, load_scenario, run, score  # noqa: E402
-from fittsbench.core.version import __version__
+from fittsbench.core.errors import (  # noqa: E402
+    DataError,
+    EnvironmentProblem,
+    FittsbenchError,
+    PluginError,
+    ResultsError,
+    RunError,
+    ScenarioError,
+    TrialFault,
+)
+from fittsbench.core.version import __version__  # noqa: E402
 
-__all__ = ["Result", "__version__", "compare", "load", "load_scenario", "run", "score"]
+__all__ = [
+    "DataError",
+    "EnvironmentProblem",
+    "FittsbenchError",
+    "PluginError",
+    "Result",
+    "ResultsError",
+    "RunError",
+    "ScenarioError",
+    "TrialFault",
+    "__version__",
+    "compare",
+    "load",
+    "load_scenario",
+    "run",
+    "score",
+]

@@ -411,8 +411,8 @@ class Verdict:
         if len(self.measures):
             out += [
                 "",
-                "Shared-control measures (succeeded movements; arbiter - reference, paired t "
-                "95 % CI, Holm over the table):",
+                "Shared-control measures (succeeded movements; arbiter - reference, paired by "
+                "participant over the cells both succeeded in, t 95 % CI, Holm over the table):",
             ]
             rows = [
                 [
@@ -1013,40 +1013,50 @@ VERDICT_MEASURES = {
 def _measure_differences(
     measures: pd.DataFrame, names: Sequence[str], participants: Sequence[str]
 ) -> pd.DataFrame:
-    """Each arbiter's mean of every measure, and its paired difference from the reference."""
-    data = measures.assign(participant=measures["participant"].astype(str))
+    """Each arbiter's mean of every measure, and its difference from the reference paired by
+    participant and cell (over the cells both have: a failed trial's cell has no movements to
+    measure)."""
+    data = measures.assign(
+        participant=measures["participant"].astype(str),
+        ring=measures["ring"].astype(str),
+        gamma=measures["gamma"].astype(float).round(6),
+    )
     data = data[data["participant"].isin(participants)]
+    key = ["participant", "ring", "gamma"]
     rows = []
     for measure, unit in VERDICT_MEASURES.items():
         if measure not in data.columns or data[measure].isna().all():
             continue
-        per = data.groupby(["arbiter", "participant"])[measure].mean()
-        if names[0] not in per.index.get_level_values(0):
+        cells = {
+            name: data[data["arbiter"] == name].set_index(key)[measure].dropna() for name in names
+        }
+        ref = cells[names[0]]
+        if ref.empty:
             continue
-        ref = per.loc[names[0]]
         for name in names:
-            if name not in per.index.get_level_values(0):
+            own = cells[name]
+            if own.empty:
                 continue
-            own = per.loc[name]
             row: dict[str, Any] = {
                 "arbiter": name,
                 "measure": measure,
                 "unit": unit,
-                "value": float(own.mean()),
+                "value": float(own.groupby(level=0).mean().mean()),
             }
+            nan = float("nan")
             if name == names[0]:
-                nan = float("nan")
                 row.update(diff=nan, se=nan, ci_low=nan, ci_high=nan, p=nan, effect_size=nan)
             else:
-                diff = (own - ref.reindex(own.index)).dropna().to_numpy(float)
-                stat = t_summary(diff)
+                joined = pd.concat([own.rename("a"), ref.rename("r")], axis=1, join="inner")
+                per = (joined["a"] - joined["r"]).groupby(level=0).mean().to_numpy(float)
+                stat = t_summary(per) if len(per) else None
                 row.update(
-                    diff=stat.estimate,
-                    se=stat.se,
-                    ci_low=stat.ci_low,
-                    ci_high=stat.ci_high,
-                    p=stat.p,
-                    effect_size=stat.effect_size,
+                    diff=stat.estimate if stat else nan,
+                    se=stat.se if stat else nan,
+                    ci_low=stat.ci_low if stat else nan,
+                    ci_high=stat.ci_high if stat else nan,
+                    p=stat.p if stat else nan,
+                    effect_size=stat.effect_size if stat else nan,
                 )
             rows.append(row)
     table = pd.DataFrame(rows)
