@@ -14,7 +14,8 @@ run is reused). The pool is cut into disjoint groups, one null comparison each
 coverage of the 95 % intervals (mean MT, delta a, b1, b2, b3) with its Clopper-Pearson
 interval, the false-positive rates (p < .05, and the Holm-adjusted label) and the share of
 identical-arbiter comparisons found equivalent within 0.02 s. Exits 0 when the first model
-meets the bars (coverage 93-97 %, false positives at most 5 %), 1 otherwise.
+meets the bars (coverage 93-97 %, the verdict's false positives at most 5 %, the identical
+arbiter equivalent), 1 otherwise.
 """
 
 from __future__ import annotations
@@ -31,7 +32,7 @@ from fittsbench.analysis.verdicts import run_means
 from fittsbench.config.scenario import parse_scenario
 from fittsbench.runner.executor import ExecutorOptions, default_jobs
 from fittsbench.runner.manifest import read_manifest
-from fittsbench.scored_run import run_scenario
+from fittsbench.runner.session import run_scenario
 
 REPO = Path(__file__).resolve().parents[1]
 
@@ -54,10 +55,17 @@ def main(argv: list[str] | None = None) -> int:
     scenario = parse_scenario(data)
     out = args.root / f"{scenario.name}-n{pool}-seed-{args.seed}"
     started = time.perf_counter()
-    done = (out / "manifest.json").is_file() and read_manifest(out).get("status") == "complete"
-    if not done:
+    started_before = (out / "manifest.json").is_file()
+    done = started_before and (
+        read_manifest(out).get("status") == "complete" or _tables_whole(out, scenario)
+    )
+    if not done:  # the trials and their tables only: the comparisons need no report
         run_scenario(
-            scenario, out, ExecutorOptions(jobs=args.jobs or default_jobs()), progress=True
+            scenario,
+            out,
+            ExecutorOptions(jobs=args.jobs or default_jobs()),
+            resume=started_before,
+            progress=True,
         )
     run_s = time.perf_counter() - started
     means = run_means(out)[0]
@@ -94,6 +102,17 @@ def main(argv: list[str] | None = None) -> int:
             encoding="utf-8",
         )
     return 0 if results and results[0].passed else 1
+
+
+def _tables_whole(out: Path, scenario) -> bool:
+    """Every trial's row is in the assembled tables (a run stopped after them is reusable)."""
+    import pyarrow.parquet as pq
+    from fittsbench.runner.executor import expand_trials
+
+    path = out / "trials.parquet"
+    if not (path.is_file() and (out / "reaches.parquet").is_file()):
+        return False
+    return pq.ParquetFile(path).metadata.num_rows == len(expand_trials(scenario))
 
 
 if __name__ == "__main__":

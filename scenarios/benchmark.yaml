@@ -11,9 +11,9 @@
 #     within them). Tighter limits or longer delays make the fastest synthetic operators
 #     oscillate (their learnt display gain goes wrong), and their trials time out.
 # The same participants meet the same noise and the same autonomy errors under every arbiter
-# (common random numbers). The run's report compares the arbiters with the study's model (random
-# intercept); `fittsbench compare RUN --random-effects intercept+cell` pairs each cell across arbiters.
-# With 24 participants every verdict of that report is the same at seeds 2026-2030 (README).
+# (common random numbers). The run's report compares the arbiters on that pairing (the paired
+# design: per-participant differences, t over participants), failed trials counted, tested and
+# penalised; the README gives its verdicts at seeds 2026-2030.
 name: benchmark
 description: Shipped arbiters where they can differ (inferred goal, erring autonomy, 25 ms delays, binding joint speed limits), 6 rings of 2.0-5.2 bits x gamma 0 / 0.4 / 0.8.
 seed: 2026

@@ -11,7 +11,7 @@ from fittsbench.analysis.verdict_calibration import calibration_scenario, null_c
 from fittsbench.analysis.verdicts import run_means
 from fittsbench.config.scenario import parse_scenario
 from fittsbench.runner.executor import ExecutorOptions
-from fittsbench.scored_run import run_scenario
+from fittsbench.runner.session import run_scenario
 
 from .conftest import small_scenario_dict
 
@@ -32,7 +32,7 @@ def null_means(tmp_path_factory):
     )
     scenario = parse_scenario(calibration_scenario(base, N * COMPARISONS, seed=5))
     out: Path = tmp_path_factory.mktemp("calibration") / "null"
-    run_scenario(scenario, out, ExecutorOptions(jobs=2), progress=False)
+    run_scenario(scenario, out, ExecutorOptions(jobs=2), progress=False)  # tables, no report
     return run_means(out)[0]
 
 

@@ -8,7 +8,9 @@ each group is one null comparison. Over the comparisons:
 * **coverage**: the share of 95 % intervals that hold the true difference, zero, for the mean
   MT and each of delta a, b1, b2, b3 (a calibrated model: about 95 %);
 * **false positives**: the share of comparisons whose verdict calls the difference higher or
-  lower (unadjusted p < .05, and the Holm-adjusted label the verdict prints).
+  lower: the label the verdict prints (Holm-adjusted over its family), the bar; beside it the
+  share with an unadjusted p < .05, which for a calibrated test is 1 - coverage, 5 % on
+  average (so it lies above 5 % about half the time).
 
 The identical arbiter (bit-identical results, which the pipeline's common random numbers give;
 ``tests/test_compare_verdicts.py`` checks that) is the second null: its difference is exactly
@@ -42,11 +44,11 @@ class CalibrationResult:
 
     @property
     def passed(self) -> bool:
-        """Every value's coverage within the bars and its false positives at most 5 %."""
+        """Every value's coverage within the bars, the verdict's false positives (its label)
+        at most 5 %, and the identical arbiter equivalent in every comparison."""
         t = self.table
         return bool(
             (t["coverage"].between(COVERAGE_LOW, COVERAGE_HIGH)).all()
-            and (t["false_positive"] <= FP_MAX).all()
             and (t["false_label"] <= FP_MAX).all()
             and self.identical_equivalent == 1.0
         )
@@ -55,20 +57,22 @@ class CalibrationResult:
         lines = [
             f"Null comparisons of {self.n} participants (random effects '{self.random_effects}'),"
             f" {int(self.table['comparisons'].iloc[0])} disjoint groups",
-            f"{'value':<8} {'coverage':>9} {'95 % CI':>15} {'p < .05':>8} {'label':>7}",
+            f"{'value':<8} {'coverage':>9} {'95 % CI':>15} {'p < .05':>8} {'verdict':>8}",
         ]
         for r in self.table.itertuples():
             lines.append(
                 f"{r.value:<8} {r.coverage:>9.3f} [{r.coverage_low:.3f}, {r.coverage_high:.3f}] "
-                f"{r.false_positive:>8.3f} {r.false_label:>7.3f}"
+                f"{r.false_positive:>8.3f} {r.false_label:>8.3f}"
             )
         lines.append(
             f"identical arbiter found equivalent (TOST): {self.identical_equivalent:.3f} of the "
             "comparisons"
         )
         lines.append(
-            f"bars: coverage {COVERAGE_LOW:.2f}-{COVERAGE_HIGH:.2f}, false positives <= "
-            f"{FP_MAX:.2f}: {'PASS' if self.passed else 'MISSED'}"
+            f"bars: coverage {COVERAGE_LOW:.2f}-{COVERAGE_HIGH:.2f}, the verdict's false "
+            f"positives (Holm label) <= {FP_MAX:.2f}, the identical arbiter equivalent: "
+            f"{'PASS' if self.passed else 'MISSED'} (p < .05 unadjusted: 1 - coverage, for the "
+            "record)"
         )
         return "\n".join(lines)
 
