@@ -25,6 +25,7 @@ from dataclasses import dataclass
 
 import numpy as np
 import pandas as pd
+from fittsbench.analysis.paired_design import holm
 from fittsbench.core.errors import DataError
 from scipy import stats
 
@@ -168,8 +169,6 @@ def success_tests(outcomes: pd.DataFrame, names: Sequence[str]) -> pd.DataFrame:
             "p",
         ],
     )
-    from fittsbench.analysis.verdicts import holm
-
     table["p_holm"] = holm(table["p"].to_numpy(float)) if len(table) else []
     return table
 

@@ -147,6 +147,22 @@ def t_summary(values: np.ndarray) -> TStat:
     return TStat(mean, se, df, mean - tq * se, mean + tq * se, p, d, mdd)
 
 
+def holm(pvalues: Sequence[float] | np.ndarray) -> np.ndarray:
+    """Holm-Bonferroni adjusted p-values (NaN entries stay NaN and do not count)."""
+    p = np.asarray(pvalues, dtype=float)
+    out = np.full_like(p, np.nan)
+    valid = np.flatnonzero(np.isfinite(p))
+    m = len(valid)
+    if m == 0:
+        return out
+    order = valid[np.argsort(p[valid], kind="stable")]
+    running = 0.0
+    for rank, idx in enumerate(order):
+        running = max(running, min(1.0, (m - rank) * p[idx]))
+        out[idx] = running
+    return out
+
+
 def lexicographic_ranks(failures: np.ndarray, times: np.ndarray) -> np.ndarray:
     """Rank (1 = best) of each arbiter in every row: fewer failed cells first, then lower mean
     MT; ties share the better rank. ``failures`` and ``times`` are ``(draws, arbiters)``."""

@@ -57,6 +57,7 @@ from fittsbench.analysis.outcomes import (
 from fittsbench.analysis.paired_design import (
     TStat,
     bootstrap_ranking,
+    holm,
     paired_array,
     participant_coefficients,
     t_summary,
@@ -577,22 +578,6 @@ def _md_table(header: Sequence[str], rows: Sequence[Sequence[Any]]) -> str:
 
 
 # --- statistics -----------------------------------------------------------------------------
-
-
-def holm(pvalues: Sequence[float] | np.ndarray) -> np.ndarray:
-    """Holm-Bonferroni adjusted p-values (NaN entries stay NaN and do not count)."""
-    p = np.asarray(pvalues, dtype=float)
-    out = np.full_like(p, np.nan)
-    valid = np.flatnonzero(np.isfinite(p))
-    m = len(valid)
-    if m == 0:
-        return out
-    order = valid[np.argsort(p[valid], kind="stable")]
-    running = 0.0
-    for rank, idx in enumerate(order):
-        running = max(running, min(1.0, (m - rank) * p[idx]))
-        out[idx] = running
-    return out
 
 
 def tost_p(estimate: float, se: float, margin: float | None, df: float | None = None) -> float:
@@ -1180,7 +1165,7 @@ def run_means(
     means = result.means.drop(columns=["arbiter"]).rename(columns={"group": "arbiter"})
     outcomes, failure_rule = None, ""
     if trials is not None and len(trials):
-        trials = trials.assign(arbiter=_trial_groups(trials, reaches))
+        trials = trials.assign(arbiter=_trial_groups(trials))
         outcomes = normalise_outcomes(trials)
         try:
             spec = TaskSpec.model_validate(task)
@@ -1200,7 +1185,7 @@ def run_means(
     return means.reset_index(drop=True), rule, outcomes, failure_rule
 
 
-def _trial_groups(trials: pd.DataFrame, reaches: pd.DataFrame) -> pd.Series:
+def _trial_groups(trials: pd.DataFrame) -> pd.Series:
     """The analysis group of each trial, as :func:`condition_means` labels its reaches."""
     from fittsbench.analysis.scoring.means import group_labels
 
