@@ -61,3 +61,23 @@ def test_relative_links_resolve(page: str) -> None:
         if Path(target).name in OTHER_OWNERS:
             continue
         assert (DOCS / target).exists(), f"{page} links to missing {target}"
+
+
+def test_the_comparison_page_states_the_code_s_defaults() -> None:
+    """docs/comparing.md's stated defaults of the verdict and of `fittsbench power`."""
+    import inspect
+
+    from fittsbench import cli
+    from fittsbench.analysis.verdicts import VerdictOptions
+
+    page = (DOCS / "comparing.md").read_text(encoding="utf-8")
+    options = VerdictOptions()
+    assert f"`{options.random_effects}` (default)" in page
+    assert f"({options.bootstrap} resamples" in page
+    compare_defaults = inspect.signature(cli.compare).parameters
+    assert compare_defaults["random_effects"].default == options.random_effects
+    power = inspect.signature(cli.power).parameters
+    assert power["random_effects"].default == options.random_effects
+    assert "(40 by default" in page and power["draws"].default == 40
+    assert "twice the largest candidate" in page
+    assert "size_pool = pool or 2 * max(grid)" in inspect.getsource(cli.power)
