@@ -144,11 +144,18 @@ def fit_checked(
     current = structure
     while current != "paired":
         best = None
+        with warnings.catch_warnings():  # statsmodels warns while building some designs
+            warnings.simplefilter("ignore")
+            try:
+                model = _model(y, x, groups, ids, gammas, arbiter_idx, current, cells)
+            except (np.linalg.LinAlgError, ValueError, FloatingPointError) as err:
+                attempts.append(f"{current}: cannot be built ({type(err).__name__})")
+                current = FALLBACK[current]
+                continue
         for method in OPTIMIZERS:
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore")
                 try:
-                    model = _model(y, x, groups, ids, gammas, arbiter_idx, current, cells)
                     result = model.fit(reml=True, method=method)
                     problem = fit_problem(result, k_fe, spread)
                 except (np.linalg.LinAlgError, ValueError, FloatingPointError) as err:

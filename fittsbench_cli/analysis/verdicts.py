@@ -40,7 +40,7 @@ from __future__ import annotations
 
 import json
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -299,6 +299,58 @@ class Verdict:
             )
         return pd.DataFrame(rows, columns=["arbiter", "run", "ok", "failed", "kinds"])
 
+    def outcome_rows(self, p_text: Callable[[Any], str] | None = None) -> list[list[Any]]:
+        """Per arbiter: run, succeeded, failed, failure kinds, and the paired test of its
+        successes against the reference's (``p_text`` formats its Holm p)."""
+        p_text = p_text or _p
+        success = self.success.set_index("arbiter") if len(self.success) else None
+        rows = []
+        for r in self.outcome_totals().itertuples():
+            test = "—"
+            if success is not None and r.arbiter in success.index:
+                s = success.loc[r.arbiter]
+                test = (
+                    f"{int(s.only_arbiter_failed)} vs {int(s.only_reference_failed)}, "
+                    f"p (Holm) {p_text(s.p_holm)}"
+                )
+            rows.append([r.arbiter, r.run, r.ok, r.failed, r.kinds or "—", test])
+        return rows
+
+    def failing_cell_rows(self) -> list[list[Any]]:
+        """Per arbiter x cell with a failed trial: ring, gamma, run, failed, kinds."""
+        if not len(self.outcomes):
+            return []
+        failing = self.outcomes[self.outcomes["failed"] > 0]
+        return [
+            [r.arbiter, r.ring, f"{r.gamma:g}", r.run, r.failed, r.kinds]
+            for r in failing.itertuples()
+        ]
+
+    def measure_rows(
+        self,
+        num: Callable[..., str] | None = None,
+        p_text: Callable[[Any], str] | None = None,
+    ) -> list[list[Any]]:
+        """Per arbiter and shared-control measure: its mean and, for a compared arbiter, the
+        paired difference, its interval, d_z and Holm p (``num(value, digits)`` and ``p_text``
+        format the numbers)."""
+        num, p_text = num or _f, p_text or _p
+        rows = []
+        for r in self.measures.itertuples():
+            is_ref = r.arbiter == self.reference
+            rows.append(
+                [
+                    r.arbiter,
+                    f"{r.measure} [{r.unit}]",
+                    num(r.value),
+                    "—" if is_ref else num(r.diff),
+                    "—" if is_ref else f"[{num(r.ci_low)}, {num(r.ci_high)}]",
+                    "—" if is_ref else num(r.effect_size, 2),
+                    "—" if is_ref else p_text(r.p_holm),
+                ]
+            )
+        return rows
+
     def to_text(self, markdown: bool = False) -> str:
         """The verdict as plain-text (or Markdown) tables."""
         table = _md_table if markdown else _text_table
@@ -308,20 +360,9 @@ class Verdict:
         ]
         if self.fit_attempts:
             out.append("fits tried: " + "; ".join(self.fit_attempts))
-        totals = self.outcome_totals()
-        if len(totals):
+        outcome_rows = self.outcome_rows()
+        if outcome_rows:
             out += ["", "Trials (failures are outcomes; see the notes for how time counts them):"]
-            success = self.success.set_index("arbiter") if len(self.success) else None
-            rows = []
-            for r in totals.itertuples():
-                test = "—"
-                if success is not None and r.arbiter in success.index:
-                    s = success.loc[r.arbiter]
-                    test = (
-                        f"{int(s.only_arbiter_failed)} vs {int(s.only_reference_failed)}, "
-                        f"p (Holm) {_p(s.p_holm)}"
-                    )
-                rows.append([r.arbiter, r.run, r.ok, r.failed, r.kinds or "—", test])
             out.append(
                 table(
                     [
@@ -332,16 +373,12 @@ class Verdict:
                         "failure kinds",
                         "failed only here vs only in reference (McNemar exact)",
                     ],
-                    rows,
+                    outcome_rows,
                 )
             )
-            failing = self.outcomes[self.outcomes["failed"] > 0]
-            if len(failing):
-                rows = [
-                    [r.arbiter, r.ring, f"{r.gamma:g}", r.run, r.failed, r.kinds]
-                    for r in failing.itertuples()
-                ]
-                out += ["", table(["arbiter", "ring", "gamma", "run", "failed", "kinds"], rows)]
+            failing = self.failing_cell_rows()
+            if failing:
+                out += ["", table(["arbiter", "ring", "gamma", "run", "failed", "kinds"], failing)]
         out += [
             "",
             "Differences from the reference (arbiter - reference), t 95 % CI, d_z effect size, "
@@ -415,18 +452,7 @@ class Verdict:
                 "Shared-control measures (succeeded movements; arbiter - reference, paired by "
                 "participant over the cells both succeeded in, t 95 % CI, Holm over the table):",
             ]
-            rows = [
-                [
-                    r.arbiter,
-                    f"{r.measure} [{r.unit}]",
-                    _f(r.value),
-                    "—" if r.arbiter == self.reference else _f(r.diff),
-                    "—" if r.arbiter == self.reference else _ci(r.ci_low, r.ci_high),
-                    "—" if r.arbiter == self.reference else _f(r.effect_size, 2),
-                    "—" if r.arbiter == self.reference else _p(r.p_holm),
-                ]
-                for r in self.measures.itertuples()
-            ]
+            rows = self.measure_rows()
             out.append(
                 table(
                     ["arbiter", "measure", "mean", "diff", "diff 95 % CI", "d_z", "p (Holm)"],

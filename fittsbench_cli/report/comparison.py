@@ -137,19 +137,8 @@ def verdict_markdown(verdict: Verdict, plots: dict[str, str], level: int = 2) ->
     ]
     if verdict.fit_attempts:
         out += ["Fits tried: " + "; ".join(verdict.fit_attempts), ""]
-    totals = verdict.outcome_totals()
-    if len(totals):
-        success = verdict.success.set_index("arbiter") if len(verdict.success) else None
-        rows = []
-        for r in totals.itertuples():
-            test = "—"
-            if success is not None and r.arbiter in success.index:
-                t = success.loc[r.arbiter]
-                test = (
-                    f"{int(t.only_arbiter_failed)} vs {int(t.only_reference_failed)}, "
-                    f"p (Holm) {fmt_p(t.p_holm)}"
-                )
-            rows.append([r.arbiter, r.run, r.ok, r.failed, r.kinds or "—", test])
+    outcome_rows = verdict.outcome_rows(fmt_p)
+    if outcome_rows:
         out += [
             f"{h}# Trials: successes and failures",
             "",
@@ -162,22 +151,13 @@ def verdict_markdown(verdict: Verdict, plots: dict[str, str], level: int = 2) ->
                     "failure kinds",
                     "failed only here vs only in the reference (McNemar exact)",
                 ],
-                rows,
+                outcome_rows,
             ),
             "",
         ]
-        failing = verdict.outcomes[verdict.outcomes["failed"] > 0]
-        if len(failing):
-            out += [
-                md_table(
-                    ["arbiter", "ring", "γ", "run", "failed", "kinds"],
-                    [
-                        [r.arbiter, r.ring, f"{r.gamma:g}", r.run, r.failed, r.kinds]
-                        for r in failing.itertuples()
-                    ],
-                ),
-                "",
-            ]
+        failing = verdict.failing_cell_rows()
+        if failing:
+            out += [md_table(["arbiter", "ring", "γ", "run", "failed", "kinds"], failing), ""]
     out += [f"- {line}" for line in verdict.precision_lines()]
     out += [f"- Note: {n}" for n in verdict.notes]
     out += [""]
@@ -327,20 +307,7 @@ def _measures_section(verdict: Verdict, h: str) -> list[str]:
     """The shared-control measures beside time (empty without trajectories)."""
     if not len(verdict.measures):
         return []
-    rows = []
-    for r in verdict.measures.itertuples():
-        is_ref = r.arbiter == verdict.reference
-        rows.append(
-            [
-                r.arbiter,
-                f"{r.measure} [{r.unit}]",
-                fmt(r.value),
-                "—" if is_ref else fmt(r.diff),
-                "—" if is_ref else f"[{fmt(r.ci_low)}, {fmt(r.ci_high)}]",
-                "—" if is_ref else fmt(r.effect_size, 2),
-                "—" if is_ref else fmt_p(r.p_holm),
-            ]
-        )
+    rows = verdict.measure_rows(fmt, fmt_p)
     return [
         f"{h}# Shared-control measures",
         "",
