@@ -115,6 +115,28 @@ class _StrokeConstants(NamedTuple):
         )
 
 
+def at_stop(x: float, w: float) -> float:
+    """``x`` held within the stick's workspace [-w, w] (the hand meets the stick's stop)."""
+    return w if x > w else -w if x < -w else x
+
+
+def fold(
+    base: float, ibase: float, d: float, di: float, w: float
+) -> tuple[float, float, float, float]:
+    """A finished stroke folded into the hand's base (its displacement ``d``) and the intended
+    hand's (``di``): the hand is held at the stick's stop [-w, w], and the intended hand loses
+    what the stop blocked (the operator feels the stop; its efference copy counts only the
+    motion that happened). Returns the new bases and the displacements they took (``d`` and
+    ``di`` themselves when the hand stays inside, so the sums are those of an unbounded
+    hand; :func:`_fold` is the compiled form)."""
+    new = base + d
+    if new > w or new < -w:
+        held = w if new > w else -w
+        di_held = di - (new - held)
+        return held, ibase + di_held, held - base, di_held
+    return new, ibase + di, d, di
+
+
 def _stroke(
     t: float,
     ex: float,
@@ -248,12 +270,15 @@ def _strokes(
     strokes: np.ndarray,
     int_buf: np.ndarray,
     hand: np.ndarray,
+    workspace: np.ndarray,
 ) -> None:  # pragma: no cover - compiled
     """The end of :meth:`Intermittent.step` for ``slots``: the live strokes superposed (the
-    finished ones folded into the base, in order), the intended hand into its buffer."""
+    finished ones folded into the base, in order, held at the stick's stop), the hand and the
+    intended hand held within the workspace, the intended hand into its buffer."""
     for k in range(slots.shape[0]):
         s = slots[k]
         t = t_s[s]
+        w = workspace[s]
         hx, hy = f[s, _BASE_X], f[s, _BASE_Y]
         ix, iy = f[s, _IBASE_X], f[s, _IBASE_Y]
         n = i[s, _N_STROKES]
@@ -262,14 +287,12 @@ def _strokes(
             st = strokes[s, j]
             tau = (t - st[0]) / st[1]
             if tau >= 1.0:
-                f[s, _BASE_X] += st[4]
-                f[s, _BASE_Y] += st[5]
-                f[s, _IBASE_X] += st[2]
-                f[s, _IBASE_Y] += st[3]
-                hx += st[4]
-                hy += st[5]
-                ix += st[2]
-                iy += st[3]
+                dx, dix = _fold(f, s, _BASE_X, _IBASE_X, st[4], st[2], w)
+                dy, diy = _fold(f, s, _BASE_Y, _IBASE_Y, st[5], st[3], w)
+                hx += dx
+                hy += dy
+                ix += dix
+                iy += diy
                 continue
             if live != j:
                 for c in range(strokes.shape[2]):
@@ -286,10 +309,33 @@ def _strokes(
                 iy += st[3] * m
         i[s, _N_STROKES] = live
         b = i[s, _SLOT]
+        hx_held = w if hx > w else -w if hx < -w else hx
+        hy_held = w if hy > w else -w if hy < -w else hy
+        if hx_held != hx:
+            ix -= hx - hx_held
+        if hy_held != hy:
+            iy -= hy - hy_held
         int_buf[s, b, 0] = ix
         int_buf[s, b, 1] = iy
-        hand[s, 0] = hx
-        hand[s, 1] = hy
+        hand[s, 0] = hx_held
+        hand[s, 1] = hy_held
+
+
+@njit(cache=True, fastmath=False, inline="always")
+def _fold(
+    f: np.ndarray, s: int, col: int, icol: int, d: float, di: float, w: float
+) -> tuple[float, float]:  # pragma: no cover - compiled
+    """:func:`fold` on slot ``s``'s bases ``f[s, col]`` (hand) and ``f[s, icol]`` (intended)."""
+    old = f[s, col]
+    new = old + d
+    if new > w or new < -w:
+        held = w if new > w else -w
+        di = di - (new - held)
+        d = held - old
+        new = held
+    f[s, col] = new
+    f[s, icol] += di
+    return d, di
 
 
 class IntermittentBatch(BatchHumanModel):
@@ -309,6 +355,7 @@ class IntermittentBatch(BatchHumanModel):
         self.anchor = np.zeros((B, 4))  # seen x, y, intended x, y at the last decision
         self.rngs: list[np.random.Generator | None] = [None] * B
         self.constants: list[_StrokeConstants] = [_StrokeConstants.of({}, 1.0)] * B
+        self.workspace = np.full(B, math.inf)  # the stick's half-width [m]
 
     def reset(self, slot: int, ctx: HumanContext) -> None:
         p = ctx.params
@@ -341,13 +388,14 @@ class IntermittentBatch(BatchHumanModel):
         self.anchor[slot] = 0.0
         self.rngs[slot] = ctx.rng
         self.constants[slot] = _StrokeConstants.of(p, scale)
+        self.workspace[slot] = ctx.device.workspace_m
 
     def step(self, slots: np.ndarray, out: np.ndarray) -> Mapping[int, Exception] | None:
         o, f, i = self.obs, self.f, self.i
         if _view(slots, o.t_s, o.seen_2d, o.activated, f, i, self.seen_buf, self.strokes):
             for s in slots[i[slots, _DUE] != 0].tolist():
                 self._consider(s)
-        _strokes(slots, o.t_s, f, i, self.strokes, self.int_buf, out)
+        _strokes(slots, o.t_s, f, i, self.strokes, self.int_buf, out, self.workspace)
         return None
 
     def _consider(self, s: int) -> None:
@@ -486,6 +534,7 @@ class Intermittent(HumanModel):
         self.overlap = p["overlap_from"]
         self.scale = ctx.device.scale
         self.rng = ctx.rng
+        self.workspace = ctx.device.workspace_m
         self.stroke_constants = _StrokeConstants.of(p, self.scale)
         # Delayed view: ring buffers of the seen point and of the intended hand, one slot per
         # control step of the delay (plus the current one).
@@ -594,14 +643,17 @@ class Intermittent(HumanModel):
             for s in self.strokes:
                 tau = (t - s[0]) / s[1]
                 if tau >= 1.0:
-                    self.base_x += s[4]
-                    self.base_y += s[5]
-                    self.ibase_x += s[2]
-                    self.ibase_y += s[3]
-                    hx += s[4]
-                    hy += s[5]
-                    ix += s[2]
-                    iy += s[3]
+                    w = self.workspace
+                    self.base_x, self.ibase_x, dx, dix = fold(
+                        self.base_x, self.ibase_x, s[4], s[2], w
+                    )
+                    self.base_y, self.ibase_y, dy, diy = fold(
+                        self.base_y, self.ibase_y, s[5], s[3], w
+                    )
+                    hx += dx
+                    hy += dy
+                    ix += dix
+                    iy += diy
                     continue
                 live.append(s)
                 if tau > 0.0:
@@ -615,10 +667,17 @@ class Intermittent(HumanModel):
                     iy += s[3] * m
             if len(live) != len(self.strokes):
                 self.strokes = live
+        # The hand is held at the stick's stop, the intended hand loses what the stop blocks.
+        w = self.workspace
+        hx_held, hy_held = at_stop(hx, w), at_stop(hy, w)
+        if hx_held != hx:
+            ix -= hx - hx_held
+        if hy_held != hy:
+            iy -= hy - hy_held
         ib = self.int_buf[slot]
         ib[0] = ix
         ib[1] = iy
         hand = self.hand
-        hand[0] = hx
-        hand[1] = hy
+        hand[0] = hx_held
+        hand[1] = hy_held
         return hand

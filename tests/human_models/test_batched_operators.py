@@ -11,6 +11,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from fittsbench.human_models import Intermittent, MinJerk, SpeedAccuracy
+from fittsbench.human_models.intermittent import fold
 from fittsbench.plugin import (
     BatchObservation,
     HumanContext,
@@ -89,3 +90,70 @@ def test_a_batched_operator_follows_a_drifting_display_as_its_per_trial_form(
         assert np.hypot(*(seen[s] - TARGETS[1])) < 0.03
     if cls is MinJerk:
         assert rested_then_replanned >= n  # the branch this test is for
+
+
+@pytest.mark.parametrize(
+    "cls", [Intermittent, SpeedAccuracy], ids=["intermittent", "speed_accuracy"]
+)
+def test_the_hand_is_held_at_the_sticks_stop_and_feels_it_in_both_forms(
+    cls: type[HumanModel],
+) -> None:
+    """A display that moves a quarter as far as the hand, toward a target that needs the hand
+    near the stick's edge, drives the operator's corrections past the stop: its hand stays
+    inside the workspace (both forms, bit for bit), and its efference copy counts only the
+    motion that happened, so its learnt gain is the display's and not the stop's."""
+    device = InputDevice(scale=3.0, workspace_m=0.05)
+    targets = np.array([[0.0, 0.0], [0.035, 0.0]])
+    gain = 0.25
+    n = 2
+    params = {k: v[0] for k, v in cls.population_defaults.items()} | {"gain_prior_sd": 1.0}
+
+    def ctx(s: int) -> HumanContext:
+        rng = np.random.default_rng(30 + s)
+        return HumanContext(params, targets, (0, 1), WIDTH, device, DT, rng, np.zeros(2))
+
+    per_trial = [cls() for _ in range(n)]
+    for s, op in enumerate(per_trial):
+        op.reset(ctx(s))
+    obs = BatchObservation.zeros(n)
+    form = human_batch_form(cls, obs)
+    assert form is not None
+    for s in range(n):
+        form.reset(s, ctx(s))
+    slots = np.arange(n, dtype=np.int64)
+    out = obs.hand_2d.copy()
+    seen, hands = np.zeros((n, 2)), np.zeros((n, 2))
+    at_stop = 0
+    for k in range(int(6.0 / DT)):
+        t = k * DT
+        for s, op in enumerate(per_trial):
+            hands[s] = op.step(Observation(t, seen[s].copy(), targets[1], 1, k == 0, hands[s]))
+        obs.t_s[:] = t
+        obs.seen_2d[:] = seen
+        obs.target_2d[:] = targets[1]
+        obs.active[:] = 1
+        obs.activated[:] = k == 0
+        assert not form.step(slots, out)
+        obs.hand_2d[:] = out
+        assert out.tobytes() == hands.tobytes(), f"step {k}"
+        assert np.abs(hands).max() <= device.workspace_m
+        at_stop += int(np.abs(hands[:, 0]).max() == device.workspace_m)
+        for s in range(n):
+            seen[s] = gain * device.command(hands[s], np.zeros(2))
+    assert at_stop > 100  # the stop was met, and held
+    for op in per_trial:
+        # The gain learnt is the display's.
+        assert op.gain == pytest.approx(gain, rel=0.3)
+
+
+def test_a_stroke_folded_past_the_stop_leaves_the_hand_at_it_and_the_copy_short_by_as_much() -> (
+    None
+):
+    # Inside: the displacements are the stroke's own, bit for bit.
+    assert fold(0.01, 0.012, 0.02, 0.021, 0.05) == (0.01 + 0.02, 0.012 + 0.021, 0.02, 0.021)
+    # Past the stop by 0.01: the hand ends at it, the intended hand 0.01 short of its stroke.
+    base, ibase, d, di = fold(0.04, 0.041, 0.02, 0.021, 0.05)
+    assert (base, d) == (0.05, pytest.approx(0.01))
+    assert (ibase, di) == (pytest.approx(0.052), pytest.approx(0.011))
+    base, _, d, di = fold(-0.045, -0.045, -0.02, -0.02, 0.05)
+    assert (base, d, di) == (-0.05, pytest.approx(-0.005), pytest.approx(-0.005))
