@@ -349,7 +349,10 @@ class FitOptions:
     """Settings of a fold's fit (recorded in each fold's population file).
 
     Attributes:
-        design: simulated participants of each stage's population.
+        design: simulated participants of stage 2's population.
+        stage1_design: simulated participants of stage 1's (the gamma = 0 calibration's):
+            its between-participant SD is a moment of their spread, which 48 draws leave
+            unstable (see docs/human_models.md).
         iterations: Newton iterations of stage 1 and Gauss-Newton iterations of stage 2.
         seed: seed of the fits' draws and trials (common random numbers).
         kinematics_weight: weight of a kinematic moment's relative error (the peak-speed ratio,
@@ -357,6 +360,7 @@ class FitOptions:
     """
 
     design: int = 48
+    stage1_design: int = 384
     iterations: int = 4
     seed: int = 0
     kinematics_weight: float = 1.0
@@ -396,7 +400,9 @@ def _stage1(
     res = calibrate(
         "training fold",
         model,
-        CalibrationOptions(design=options.design, iterations=options.iterations, seed=options.seed),
+        CalibrationOptions(
+            design=options.stage1_design, iterations=options.iterations, seed=options.seed
+        ),
         scenario=scenario,
         cells=cells[["participant", "ring", "radius_m", "width_m", "id_bits", "mt_s"]],
         base=base,
@@ -655,6 +661,7 @@ def population_text(fit: FoldFit, model: str, options: FitOptions) -> str:
             "test_gammas": list(f.test_gammas),
             "options": {
                 "design": options.design,
+                "stage1_design": options.stage1_design,
                 "iterations": options.iterations,
                 "seed": options.seed,
                 "kinematics_weight": options.kinematics_weight,
