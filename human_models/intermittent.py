@@ -33,6 +33,12 @@ well-documented mechanisms:
   estimate persists across the movements of a trial and scales the corrections and the
   Smith predictor; the primary stroke, aimed through the device's scale, and the interval it
   spans are left out of the estimate. ``gain_prior_sd`` 0 switches the learning off.
+* **The stick's stop**: the hand moves a physical stick whose workspace is
+  ``device.workspace_m`` each way. A stroke that would carry the hand past it leaves the hand
+  at the stop, and the operator feels that: its efference copy (the intended hand) loses the
+  motion the stop blocked, so the gain it learns is the display's, not the stop's. Without the
+  stop, corrections at a low display gain ran the hand far outside the stick, the hand stayed
+  "beyond" it for tens of seconds and trials timed out (``scenarios/benchmark.yaml``).
 
 It never sees gamma, the robot's command or the arbiter: only the displayed point, the
 targets and its own hand. Every stroke is aimed at the *predicted display error* (the delayed

@@ -3,8 +3,9 @@ the operator believes it needs in its own hand space.
 
 It keeps the submovement machinery of :mod:`fittsbench.human_models.intermittent` (superposed
 minimum-jerk strokes, signal-dependent end-point noise with a floor, an ex-Gaussian reaction,
-log-normal open-loop intervals, a delayed view with an efference copy, and a scalar Kalman
-estimate ``g`` of the display's gain learnt between correction decisions) and its constants,
+log-normal open-loop intervals, a delayed view with an efference copy, a scalar Kalman
+estimate ``g`` of the display's gain learnt between correction decisions, and a hand held at
+the stick's stop, which the operator feels) and its constants,
 which were set on the study's gamma = 0 movements only. What it adds is how a stroke's speed
 responds to what the operator has learnt about the display:
 

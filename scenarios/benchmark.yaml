@@ -43,11 +43,11 @@ arbiters:
   - name: qp_arbitration
     params: {shortcut: true}
 human:
-  # Kept on min_jerk for now: with speed_accuracy (the study replica's operator) 31 of 1296
-  # trials fail at seed 2026 (linear_blend 17, qp_arbitration 14, policy_blend 0; gamma 0.8,
-  # time-outs after 1-7 movements and IK errors), see docs/human_models.md.
-  name: min_jerk
-  population: min_jerk
+  # The study replica's operator, cross-validated on the study (docs/human_models.md): it trades
+  # its own accuracy for speed where the display moves less than its hand, as people do, so an
+  # arbiter cannot score by leaning on the robot. min_jerk and intermittent remain available.
+  name: speed_accuracy
+  population: speed_accuracy
   participants: 24
   input_scale: 3.0
 counterbalance: latin_square

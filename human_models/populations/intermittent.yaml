@@ -28,16 +28,16 @@ calibration:
   - 2.15987
   - 1.70013
   ring_means_sim_s:
-  - 1.64643
-  - 1.22474
-  - 2.14721
-  - 1.70586
+  - 1.64458
+  - 1.22453
+  - 2.14696
+  - 1.70503
   spread_real_s: 0.21731
-  spread_sim_s: 0.217714
+  spread_sim_s: 0.21578
 parameters:
   primary_time_s:
-    mean: 0.629588
-    sd: 0.120903
+    mean: 0.630935
+    sd: 0.120837
     lower: 0.2
     upper: 2.5
   endpoint_cv:
@@ -86,7 +86,7 @@ parameters:
     lower: 0.0
     upper: 5.0
   noise_floor_m:
-    mean: 0.0102349
+    mean: 0.0102044
     sd: 0.0
     lower: 0.0
     upper: 0.05
