@@ -903,7 +903,8 @@ def run_protocol(
     note = (
         f"operator {model}; protocols {', '.join(protocols)}; {seeds} seeds from {first_seed} "
         f"(a participants split: one seed each); simulated participants per cohort: "
-        f"{participants or 'the fold test participants'}; fit design {options.design}, "
+        f"{participants or 'the fold test participants'}; fit design {options.stage1_design} "
+        f"(stage 1) / {options.design} (stage 2), "
         f"{options.iterations} iterations, seed {options.seed}; real data {real.note}"
     )
     return ProtocolResult(
