@@ -40,6 +40,7 @@ import math
 
 import numpy as np
 from fittsbench.plugin import ArbiterContext, AutonomousReference, StepState
+from numba import njit
 
 
 class GoalInference:
@@ -175,6 +176,73 @@ class GoalInference:
         out[1] = r[1] + s * (g[1] - r[1])
         out[2] = r[2] + s * (g[2] - r[2])
         return out
+
+
+# The inference's two steps for row ``s`` of a batch's arrays, compiled: the operations of
+# GoalInference.update in its order, for the batched forms that run it (policy_blend's arbiter,
+# the trial loop's inferred goal in a lock-step batch: fittsbench.sim.conditions_batch).
+
+
+@njit(cache=True, fastmath=False)
+def start_rows(
+    s: int,
+    sx: float,
+    sy: float,
+    sz: float,
+    previous: int,
+    n: int,
+    targets: np.ndarray,
+    cost_start: np.ndarray,
+    mask: np.ndarray,
+) -> None:  # pragma: no cover - compiled
+    """A target activated: row ``s``'s costs from the start ``(sx, sy, sz)`` to each of its
+    ``n`` targets, and its candidates (all but ``previous``)."""
+    for j in range(n):
+        dx = targets[s, j, 0] - sx
+        dy = targets[s, j, 1] - sy
+        dz = targets[s, j, 2] - sz
+        cost_start[s, j] = math.sqrt(dx * dx + dy * dy + dz * dz)
+        mask[s, j] = 1 if j != previous else 0
+
+
+@njit(cache=True, fastmath=False)
+def posterior_rows(
+    s: int,
+    x: float,
+    y: float,
+    z: float,
+    beta: float,
+    n: int,
+    targets: np.ndarray,
+    cost_start: np.ndarray,
+    mask: np.ndarray,
+    p: np.ndarray,
+) -> tuple[int, float]:  # pragma: no cover - compiled
+    """Row ``s``'s posterior for the operator's point ``U = (x, y, z)`` into ``p[s]``; returns
+    the most likely target and the confidence (its probability)."""
+    best = -math.inf
+    arg = 0
+    for j in range(n):
+        if mask[s, j]:
+            dx = targets[s, j, 0] - x
+            dy = targets[s, j, 1] - y
+            dz = targets[s, j, 2] - z
+            logit = -beta * (math.sqrt(dx * dx + dy * dy + dz * dz) - cost_start[s, j])
+            p[s, j] = logit
+            if logit > best:
+                best, arg = logit, j
+    total = 0.0
+    for j in range(n):
+        if mask[s, j]:
+            w = math.exp(p[s, j] - best)
+            p[s, j] = w
+            total += w
+        else:
+            p[s, j] = 0.0
+    inv = 1.0 / total
+    for j in range(n):
+        p[s, j] *= inv
+    return arg, inv
 
 
 def confidence_ramp(confidence: float, low: float, high: float) -> float:

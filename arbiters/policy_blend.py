@@ -7,7 +7,13 @@ from collections.abc import Mapping
 from typing import Any, ClassVar
 
 import numpy as np
-from fittsbench.arbiters.goal_inference import GoalInference, confidence_ramp, toward
+from fittsbench.arbiters.goal_inference import (
+    GoalInference,
+    confidence_ramp,
+    posterior_rows,
+    start_rows,
+    toward,
+)
 from fittsbench.plugin import Arbiter, ArbiterContext, BatchArbiter, BatchStepState, StepState
 from numba import njit
 
@@ -60,12 +66,7 @@ def _policy_rows(
             start[s, 0], start[s, 1], start[s, 2] = sx, sy, sz
             uh0[s, 0], uh0[s, 1], uh0[s, 2] = u_h[s, 0], u_h[s, 1], u_h[s, 2]
             prev = previous[s]
-            for j in range(n):
-                dx = targets[s, j, 0] - sx
-                dy = targets[s, j, 1] - sy
-                dz = targets[s, j, 2] - sz
-                cost_start[s, j] = math.sqrt(dx * dx + dy * dy + dz * dz)
-                mask[s, j] = 1 if j != prev else 0
+            start_rows(s, sx, sy, sz, prev, n, targets, cost_start, mask)
             if i[s, _LINEAR]:
                 for c in range(3):
                     ref_start[s, c] = targets[s, prev, c]
@@ -76,29 +77,7 @@ def _policy_rows(
         x = start[s, 0] + (u_h[s, 0] - uh0[s, 0])
         y = start[s, 1] + (u_h[s, 1] - uh0[s, 1])
         z = start[s, 2] + (u_h[s, 2] - uh0[s, 2])
-        beta = f[s, _BETA]
-        best = -math.inf
-        arg = 0
-        for j in range(n):
-            if mask[s, j]:
-                dx = targets[s, j, 0] - x
-                dy = targets[s, j, 1] - y
-                dz = targets[s, j, 2] - z
-                logit = -beta * (math.sqrt(dx * dx + dy * dy + dz * dz) - cost_start[s, j])
-                p[s, j] = logit
-                if logit > best:
-                    best, arg = logit, j
-        total = 0.0
-        for j in range(n):
-            if mask[s, j]:
-                w = math.exp(p[s, j] - best)
-                p[s, j] = w
-                total += w
-            else:
-                p[s, j] = 0.0
-        inv = 1.0 / total
-        for j in range(n):
-            p[s, j] *= inv
+        arg, inv = posterior_rows(s, x, y, z, f[s, _BETA], n, targets, cost_start, mask, p)
         i[s, _PREDICTED] = arg
         f[s, _CONF] = inv
         # The robot's command and the confidence.

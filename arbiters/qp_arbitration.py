@@ -78,8 +78,9 @@ def _no_solution(solver: str) -> TrialFault:
 
 class QPArbitrationBatch(BatchArbiter):
     """:class:`QPArbitration` for a lock-step batch, where it calls DAQP through its own API
-    with the blend's weight gamma (the defaults; any other configuration is called trial by
-    trial, :class:`PerTrialArbiters`): the blend of all slots in one compiled call; per QP
+    with the blend's weight gamma (the defaults, with or without the ``shortcut``; any other
+    configuration is called trial by trial, :class:`PerTrialArbiters`): the blend of all slots
+    in one compiled call; per QP
     iteration, the Jacobians and TCP poses slot by slot (the per-trial calls of the trial's
     kinematics), then the QP terms and DAQP's bounds, DAQP's C function
     (:mod:`~fittsbench.arbiters.daqp_native`) and the solutions' application for all slots in
@@ -106,7 +107,11 @@ class QPArbitrationBatch(BatchArbiter):
         self.cls = type(proto)
         self.params = dict(proto.params)
         self.inner: PerTrialArbiters | None = None
-        if not proto.direct or proto.use_confidence or proto.shortcut:
+        self.shortcut = proto.shortcut
+        # DAQP's C function, called from one compiled loop over the slots where it can be
+        # (daqp_native.entry); daqp.solve slot by slot otherwise (without the shortcut).
+        self.fn = daqp_native.entry() if not proto.settings else None
+        if not proto.direct or proto.use_confidence or (proto.shortcut and self.fn is None):
             self.inner = PerTrialArbiters(
                 lambda: self.cls(**self.params), self.cls(**self.params), state
             )
@@ -145,15 +150,16 @@ class QPArbitrationBatch(BatchArbiter):
         self.stale = np.zeros(B, dtype=np.int64)
         self.moving = np.zeros(B, dtype=np.int64)
         self.failed = np.zeros(B, dtype=np.int64)
+        self.reason = np.zeros(B, dtype=np.int64)
+        self.v_eq = np.zeros((B, n))
+        self.q_saved = np.zeros((B, n))
         self.sense = np.zeros(m, dtype=c_int)
         self.sense[n:] = 5
         self.no_rows = np.zeros((0, n))
         self.last_active = np.zeros(B, dtype=np.bool_)
         self.qp_count = np.zeros(B, dtype=np.int64)
         self.pins: list[Any] = [None] * B
-        # DAQP's C function called from one compiled loop over the slots, where it can be
-        # (daqp_native.entry); daqp.solve slot by slot otherwise.
-        fn = daqp_native.entry() if not self.settings else None
+        fn = self.fn
         self.native = (
             None
             if fn is None
@@ -255,12 +261,20 @@ class QPArbitrationBatch(BatchArbiter):
                     self.last_active,
                     self.moving,
                     self.failed,
+                    self.shortcut,
+                    self.v_eq,
+                    self.q_saved,
+                    self.reason,
                 )
                 if n_failed:
                     if errors is None:
                         errors = {}
                     for s in self.failed[:n_failed].tolist():
-                        errors[s] = _no_solution(self.solver)
+                        errors[s] = (
+                            _no_solution(self.solver)
+                            if self.reason[s] == 1
+                            else TrialFault("qp", "the equality-constrained step is not finite")
+                        )
                 if n == 0:
                     break
                 pending = self.moving[:n]

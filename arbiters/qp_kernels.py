@@ -341,26 +341,55 @@ def qp_pass_native(
     last_active: np.ndarray,
     moving: np.ndarray,
     failed: np.ndarray,
+    shortcut: bool,
+    v_eq: np.ndarray,
+    q_saved: np.ndarray,
+    reason: np.ndarray,
 ) -> tuple[int, int]:  # pragma: no cover - compiled
     """One QP iteration of the slots ``slots`` (every array has a row per slot), each slot as
     :func:`slot_terms`, DAQP's C function (:func:`fittsbench.arbiters.daqp_native.
     solve_slot`, its structs at ``addr``) and :func:`apply_rows` treat it, in one call: a slot
     within tolerance is left as it is; a solved one whose solution applies goes to ``moving``
     (``last_active`` set where a bound is within 1e-6 rad/s of it), one without a solution to
-    ``failed``. Returns how many of each. ``moving`` may be ``slots`` itself."""
+    ``failed`` (``reason`` 1; 2: the ``shortcut``'s step was not finite). Returns how many of
+    each. ``moving`` may be ``slots`` itself.
+
+    With ``shortcut``, as the per-trial arbiter's: the plane-constrained optimum first
+    (:func:`equality_qp`, into ``v_eq``), which is the QP's solution where it lies more than
+    1e-6 rad/s inside every bound; otherwise ``q`` is restored (from ``q_saved``) and DAQP
+    solves the QP."""
     prob, res, settings = addr
     n_moving = 0
     n_failed = 0
+    nq = q.shape[1]
     for k in range(slots.shape[0]):
         s = slots[k]
         if not slot_terms(
             s, J, pose, u, R_des, q, limits, par, normal, plane, P, terms, a, b, bupper, blower
         ):
             continue
+        if shortcut and equality_qp(
+            P[s], terms[s, 0], a[s, 0], b[s, 0] if plane else 0.0, plane, v_eq[s]
+        ):
+            for c in range(nq):
+                q_saved[s, c] = q[s, c]
+            margin = apply_velocity(q[s], v_eq[s], terms[s, 1], terms[s, 2], par[s, 3])
+            if margin > 1e-6:  # strictly inside every bound: the QP's solution
+                moving[n_moving] = s
+                n_moving += 1
+                continue
+            if margin != margin:
+                failed[n_failed] = s
+                reason[s] = 2
+                n_failed += 1
+                continue
+            for c in range(nq):  # a bound binds: undone, the solver handles the bounds
+                q[s, c] = q_saved[s, c]
         solve_slot(fn, s, prob, res, settings, flags, x, v, count)
         margin = apply_velocity(q[s], v[s], terms[s, 1], terms[s, 2], par[s, 3])
         if margin != margin:
             failed[n_failed] = s
+            reason[s] = 1
             n_failed += 1
             continue
         if margin < 1e-6:

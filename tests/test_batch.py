@@ -279,8 +279,9 @@ def test_the_qp_arbiter_is_computed_for_the_batch(
     """The QP arbiter with DAQP through its own API goes through its batched form (its
     per-trial command is not called), with the serial loop's numbers, bounds binding, whether
     the form calls DAQP's C function (``compiled``) or ``daqp.solve`` (``python``, where the C
-    function cannot be called); its other configurations (here the closed-form shortcut) are
-    called per trial."""
+    function cannot be called); the closed-form shortcut goes through the compiled form too
+    (the bit-for-bit runs with it: ``BASE``), and is called per trial where the C function
+    cannot be called."""
     from fittsbench.arbiters import daqp_native
     from fittsbench.arbiters.qp_arbitration import QPArbitration, QPArbitrationBatch
     from fittsbench.plugin import PerTrialArbiters
@@ -309,7 +310,7 @@ def test_the_qp_arbiter_is_computed_for_the_batch(
         assert_same(a, b)
     state = BatchRunner(env, 2).arb_state
     shortcut = QPArbitrationBatch(QPArbitration(shortcut=True), state)
-    assert isinstance(shortcut.inner, PerTrialArbiters)
+    assert isinstance(shortcut.inner, PerTrialArbiters) == (call == "python")
 
 
 @pytest.mark.parametrize(
@@ -414,8 +415,8 @@ _Stepper.batched = _StepperBatch
 def test_an_operators_batched_form_gives_its_per_trial_forms_results(
     monkeypatch: pytest.MonkeyPatch, overrides: dict[str, Any]
 ) -> None:
-    """An operator with a batched form is stepped in one call for the batch (slot by slot
-    behind the delay lines of ``conditions``), with the per-trial form's results exactly."""
+    """An operator with a batched form is stepped in one call for the batch (behind the
+    batch's delay lines in ``conditions``), with the per-trial form's results exactly."""
     monkeypatch.setattr(trial_module, "make_human", lambda _sc: _Stepper())
     monkeypatch.setattr(batch_module, "make_human", lambda _sc: _Stepper())
     _StepperBatch.calls.clear()
@@ -423,11 +424,7 @@ def test_an_operators_batched_form_gives_its_per_trial_forms_results(
     assert len(serial) > 5 and all(r.reaches for r in serial)  # slots refilled, trials moved
     for a, b in zip(serial, batched[5], strict=True):
         assert_same(a, b)
-    calls = _StepperBatch.calls
-    if overrides is BASE:
-        assert max(calls) == 5  # the batch's slots in one call
-    else:
-        assert max(calls) == 1  # delayed view and command: each slot behind its delay lines
+    assert max(_StepperBatch.calls) == 5  # the batch's slots in one call
 
 
 class _Tripping(_Stepper):

@@ -50,6 +50,8 @@ from fittsbench.plugin import (
     batch_form,
     human_batch_form,
 )
+from fittsbench.sim.conditions import ConditionedReference, JointLimiter
+from fittsbench.sim.conditions_batch import BatchReferences, delay_rows, limit_rows
 from fittsbench.sim.ik import Kinematics
 from fittsbench.sim.ik_batch import BatchIK
 from fittsbench.sim.kernels import accumulate_effort, contact_clear, feedforward
@@ -68,7 +70,6 @@ from fittsbench.sim.trial import (
 from numba import njit
 
 if TYPE_CHECKING:
-    from fittsbench.sim.conditions import JointLimiter
     from fittsbench.sim.robot import ContactGuard
 
 __all__ = ["BatchRunner", "run_batched"]
@@ -93,6 +94,9 @@ _OH, _OV, _INV_DT, _FAIL_ERR, _DT, _LOG_EVERY = range(6)
 _H, _V, _LOG_MAX, _NEED_TCP2, _OBSERVE_COMMAND, _REACH_ON_COMMAND = range(6)
 # Columns of the slots' reference state (an AutonomousReference's, copied at each activation).
 _R_T0, _R_DURATION, _R_COSINE, _R_SX, _R_SY, _R_DX, _R_DY = range(7)
+# A slot's reference: the plain one (_drive), the scenario's conditioned one
+# (conditions_batch.BatchReferences), or another, called per slot.
+_PLAIN, _CONDITIONED, _PER_SLOT = range(3)
 
 
 @njit(cache=True, fastmath=False)
@@ -298,17 +302,35 @@ def _drive(
     hands: np.ndarray,
     dev: np.ndarray,
     ref: np.ndarray,
+    ref_mode: np.ndarray,
     p2: np.ndarray,
+    line: np.ndarray,
+    at: np.ndarray,
 ) -> None:  # pragma: no cover - compiled
-    """The device (:meth:`InputDevice.command`) and the robot's reference
-    (:meth:`AutonomousReference.command`) of ``slots``, with their arithmetic: the human's
+    """The device (:meth:`InputDevice.command`) of ``slots``, the command's delay line (the
+    ring buffers ``line``, (B, steps + 1, 2), and their counts ``at``: :meth:`DelayLine.push`;
+    none when ``line`` has one row) and, for the slots whose ``ref_mode`` is ``_PLAIN``, the
+    robot's reference (:meth:`AutonomousReference.command`), with their arithmetic: the human's
     command and the reference into their ring-plane rows."""
+    n = line.shape[1]
     for k in range(slots.shape[0]):
         s = slots[k]
         w, scale = dev[s, 1], dev[s, 0]
-        for c in range(2):
-            x = hands[s, c]
-            p2[_UH, s, c] = scale * (w if x > w else -w if x < -w else x)
+        if n > 1:
+            i = at[s]
+            row = line[s, i % n]
+            for c in range(2):
+                x = hands[s, c]
+                row[c] = scale * (w if x > w else -w if x < -w else x)
+            old = line[s, (i + 1) % n]
+            p2[_UH, s, 0], p2[_UH, s, 1] = old[0], old[1]
+            at[s] = i + 1
+        else:
+            for c in range(2):
+                x = hands[s, c]
+                p2[_UH, s, c] = scale * (w if x > w else -w if x < -w else x)
+        if ref_mode[s] != _PLAIN:
+            continue
         mu = (t_s[s] - ref[s, _R_T0]) / ref[s, _R_DURATION]
         if mu >= 1.0:
             frac = 1.0
@@ -426,8 +448,8 @@ class _SlotEnv:
 
 class _SlotHuman(HumanModel):
     """A slot's operator, for its :class:`TrialStep`, when the operator has a batched form: the
-    step's set-up resets the form's slot; a step through this object (only where delay lines
-    wrap the operator) is a call of the form for the one slot."""
+    step's set-up resets the form's slot (the batch steps the form for all its slots; a step
+    through this object is a call of the form for the one slot)."""
 
     def __init__(self, form: BatchHumanModel, slot: int) -> None:
         super().__init__()
@@ -439,8 +461,6 @@ class _SlotHuman(HumanModel):
         self.form.reset(self.slot, ctx)
 
     def step(self, obs: Observation) -> np.ndarray:
-        # The slot's rows take what the delay lines show: its display row (the batch's live
-        # display, which the delay line has read) is written again after the physics.
         o, s = self.form.obs, self.slot
         o.t_s[s] = obs.t_s
         o.seen_2d[s] = obs.seen_2d
@@ -467,8 +487,7 @@ class _Slot:
         "group",
         "human_step",
         "batched_human",
-        "plain_io",
-        "device_command",
+        "ref_mode",
         "reference_command",
         "limiter",
         "joints_out",
@@ -489,8 +508,7 @@ class _Slot:
     group: BatchArbiter  # the batched form of the trial's arbiter (its slot is the trial's)
     human_step: Callable[[Observation], np.ndarray]
     batched_human: bool  # the operator's batched form steps this slot with the others
-    plain_io: bool  # the plain device and reference: computed for the batch (_drive)
-    device_command: Callable[[np.ndarray, np.ndarray], np.ndarray]
+    ref_mode: int  # _PLAIN, _CONDITIONED (computed for the batch) or _PER_SLOT
     reference_command: Callable[[float], np.ndarray]
     limiter: JointLimiter | None
     joints_out: bool
@@ -504,10 +522,8 @@ class _Slot:
     rng: np.random.Generator
 
 
-def _device_and_reference(sl: _Slot, hand: np.ndarray, t: float) -> None:
-    """Slot ``sl``'s device (the human's command from the stick) and the robot's reference at
-    ``t``, through their per-trial calls, into the slot's rows."""
-    sl.device_command(hand, sl.uh2)
+def _reference(sl: _Slot, t: float) -> None:
+    """Slot ``sl``'s robot reference at ``t`` through its per-trial call, into the slot's row."""
     ur = sl.reference_command(t)
     ur2 = sl.ur2
     if ur is not ur2:
@@ -598,9 +614,26 @@ class BatchRunner:
         self.flags = flags = np.zeros((5, B), dtype=np.int8)
         self.events = flags[_EVENTS]
         self.effort = np.zeros((B, 4))
-        # Per slot: its operator steps with the batch's others and its device and reference are
-        # the plain ones (_Slot.plain_io).
+        # Per slot: its operator steps with the batch's others and its reference is computed
+        # for the batch (_Slot.ref_mode is not _PER_SLOT); and that mode.
         self.plain_flag = np.zeros(B, dtype=np.bool_)
+        self.ref_mode = np.zeros(B, dtype=np.int8)
+        # The scenario's conditions, as rows of the batch (sim.conditions_batch): the delay
+        # lines of the operator's view (what it is shown: self.shown) and of its command, the
+        # conditioned references, the joint limits.
+        self.view_delay, self.command_delay = (
+            int(round(sc.teleoperation.view_delay_s / self.dt)) if sc.conditions_active else 0,
+            int(round(sc.teleoperation.command_delay_s / self.dt)) if sc.conditions_active else 0,
+        )
+        self.view_line = np.zeros((B, self.view_delay + 1, 2))
+        self.view_at = np.zeros(B, dtype=np.int64)
+        self.shown = np.zeros((B, 2)) if self.view_delay else self.seen2
+        self.command_line = np.zeros((B, self.command_delay + 1, 2))
+        self.command_at = np.zeros(B, dtype=np.int64)
+        self.refs = BatchReferences(B)
+        self.limits = self._limits(env)
+        self.clipped_steps = np.zeros(B, dtype=np.int64)
+        self.clipped = np.zeros(B, dtype=np.int8)
         # The log rows of every slot (copied into the trial's log when it ends) and the
         # stability check's verdicts.
         self.logbuf = np.zeros((B, self.log_max, 13))
@@ -672,7 +705,7 @@ class BatchRunner:
         # target, its index and activation are the batch's own rows; the hands its output.
         self.human_obs = BatchObservation(
             t_s=np.zeros(B),
-            seen_2d=self.seen2,
+            seen_2d=self.shown,
             target_2d=self.goal,
             active=self.arb_state.active,
             activated=self.arb_state.activated,
@@ -684,6 +717,25 @@ class BatchRunner:
         self.ref = np.zeros((B, 7))
         self.slots: list[_Slot | None] = [None] * B
         self._fresh: list[int] = []  # slots whose step.activated is True
+
+    @staticmethod
+    def _limits(env: TrialEnvironment) -> JointLimiter | None:
+        """The scenario's joint limits (every trial's :class:`JointLimiter` is made alike), or
+        None: none bind, or they are invalid (each trial's set-up then fails with the reason)."""
+        sc, robot = env.scenario, env.robot
+        if not (sc.conditions_active and sc.limits.active):
+            return None
+        try:
+            return JointLimiter(
+                robot.q_lower,
+                robot.q_upper,
+                robot.v_max,
+                sc.limits.joint_speed_scale,
+                sc.limits.joint_margin_rad,
+                1.0 / sc.rates.control_hz,
+            )
+        except ValueError:
+            return None
 
     # --- slots ---------------------------------------------------------------------------------
 
@@ -723,6 +775,10 @@ class BatchRunner:
         device = InputDevice(sc.human.input_scale, sc.human.workspace_m)
         form = self._human_form()
         human = make_human(sc) if form is None else _SlotHuman(form, s)
+        # The delay lines are the batch's (below), not the step's.
+        options = arm._condition_options()
+        options.pop("view_delay_steps", None)
+        options.pop("command_delay_steps", None)
         arm.step = step = TrialStep(
             human,
             dict(spec.params),
@@ -734,9 +790,18 @@ class BatchRunner:
             rng,
             seen_2d=self.seen2[s],
             uh_2d=self.uh[s],
-            **arm._condition_options(),
+            **options,
         )
         sl.step = step
+        if self.view_delay:  # DelayLine(view_delay, start): the start shown before the delay
+            self.view_line[s] = step.start_2d
+            self.view_at[s] = 0
+            self.shown[s] = step.start_2d
+            step.obs.seen_2d = self.shown[s]
+        if self.command_delay:  # the stick's start command before the delay (TrialStep._delay)
+            self.command_line[s] = device.command(step.start_2d / device.scale, np.zeros(2))
+            self.command_at[s] = 0
+        self.clipped_steps[s] = 0
         # The arbiter: the slot's trial in its batched form (plugin.batch), with the context
         # the serial loop gives it (the same calls, in the same order).
         index = spec.arbiter_index
@@ -768,22 +833,26 @@ class BatchRunner:
         ):
             step.reference.bind_output(ur2)  # the reference writes into the batch's row
         sl.obs, sl.group = step.obs, group
-        sl.human_step, sl.device_command = step._human_step, step._device_command
-        # Undelayed, a batched operator is stepped with the batch's others (its rows of
-        # self.human_obs: the display and the target are the batch's own rows).
+        sl.human_step = step._human_step
+        # A batched operator is stepped with the batch's others (its rows of self.human_obs:
+        # the display and the target are the batch's own rows).
         sl.batched_human = isinstance(human, _SlotHuman) and step._human_step == human.step
+        # The device is computed for the batch (_drive), and so is the reference, unless it is
+        # neither the plain nor the scenario's conditioned one.
+        self.dev[s] = device.scale, device.workspace_m
         reference = step.reference
-        sl.plain_io = (
-            sl.batched_human
-            and type(device) is InputDevice
-            and step._device_command == device.command
-            and type(reference) is AutonomousReference
-            and step._reference_command == reference.command
-        )
-        self.plain_flag[s] = sl.plain_io
-        if sl.plain_io:
-            self.dev[s] = device.scale, device.workspace_m
+        if step._reference_command != getattr(reference, "command", None):
+            sl.ref_mode = _PER_SLOT
+        elif type(reference) is AutonomousReference:
+            sl.ref_mode = _PLAIN
             self._reference_row(s)
+        elif type(reference) is ConditionedReference:
+            sl.ref_mode = _CONDITIONED
+            self.refs.load(s, reference)
+        else:
+            sl.ref_mode = _PER_SLOT
+        self.ref_mode[s] = sl.ref_mode
+        self.plain_flag[s] = sl.batched_human and sl.ref_mode != _PER_SLOT
         sl.reference_command = step._reference_command
         sl.limiter, sl.joints_out, sl.kin = arm.limiter, arm.joints_out, self.kins[s]
         sl.uh2, sl.ur2 = self.uh[s], ur2
@@ -838,7 +907,7 @@ class BatchRunner:
             steps=arm.steps,
             max_ik_error_m=arm.max_ik_error,
             info=sl.info,
-            limit_clipped_steps=arm.limiter.clipped_steps if arm.limiter is not None else 0,
+            limit_clipped_steps=int(self.clipped_steps[s]) if arm.limiter is not None else 0,
         )
 
     def _end(self, s: int, err: Exception) -> None:
@@ -979,9 +1048,9 @@ class BatchRunner:
                 ast.activated[s] = True
         # 1-2. The operator sees the display and moves the stick; the robot's reference.
         if _step_times(act, self.steps, self.dt, self.timeout, self.plain_flag, self.human_obs.t_s):
-            # Every slot's operator, device and reference batched, none past its time: all
-            # in the operator's one call and two compiled ones.
-            live = self._operators(active, act, all_plain=True)
+            # Every slot's operator batched and its reference computed for the batch, none past
+            # its time: all in the operator's one call and a few compiled ones.
+            live = self._operators(active, act)
         else:  # i * dt there: the serial loop's float arithmetic
             live = self._operators_per_slot(active, self.steps.tolist())
         if not live:
@@ -991,13 +1060,12 @@ class BatchRunner:
         self._mix(live, ids)
 
     def _operators_per_slot(self, active: list[int], steps: list[int]) -> list[int]:
-        """Steps 1-2 for the slots ``active`` where some operator, device or reference is not
-        batched, or a trial is past its time: slot by slot (the batched operators together);
-        returns the slots that go on."""
+        """Steps 1-2 for the slots ``active`` where some operator is not batched or some
+        reference is called per slot, or a trial is past its time: the operators slot by slot
+        (the batched ones together); returns the slots that go on."""
         slots, dt, timeout, end = self.slots, self.dt, self.timeout, self._end
-        live: list[int] = []
-        batched: list[int] = []  # slots whose operator's batched form steps them together
-        human_t = self.human_obs.t_s
+        human_t, hands = self.human_obs.t_s, self.human_obs.hand_2d
+        going: list[int] = []
         for s in active:
             sl = slots[s]
             assert sl is not None and sl.step is not None  # an active slot holds a started trial
@@ -1013,24 +1081,88 @@ class BatchRunner:
                     ),
                 )
                 continue
+            human_t[s] = t
+            going.append(s)
+        if not going:
+            return going
+        if self.view_delay:
+            ids = np.array(going, dtype=np.int64)
+            delay_rows(ids, self.seen2, self.view_line, self.view_at, self.shown)
+        live: list[int] = []
+        batched: list[int] = []  # slots whose operator's batched form steps them together
+        for s in going:
+            sl = slots[s]
+            assert sl is not None and sl.step is not None
             if sl.batched_human:
                 batched.append(s)
-                human_t[s] = t
                 continue
             try:
                 obs = sl.obs
-                obs.t_s = t
+                obs.t_s = float(human_t[s])
                 obs.activated = sl.step.activated
                 hand = sl.human_step(obs)
                 obs.hand_2d = hand
-                _device_and_reference(sl, hand, t)
+                hands[s] = hand
             except Exception as err:
                 end(s, err)
                 continue
             live.append(s)
         if batched:
-            live = sorted(live + self._operators(batched))
-        return live
+            live += self._step_operators(batched, np.array(batched, dtype=np.int64))
+            live.sort()
+        return self._drive(live)
+
+    def _step_operators(self, batched: list[int], ids: np.ndarray) -> list[int]:
+        """The batched operator's one call for the slots ``batched`` (``ids``); returns the
+        slots whose operator did not fail."""
+        form = self._human_form()
+        assert form is not None
+        try:
+            errors = form.step(ids, self.human_obs.hand_2d)
+        except Exception as err:
+            for s in batched:
+                self._end(s, err)
+            return []
+        if not errors:
+            return batched
+        for s in sorted(errors):
+            self._end(s, errors[s])
+        return [s for s in batched if s not in errors]
+
+    def _drive(self, live: list[int], ids: np.ndarray | None = None) -> list[int]:
+        """Step 2 for the slots ``live`` (``ids`` as an array, if at hand), whose operators
+        have moved: the device and the command's delay line, and the robot's reference
+        (compiled for the batch, per slot for a reference called per slot). Returns the slots
+        that go on."""
+        if not live:
+            return live
+        if ids is None:
+            ids = np.array(live, dtype=np.int64)
+        t_s, p2 = self.human_obs.t_s, self.p2
+        _drive(
+            ids, t_s, self.human_obs.hand_2d, self.dev, self.ref, self.ref_mode, p2,
+            self.command_line, self.command_at,
+        )  # fmt: skip
+        mode = self.ref_mode[ids]
+        if mode.any():
+            conditioned = mode == _CONDITIONED
+            cond = ids if conditioned.all() else ids[conditioned]
+            if len(cond):
+                self.refs.command(cond, t_s, p2[_UH], p2[_UR])
+        if not (mode == _PER_SLOT).any():
+            return live
+        going: list[int] = []
+        for s in live:
+            sl = self.slots[s]
+            assert sl is not None
+            if sl.ref_mode == _PER_SLOT:
+                try:
+                    _reference(sl, float(t_s[s]))
+                except Exception as err:
+                    self._end(s, err)
+                    continue
+            going.append(s)
+        return going
 
     def _mix(self, live: list[int], ids: np.ndarray) -> None:
         """Steps 3-4 for the slots ``live`` (``ids``), whose operators have moved: the
@@ -1067,24 +1199,25 @@ class BatchRunner:
         if flagged:
             self._ik_faults(ids)
         if limits:  # joint limits that bind: the targets clipped, the point their TCP
-            q_prev = self.q_prev
-            for s in live:
-                if s in gone:
-                    continue
-                sl = slots[s]
-                assert sl is not None
-                limiter = sl.limiter
-                if limiter is None:
-                    continue
-                try:
-                    clipped = limiter.clip(q_ref[s], q_prev[s])
-                    if clipped is not None:
-                        q_ref[s] = clipped
+            if gone:
+                live = [s for s in live if s not in gone]
+                if not live:
+                    return
+                ids = np.array(live, dtype=np.int64)
+            lim = self.limits
+            if lim is not None and limit_rows(
+                ids, q_ref, self.q_prev, lim.step_max, lim.lower, lim.upper,
+                self.clipped_steps, self.clipped,
+            ):  # fmt: skip
+                for s in ids[self.clipped[ids] != 0].tolist():
+                    sl = slots[s]
+                    assert sl is not None
+                    try:
                         sl.kin.tcp_into(q_ref[s], u_world[s])
                         if sl.joints_out:
-                            ik_q[s] = clipped
-                except Exception as err:
-                    end(s, err)
+                            ik_q[s] = q_ref[s]
+                    except Exception as err:
+                        end(s, err)
             if gone:
                 live = [s for s in live if s not in gone]
                 if not live:
@@ -1137,49 +1270,14 @@ class BatchRunner:
             ik.append(self._arbiter_call(groups[index], np.array(members, dtype=np.int64), members))
         return np.sort(np.concatenate(ik))
 
-    def _operators(
-        self, batched: list[int], ids: np.ndarray | None = None, all_plain: bool = False
-    ) -> list[int]:
-        """Steps 1-2 for the slots ``batched`` (``ids`` as an array, if at hand): their
-        operator's batched form in one call, then the device and the robot's reference (compiled
-        for the plain ones, per slot for the others; ``all_plain``: every slot is plain, so
-        without a per-slot loop when no operator failed). Returns the slots that go on."""
-        form = self._human_form()
-        assert form is not None
-        slots, end, hands = self.slots, self._end, self.human_obs.hand_2d
-        t_s = self.human_obs.t_s
-        if ids is None:
-            ids = np.array(batched, dtype=np.int64)
-        try:
-            errors = form.step(ids, hands)
-        except Exception as err:
-            for s in batched:
-                end(s, err)
-            return []
-        if all_plain and not errors:
-            _drive(ids, t_s, hands, self.dev, self.ref, self.p2)
-            return batched
-        going: list[int] = []
-        plain: list[int] = []
-        for s in batched:
-            if errors and s in errors:
-                end(s, errors[s])
-                continue
-            sl = slots[s]
-            assert sl is not None
-            if sl.plain_io:
-                plain.append(s)
-                continue
-            try:
-                _device_and_reference(sl, hands[s], float(t_s[s]))
-            except Exception as err:
-                end(s, err)
-                continue
-            going.append(s)
-        if plain:
-            _drive(np.array(plain, dtype=np.int64), t_s, hands, self.dev, self.ref, self.p2)
-            going += plain
-        return going
+    def _operators(self, batched: list[int], ids: np.ndarray) -> list[int]:
+        """Steps 1-2 for the slots ``batched`` (``ids``), every one with a batched operator and
+        a reference computed for the batch, none past its time: the view's delay line, the
+        operator's one call, the device and the reference. Returns the slots that go on."""
+        if self.view_delay:
+            delay_rows(ids, self.seen2, self.view_line, self.view_at, self.shown)
+        going = self._step_operators(batched, ids)
+        return self._drive(going, ids if len(going) == len(batched) else None)
 
     def _arbiter_call(self, group: BatchArbiter, ids: np.ndarray, members: list[int]) -> np.ndarray:
         """One call of ``group`` for its slots ``ids`` (``members``); the slots among them that
@@ -1352,8 +1450,10 @@ class BatchRunner:
                 self.slots[s] = None
                 return
             self.goal[s] = step.goal_2d
-            if sl.plain_io:
+            if sl.ref_mode == _PLAIN:
                 self._reference_row(s)
+            elif sl.ref_mode == _CONDITIONED:
+                self.refs.activated(s, cast("ConditionedReference", step.reference))
             self._fresh.append(s)
         except Exception as err:
             self._end(s, err)
