@@ -32,6 +32,7 @@ from fittsbench.plugin import (
     StepState,
     TrialFault,
 )
+from fittsbench.plugin.placement import Placements, poses_into
 
 _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 
@@ -142,7 +143,9 @@ class QPArbitrationBatch(BatchArbiter):
         self.blower = np.full((B, m), -1e30)
         self.v = np.zeros((B, n))
         self.J = np.zeros((B, 6, n))
+        self.Jrows = list(self.J)
         self.pose = np.zeros((B, 4, 4))
+        self.places = Placements(B)
         self.q_at = np.full((B, n), np.nan)  # the posture of each slot's J and pose rows
         self.tcp = np.zeros((B, 3))
         self.target_tcp = self.tcp
@@ -207,7 +210,9 @@ class QPArbitrationBatch(BatchArbiter):
         # jacobian() makes, made directly; the TCP placement is a live view (last_pose()):
         # taken once per trial.
         kin: Any = arb.kin
-        self.pins[slot] = (kin.model, kin.data, self.q[slot], kin.frame_id, kin.last_pose())
+        placement = kin.last_pose()
+        self.pins[slot] = (kin.model, kin.data, self.q[slot], kin.frame_id, placement)
+        self.places.set(slot, placement)
 
     def command(self, slots: np.ndarray, out: np.ndarray) -> Mapping[int, Exception] | None:
         if self.inner is not None:
@@ -326,12 +331,16 @@ class QPArbitrationBatch(BatchArbiter):
 
     def _jacobians(self, slots: np.ndarray) -> None:
         """The rows of ``J`` and ``pose`` of ``slots`` at their rows of ``q``: the call the
-        trial's ``Kinematics.jacobian`` makes, which also updates the placement (a live view)."""
-        J, pose, pins, jacobian = self.J, self.pose, self.pins, pin.computeFrameJacobian
+        trial's ``Kinematics.jacobian`` makes, which also updates the placement (a live view,
+        read in one compiled call: :mod:`fittsbench.plugin.placement`)."""
+        if not len(slots):
+            return
+        Jrows, pins, jacobian, places = self.Jrows, self.pins, pin.computeFrameJacobian, self.places
         for s in slots.tolist():
             model, data, q_s, fid, placement = pins[s]
-            J[s] = jacobian(model, data, q_s, fid, _LWA)
-            pose[s] = placement.homogeneous
+            Jrows[s][...] = jacobian(model, data, q_s, fid, _LWA)
+            places.copy(s)
+        poses_into(slots, places.places, self.pose)
 
     def weight(self, slot: int) -> float:
         if self.inner is not None:

@@ -11,6 +11,15 @@ Usage::
     python bench/run.py --json out.json  # also write the figures as JSON
     python bench/run.py --human intermittent  # another shipped operator
     python bench/run.py --batch-sizes 8,32,64  # the lock-step loop at these batch sizes
+    python bench/run.py --scenario benchmark --wall --repeat 3
+                                         # the standard comparison's conditions and operator
+                                         # (scenarios/benchmark.yaml), beside the replica's;
+                                         # its whole run timed with --jobs 2; medians of 3
+
+``--scenario`` takes ``replica`` (the default: ``scenarios/pan2025.yaml``'s task and operator
+with ``scenarios/arbiters.yaml``'s arbiters, and ``--wall`` times ``arbiters.yaml``),
+``benchmark`` (``scenarios/benchmark.yaml``'s task, conditions, operator and arbiters; ``--wall``
+times the whole of it), or both, comma-separated.
 
 Every figure is measured in this run, on this machine, trial by trial and back to back, on the
 same model with the same options (contacts as the trial runs them): the closed loop, then bare
@@ -50,6 +59,7 @@ from fittsbench.sim.trial import run_trial
 
 REPO = Path(__file__).resolve().parents[1]
 ARBITERS_SCENARIO = REPO / "scenarios" / "arbiters.yaml"
+BENCHMARK_SCENARIO = REPO / "scenarios" / "benchmark.yaml"
 
 
 def bare_step_rate(model: mujoco.MjModel, q0: np.ndarray, steps: int) -> float:
@@ -267,6 +277,108 @@ def sweep_memory(participants: list[int]) -> list[dict]:
     return rows
 
 
+def _scenario_base(name: str, human: str | None) -> tuple[dict, list[dict], Path]:
+    """The scenario data the step rates run on, its arbiters and the scenario ``--wall`` times."""
+    import yaml
+
+    if name == "benchmark":
+        base = yaml.safe_load(BENCHMARK_SCENARIO.read_text())
+        arbiters = list(base["arbiters"])
+        wall = BENCHMARK_SCENARIO
+    else:
+        base = yaml.safe_load((REPO / "scenarios" / "pan2025.yaml").read_text())
+        arbiters = [{"name": "linear_blend"}]
+        wall = REPO / "scenarios" / "pan2025.yaml"
+        if ARBITERS_SCENARIO.exists():
+            arbiters = yaml.safe_load(ARBITERS_SCENARIO.read_text())["arbiters"]
+            wall = ARBITERS_SCENARIO
+    if human:
+        base["human"] = {**base["human"], "name": human, "population": human}
+    return base, arbiters, wall
+
+
+def _median_rows(runs: list[list[dict]]) -> list[dict]:
+    """Per batch size, the run with the median ratio (its figures kept together), and the
+    ratios of every run."""
+    rows = []
+    for per_size in zip(*runs, strict=True):
+        ordered = sorted(per_size, key=lambda r: r["ratio_in_motion"])
+        row = dict(ordered[(len(ordered) - 1) // 2])
+        row["ratio_runs"] = [r["ratio_in_motion"] for r in per_size]
+        rows.append(row)
+    return rows
+
+
+def measure_scenario(name: str, args: argparse.Namespace, sizes: tuple[int, ...]) -> dict:
+    """Every figure of one scenario (``replica`` or ``benchmark``), printed as it comes."""
+    base, arbiters, wall_scenario = _scenario_base(name, args.human)
+    if name == "replica":
+        for arb in list(arbiters):  # the QP arbiter's other paths, measured beside it
+            if arb["name"] == "qp_arbitration":
+                for label, extra in (
+                    (
+                        "qp_arbitration+shortcut",
+                        {"shortcut": True},
+                    ),  # closed form where no bound binds
+                    ("qp_arbitration+qpsolvers", {"via_qpsolvers": True}),  # DAQP through qpsolvers
+                ):
+                    params = {**arb.get("params", {}), **extra}
+                    arbiters.append({**arb, "label": label, "params": params})
+    out: dict = {"human": base["human"]["name"], "arbiters": {}}
+    print(f"\n== {name} ({base['human']['name']} operator)")
+    if args.trials > 0:
+        print(
+            f"{'arbiter':<24} {'loop steps/s':>13} {'at rest/s':>10} {'moving/s':>10} "
+            f"{'ratio':>6} {'moving':>6}  (steps; ratios: median over trials)"
+        )
+        for arb in arbiters:
+            label = arb.get("label") or arb["name"]
+            f = closed_loop_rate(base, arb, args.trials)
+            out["arbiters"][label] = f
+            print(
+                f"{label:<24} {f['loop_steps_per_s']:>13.0f} {f['bare_mj_step_per_s']:>10.0f} "
+                f"{f['bare_mj_step_in_motion_per_s']:>10.0f} {f['ratio']:>6.2f} "
+                f"{f['ratio_in_motion']:>6.2f}  ({f['steps']}, contacts {f['contacts']})",
+                flush=True,
+            )
+    if sizes:
+        out["batched"] = {}
+        print(
+            f"lock-step batches ({args.batch_trials} trials each, median of {args.repeat}): "
+            f"{'arbiter':<16} {'B':>4} {'us/trial-step':>14} {'bare moving':>12} {'ratio':>6}"
+        )
+        for arb in arbiters:
+            if arb.get("label"):
+                continue  # the QP's other paths: serial only
+            runs = [
+                batched_loop_rates(base, arb, args.batch_trials, sizes) for _ in range(args.repeat)
+            ]
+            rows = _median_rows(runs)
+            out["batched"][arb.get("label") or arb["name"]] = rows
+            for r in rows:
+                spread = "/".join(f"{x:.2f}" for x in r["ratio_runs"])
+                print(
+                    f"{'':<38}{arb['name']:<16} {r['batch_size']:>4} "
+                    f"{r['us_per_trial_step']:>14.2f} {r['bare_mj_step_in_motion_us']:>12.2f} "
+                    f"{r['ratio_in_motion']:>6.2f}  ({spread})",
+                    flush=True,
+                )
+    if args.full or args.wall:
+        out["wall"] = {"scenario": wall_scenario.name, "runs": []}
+        for jobs in (1, 2) if args.full else (2,):
+            for _ in range(args.repeat):
+                r = run_wall(wall_scenario, jobs)
+                out["wall"]["runs"].append(r)
+                print(
+                    f"{wall_scenario.name} --jobs {jobs}: {r['wall_s']:.1f} s wall, exit "
+                    f"{r['exit_code']}, peak RSS {r['peak_rss_mib']:.0f} MiB",
+                    flush=True,
+                )
+            walls = [r["wall_s"] for r in out["wall"]["runs"] if r["jobs"] == jobs]
+            out["wall"][f"median_s_jobs{jobs}"] = float(np.median(walls))
+    return out
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
@@ -304,79 +416,32 @@ def main() -> None:
     parser.add_argument("--json", type=Path, help="write the figures to this JSON file")
     parser.add_argument(
         "--human",
-        help="the operator (a shipped model with its shipped population; default: the replica's)",
+        help="the operator (a shipped model with its shipped population; default: the scenario's)",
+    )
+    parser.add_argument(
+        "--scenario",
+        default="replica",
+        help="replica, benchmark, or both comma-separated (see above; default: replica)",
+    )
+    parser.add_argument(
+        "--repeat",
+        type=int,
+        default=1,
+        help="runs of each lock-step and wall measurement; the medians are reported",
     )
     args = parser.parse_args()
-
-    import yaml
-
-    base = yaml.safe_load((REPO / "scenarios" / "pan2025.yaml").read_text())
-    if args.human:
-        base["human"] = {**base["human"], "name": args.human, "population": args.human}
-    arbiters = [{"name": "linear_blend"}]
-    if ARBITERS_SCENARIO.exists():
-        arbiters = yaml.safe_load(ARBITERS_SCENARIO.read_text())["arbiters"]
-    for arb in list(arbiters):  # the QP arbiter's other paths, measured beside it
-        if arb["name"] == "qp_arbitration":
-            for label, extra in (
-                ("qp_arbitration+shortcut", {"shortcut": True}),  # closed form where no bound binds
-                ("qp_arbitration+qpsolvers", {"via_qpsolvers": True}),  # DAQP through qpsolvers
-            ):
-                params = {**arb.get("params", {}), **extra}
-                arbiters.append({**arb, "label": label, "params": params})
     figures: dict = {
         "machine": platform.platform(),
         "python": platform.python_version(),
         "mujoco": mujoco.__version__,
-        "human": base["human"]["name"],
-        "arbiters": {},
+        "repeat": args.repeat,
+        "scenarios": {},
     }
-    print(
-        f"{'arbiter':<24} {'loop steps/s':>13} {'at rest/s':>10} {'moving/s':>10} "
-        f"{'ratio':>6} {'moving':>6}  (steps; ratios: median over trials)"
-    )
-    for arb in arbiters:
-        label = arb.get("label") or arb["name"]
-        f = closed_loop_rate(base, arb, args.trials)
-        figures["arbiters"][label] = f
-        print(
-            f"{label:<24} {f['loop_steps_per_s']:>13.0f} {f['bare_mj_step_per_s']:>10.0f} "
-            f"{f['bare_mj_step_in_motion_per_s']:>10.0f} {f['ratio']:>6.2f} "
-            f"{f['ratio_in_motion']:>6.2f}  ({f['steps']}, contacts {f['contacts']})",
-            flush=True,
-        )
     sizes = tuple(int(x) for x in args.batch_sizes.split(",") if x.strip())
-    if sizes:
-        figures["batched"] = {}
-        print(
-            f"\nlock-step batches ({args.batch_trials} trials each): "
-            f"{'arbiter':<16} {'B':>4} {'us/trial-step':>14} {'bare moving':>12} {'ratio':>6}"
-        )
-        for arb in arbiters:
-            if arb.get("label"):
-                continue  # the QP's other paths: serial only
-            rows = batched_loop_rates(base, arb, args.batch_trials, sizes)
-            figures["batched"][arb["name"]] = rows
-            for r in rows:
-                print(
-                    f"{'':<38}{arb['name']:<16} {r['batch_size']:>4} "
-                    f"{r['us_per_trial_step']:>14.2f} {r['bare_mj_step_in_motion_us']:>12.2f} "
-                    f"{r['ratio_in_motion']:>6.2f}",
-                    flush=True,
-                )
-    if args.full or args.wall:
-        scenario = (
-            ARBITERS_SCENARIO if ARBITERS_SCENARIO.exists() else REPO / "scenarios" / "pan2025.yaml"
-        )
-        figures["replica"] = {"scenario": scenario.name, "runs": []}
-        for jobs in (1, 2) if args.full else (2,):
-            r = run_wall(scenario, jobs)
-            figures["replica"]["runs"].append(r)
-            print(
-                f"{scenario.name} --jobs {jobs}: {r['wall_s']:.1f} s wall, exit {r['exit_code']}, "
-                f"peak RSS {r['peak_rss_mib']:.0f} MiB",
-                flush=True,
-            )
+    for name in (x.strip() for x in args.scenario.split(",") if x.strip()):
+        if name not in ("replica", "benchmark"):
+            parser.error(f"--scenario: {name!r} is not one of replica, benchmark")
+        figures["scenarios"][name] = measure_scenario(name, args, sizes)
     if args.memory:
         figures["sweep_memory"] = sweep_memory([1, 3])
         for r in figures["sweep_memory"]:

@@ -51,7 +51,7 @@ from fittsbench.plugin import (
     human_batch_form,
 )
 from fittsbench.sim.conditions import ConditionedReference, JointLimiter
-from fittsbench.sim.conditions_batch import BatchReferences, delay_rows, limit_rows
+from fittsbench.sim.conditions_batch import BatchReferences, delay_rows, limit_slot
 from fittsbench.sim.ik import Kinematics
 from fittsbench.sim.ik_batch import BatchIK
 from fittsbench.sim.kernels import accumulate_effort, contact_clear, feedforward
@@ -158,21 +158,33 @@ def _to_servo(
     g_qc: np.ndarray,
     g_w: np.ndarray,
     g_slack: np.ndarray,
-) -> int:  # pragma: no cover - compiled
+    lim: np.ndarray,
+    clipped_steps: np.ndarray,
+    clipped: np.ndarray,
+    i1: np.ndarray,
+) -> tuple[int, int]:  # pragma: no cover - compiled
     """From the IK's solutions to the servo commands, as the serial loop does it.
 
     ``mode & 1``, for the slots that went through the IK: the checks of its residual (the
-    ``_IK_FLAG`` flag: 1 above the scenario's ``fail_error_m``, 2 nan), the largest residual so
-    far, and the joint targets from the IK. ``mode & 2``: the blended command in the ring
-    plane, the servo command (:func:`feedforward`), ``q_prev`` then taking ``q_ref``, and for a
-    slot under a contact guard, the guard's bound at the posture the step starts from
-    (:func:`_near`). Returns how many slots have a flag."""
+    ``_IK_FLAG`` flag: 1 above the scenario's ``fail_error_m``, 2 nan, a fault after the first
+    step, where the slot's step ends here), the largest residual so far, and the joint targets from the IK. ``mode & 4``: the
+    joint limits (``lim``: the speed limit's step, the lower and the upper bound, rows of a
+    (3, nq) array; :func:`~fittsbench.sim.conditions_batch.limit_slot`), ``clipped[s]`` 1 where
+    they clipped a target (and its ``clipped_steps`` counted: the caller then sets the slot's
+    TCP command, and its blended command, to the clipped targets'), 0 elsewhere. ``mode & 2``:
+    the blended command in the ring plane, the servo command (:func:`feedforward`), ``q_prev``
+    then taking ``q_ref``, and for a slot under a contact guard, the guard's bound at the
+    posture the step starts from (:func:`_near`). Returns how many slots have a flag, and how
+    many were clipped."""
     h, v, oh, ov, fail_err = ipar[_H], ipar[_V], par[_OH], par[_OV], par[_FAIL_ERR]
     nq = q_ref.shape[1]
     count = 0
+    n_clipped = 0
     for k in range(slots.shape[0]):
         s = slots[k]
         flagged = False
+        if mode & 4:
+            clipped[s] = 0
         if mode & 1:
             flags[_IK_FLAG, s] = 0
             if flags[_IK, s]:
@@ -181,12 +193,21 @@ def _to_servo(
                     f1[_MAX_IK_ERROR, s] = r
                     if r > fail_err:
                         flags[_IK_FLAG, s] = 1
-                        flagged = True
+                        count += 1
+                        continue
                 elif r != r:
                     flags[_IK_FLAG, s] = 2
+                    if i1[_STEPS, s] > 0:
+                        count += 1
+                        continue
                     flagged = True
                 for c in range(nq):
                     q_ref[s, c] = ik_q[s, c]
+        if mode & 4:
+            if limit_slot(s, q_ref, q_prev, lim[0], lim[1], lim[2]):
+                clipped_steps[s] += 1
+                clipped[s] = 1
+                n_clipped += 1
         if mode & 2:
             p2[_U2, s, 0] = p3[_U_WORLD, s, h] - oh
             p2[_U2, s, 1] = p3[_U_WORLD, s, v] - ov
@@ -197,7 +218,7 @@ def _to_servo(
                 flagged = True
         if flagged:
             count += 1
-    return count
+    return count, n_clipped
 
 
 @njit(cache=True, fastmath=False)
@@ -631,7 +652,13 @@ class BatchRunner:
         self.command_line = np.zeros((B, self.command_delay + 1, 2))
         self.command_at = np.zeros(B, dtype=np.int64)
         self.refs = BatchReferences(B)
+        self._per_slot_refs: set[int] = set()  # slots whose reference is called per slot
         self.limits = self._limits(env)
+        lim = self.limits
+        # The limits' step, lower and upper bounds as rows (_to_servo), none without limits.
+        self.lim = (
+            np.zeros((3, 0)) if lim is None else np.array([lim.step_max, lim.lower, lim.upper])
+        )
         self.clipped_steps = np.zeros(B, dtype=np.int64)
         self.clipped = np.zeros(B, dtype=np.int8)
         # The log rows of every slot (copied into the trial's log when it ends) and the
@@ -684,6 +711,10 @@ class BatchRunner:
             self.g_qc,
             self.g_w,
             self.g_slack,
+            self.lim,
+            self.clipped_steps,
+            self.clipped,
+            self.i1,
         )
         # What the arbiters see (plugin.batch.BatchStepState): the batch's rows, and the
         # batched form of each of the scenario's arbiters, made when a trial first needs it.
@@ -852,6 +883,12 @@ class BatchRunner:
         else:
             sl.ref_mode = _PER_SLOT
         self.ref_mode[s] = sl.ref_mode
+        if sl.ref_mode != _CONDITIONED:
+            self.refs.clear(s)
+        if sl.ref_mode == _PER_SLOT:
+            self._per_slot_refs.add(s)
+        else:
+            self._per_slot_refs.discard(s)
         self.plain_flag[s] = sl.batched_human and sl.ref_mode != _PER_SLOT
         sl.reference_command = step._reference_command
         sl.limiter, sl.joints_out, sl.kin = arm.limiter, arm.joints_out, self.kins[s]
@@ -1143,13 +1180,9 @@ class BatchRunner:
             ids, t_s, self.human_obs.hand_2d, self.dev, self.ref, self.ref_mode, p2,
             self.command_line, self.command_at,
         )  # fmt: skip
-        mode = self.ref_mode[ids]
-        if mode.any():
-            conditioned = mode == _CONDITIONED
-            cond = ids if conditioned.all() else ids[conditioned]
-            if len(cond):
-                self.refs.command(cond, t_s, p2[_UH], p2[_UR])
-        if not (mode == _PER_SLOT).any():
+        if self.refs.used:  # the slots holding a conditioned reference (the kernel skips others)
+            self.refs.command(ids, t_s, p2[_UH], p2[_UR])
+        if not self._per_slot_refs:
             return live
         going: list[int] = []
         for s in live:
@@ -1168,8 +1201,7 @@ class BatchRunner:
         """Steps 3-4 for the slots ``live`` (``ids``), whose operators have moved: the
         arbiters, the IK, the servo commands, the physics, the view and the reach rule."""
         slots, end, gone = self.slots, self._end, self._gone
-        q_ref, u_world, ik = self.q_ref, self.u_world, self.ik
-        ik_q = ik.q
+        u_world, ik = self.u_world, self.ik
         ast = self.arb_state
         p2, p3, f1, flags, par, ipar = self.p2, self.p3, self.f1, self.flags, self.par, self.ipar
         # The commands in the base frame and the trial times.
@@ -1191,39 +1223,16 @@ class BatchRunner:
             if not live:
                 return
             ids = np.array(live, dtype=np.int64)
-        # The IK's checks and targets, the servo commands with velocity feed-forward and the
-        # contact guards' bounds, in one call (two around the joint limits' clipping).
-        limits = self.limits_active
-        servo = self._servo
-        flagged = _to_servo(ids, 1 if limits else 3, *servo)
+        # The IK's checks and targets, the joint limits, the servo commands with velocity
+        # feed-forward and the contact guards' bounds, in one call; then the clipped slots' TCP
+        # commands (their targets' TCP: the serial loop's order, as the servo commands do not
+        # read them).
+        limits = self.limits_active and self.limits is not None
+        flagged, clipped = _to_servo(ids, 7 if limits else 3, *self._servo)
         if flagged:
             self._ik_faults(ids)
-        if limits:  # joint limits that bind: the targets clipped, the point their TCP
-            if gone:
-                live = [s for s in live if s not in gone]
-                if not live:
-                    return
-                ids = np.array(live, dtype=np.int64)
-            lim = self.limits
-            if lim is not None and limit_rows(
-                ids, q_ref, self.q_prev, lim.step_max, lim.lower, lim.upper,
-                self.clipped_steps, self.clipped,
-            ):  # fmt: skip
-                for s in ids[self.clipped[ids] != 0].tolist():
-                    sl = slots[s]
-                    assert sl is not None
-                    try:
-                        sl.kin.tcp_into(q_ref[s], u_world[s])
-                        if sl.joints_out:
-                            ik_q[s] = q_ref[s]
-                    except Exception as err:
-                        end(s, err)
-            if gone:
-                live = [s for s in live if s not in gone]
-                if not live:
-                    return
-                ids = np.array(live, dtype=np.int64)
-            flagged = _to_servo(ids, 2, *servo)
+        if clipped:
+            self._clipped(ids)
         if flagged:  # contact guards whose bound failed (IK faults are gone already)
             self._near(ids)
         if gone:
@@ -1314,6 +1323,26 @@ class BatchRunner:
         # The IK's start for the next step (an ended slot's row is reset with its next trial).
         self.ik.q[ids] = q_ref[ids]
         return ids[:0]
+
+    def _clipped(self, ids: np.ndarray) -> None:
+        """The slots among ``ids`` whose targets the limits clipped this step (still running):
+        their TCP command the clipped targets' TCP (the slot's kinematics), and its ring-plane
+        blended command with it; a joint-target arbiter's next start the clipped targets."""
+        q_ref, u_world, ik_q, u2 = self.q_ref, self.u_world, self.ik.q, self.u2
+        h, v, oh, ov = self.h, self.v, self.oh, self.ov
+        for s in ids[self.clipped[ids] != 0].tolist():
+            sl = self.slots[s]
+            if sl is None or s in self._gone:
+                continue
+            try:
+                sl.kin.tcp_into(q_ref[s], u_world[s])
+            except Exception as err:
+                self._end(s, err)
+                continue
+            u2[s, 0] = u_world[s, h] - oh
+            u2[s, 1] = u_world[s, v] - ov
+            if sl.joints_out:
+                ik_q[s] = q_ref[s]
 
     def _ik_faults(self, ids: np.ndarray) -> None:
         """The trials among ``ids`` whose IK residual :func:`_to_servo` flagged: a fault."""

@@ -8,7 +8,8 @@ its own arrays, one compiled call per lock step for all the slots:
 * the robot's reference under the scenario's goal knowledge and errors
   (:class:`~fittsbench.sim.conditions.ConditionedReference`: the inferred goal, the wrong-goal
   episodes, the bias and the smooth noise; :class:`BatchReferences`);
-* the joint limits (:class:`~fittsbench.sim.conditions.JointLimiter`: :func:`limit_rows`).
+* the joint limits (:class:`~fittsbench.sim.conditions.JointLimiter`: :func:`limit_slot`, which the batch's
+  servo kernel calls).
 
 The per-trial classes stay the reference: each slot's trial still makes its own
 :class:`ConditionedReference` (its draws of the wrong goals and the noise's start come from
@@ -30,7 +31,7 @@ from fittsbench.arbiters.goal_inference import posterior_rows, start_rows
 from fittsbench.sim.conditions import ConditionedReference
 from numba import njit
 
-__all__ = ["NOISE_BLOCK", "BatchReferences", "delay_rows", "limit_rows"]
+__all__ = ["NOISE_BLOCK", "BatchReferences", "delay_rows", "limit_slot"]
 
 #: Steps of noise a slot draws at a time.
 NOISE_BLOCK = 512
@@ -43,9 +44,10 @@ NOISE_BLOCK = 512
  _EPISODE_END, _NX, _NY, _NA, _NB, _BX, _BY, _BETA, _I_T0, _LAST_T, _RSX, _RSY, _RSZ, _SX, _SY,
  _SZ, _H0X, _H0Y, _H0Z, _PSX, _PSY, _CONF) = range(35)  # fmt: skip
 _NF = 35
-# Integer columns: the profile, what is on, the inference's books, the noise block's next row.
-(_COSINE, _INFERRED, _PENDING, _PREVIOUS, _PREDICTED, _N, _NOISY, _NOISE_I) = range(8)
-_NI = 8
+# Integer columns: the row holds a reference, the profile, what is on, the inference's books,
+# the noise block's next row.
+(_ON, _COSINE, _INFERRED, _PENDING, _PREVIOUS, _PREDICTED, _N, _NOISY, _NOISE_I) = range(9)
+_NI = 9
 
 
 @njit(cache=True, fastmath=False)
@@ -84,13 +86,15 @@ def _reference_rows(
     p: np.ndarray,
     noise: np.ndarray,
 ) -> int:  # pragma: no cover - compiled
-    """:meth:`ConditionedReference.command` for the rows ``slots`` at their times ``t_s``, from
-    the human's commands ``uh`` (after the command's delay line) into ``out``. Returns how many
-    slots used up their noise block."""
+    """:meth:`ConditionedReference.command` for the rows ``slots`` that hold one (the others are
+    skipped) at their times ``t_s``, from the human's commands ``uh`` (after the command's delay
+    line) into ``out``. Returns how many slots used up their noise block."""
     block = noise.shape[1]
     refills = 0
     for k in range(slots.shape[0]):
         s = slots[k]
+        if not iv[s, _ON]:
+            continue
         t = t_s[s]
         inferred = iv[s, _INFERRED] != 0
         px = py = rx = ry = 0.0
@@ -170,6 +174,7 @@ class BatchReferences:
         self.iv = np.zeros((n_slots, _NI), dtype=np.int64)
         self.noise = np.zeros((n_slots, NOISE_BLOCK, 2))
         self.rngs: list[np.random.Generator | None] = [None] * n_slots
+        self.used = False  # some slot has held a reference
         self._grow(0)
 
     def _grow(self, n: int) -> None:
@@ -190,6 +195,8 @@ class BatchReferences:
         f, iv = self.f[s], self.iv[s]
         f[:] = 0.0
         iv[:] = 0
+        iv[_ON] = 1
+        self.used = True
         f[_DUR] = ref.duration_s
         iv[_COSINE] = ref.profile == "cosine"
         iv[_INFERRED] = ref.inferred
@@ -222,6 +229,11 @@ class BatchReferences:
             f[_H0X], f[_H0Y], f[_H0Z] = inf._uh0
         self.activated(s, ref)
 
+    def clear(self, s: int) -> None:
+        """Slot ``s`` holds no conditioned reference (its trial's is another)."""
+        self.iv[s, _ON] = 0
+        self.rngs[s] = None
+
     def activated(self, s: int, ref: ConditionedReference) -> None:
         """Slot ``s``'s reference after its ``activate`` (a new target): the fields it sets."""
         f, iv = self.f[s], self.iv[s]
@@ -238,8 +250,9 @@ class BatchReferences:
                 f[_PSX], f[_PSY] = ref._start[0], ref._start[1]
 
     def command(self, slots: np.ndarray, t_s: np.ndarray, uh: np.ndarray, out: np.ndarray) -> None:
-        """The references of ``slots`` at their times ``t_s`` from the human's commands ``uh``
-        (B, 2) into their rows of ``out`` (B, 2); the noise blocks used up are drawn again."""
+        """The references of those of ``slots`` that hold one, at their times ``t_s``, from the
+        human's commands ``uh`` (B, 2) into their rows of ``out`` (B, 2); the noise blocks used
+        up are drawn again."""
         refills = _reference_rows(
             slots, t_s, uh, out, self.f, self.iv, self.targets, self.cost_start, self.mask,
             self.p, self.noise,
@@ -300,37 +313,26 @@ def _clip1(
 
 
 @njit(cache=True, fastmath=False)
-def limit_rows(
-    slots: np.ndarray,
+def limit_slot(
+    s: int,
     q_ref: np.ndarray,
     q_prev: np.ndarray,
     step_max: np.ndarray,
     lower: np.ndarray,
     upper: np.ndarray,
-    clipped_steps: np.ndarray,
-    clipped: np.ndarray,
-) -> int:  # pragma: no cover - compiled
-    """:meth:`JointLimiter.clip` for the rows ``slots``: each slot's targets ``q_ref`` clipped
-    in place where one changes (the step from ``q_prev`` to the speed limit, then the range;
-    ``clipped[s]`` 1 and its ``clipped_steps`` counted), left as they are elsewhere
-    (``clipped[s]`` 0). Returns how many
-    slots were clipped."""
-    count = 0
+) -> bool:  # pragma: no cover - compiled
+    """:meth:`JointLimiter.clip` for row ``s``: its targets ``q_ref`` clipped in place where one
+    changes (True: the step from ``q_prev`` to the speed limit, then the range), left as they
+    are otherwise (False)."""
     nq = q_ref.shape[1]
-    for k in range(slots.shape[0]):
-        s = slots[k]
-        changed = False
-        for c in range(nq):
-            x = q_ref[s, c]
-            if not _clip1(x, q_prev[s, c], step_max[c], lower[c], upper[c]) == x:
-                changed = True  # np.array_equal: a NaN is never equal
-                break
-        if changed:
-            for c in range(nq):
-                q_ref[s, c] = _clip1(q_ref[s, c], q_prev[s, c], step_max[c], lower[c], upper[c])
-            clipped_steps[s] += 1
-            clipped[s] = 1
-            count += 1
-        else:
-            clipped[s] = 0
-    return count
+    changed = False
+    for c in range(nq):
+        x = q_ref[s, c]
+        if not _clip1(x, q_prev[s, c], step_max[c], lower[c], upper[c]) == x:
+            changed = True  # np.array_equal: a NaN is never equal
+            break
+    if not changed:
+        return False
+    for c in range(nq):
+        q_ref[s, c] = _clip1(q_ref[s, c], q_prev[s, c], step_max[c], lower[c], upper[c])
+    return True

@@ -8,6 +8,9 @@ compiled call per iteration (:func:`dls_pass`), which runs the same kernel
 (:func:`fittsbench.sim.kernels.dls_step`) slot by slot and keeps the per-trial IK's books (the
 residual, which slots go on iterating, the last target); so every slot's solution is bit for
 bit the one the per-trial IK computes, whatever the batch.
+
+The TCP placement the Jacobian's call leaves in each slot's Pinocchio data is read there by
+the compiled call, not copied out slot by slot (:mod:`fittsbench.plugin.placement`).
 """
 
 from __future__ import annotations
@@ -17,6 +20,7 @@ import math
 import numpy as np
 import pinocchio as pin
 from fittsbench.config.scenario import IKSpec
+from fittsbench.plugin.placement import Placements, placement
 from fittsbench.sim.ik import Kinematics
 from fittsbench.sim.kernels import dls_step
 from numba import njit
@@ -29,7 +33,7 @@ def dls_pass(
     slots: np.ndarray,
     J: np.ndarray,
     target: np.ndarray,
-    pose: np.ndarray,
+    places: np.ndarray,
     last_target: np.ndarray,
     R_des: np.ndarray,
     q: np.ndarray,
@@ -48,7 +52,8 @@ def dls_pass(
     diverged: np.ndarray,
 ) -> tuple[int, int]:  # pragma: no cover - compiled
     """One iteration of :func:`dls_step` for the slots ``slots`` (row ``k`` of the gathered
-    ``J`` and ``pose``, the TCP's 4 x 4 placement, is slot ``slots[k]``), with the per-trial
+    ``J`` is slot ``slots[k]``; its TCP placement is at the addresses ``places[s]``,
+    :func:`~fittsbench.plugin.placement.placement`), with the per-trial
     IK's bookkeeping: the residual recorded on the ``first`` iteration, a slot's ``q`` row
     updated where its error is not within ``tol`` and the update is finite, and its
     ``last_target`` row set once it is done (within tolerance, diverged, or the ``final``
@@ -60,13 +65,14 @@ def dls_pass(
     nq = q.shape[1]
     for k in range(slots.shape[0]):
         s = slots[k]
+        x, R = placement(places, s)
         out, e, res = dls_step(
             J[k],
             target[s],
-            pose[k, :3, 3],
+            x,
             last_target[s],
             R_des[s],
-            pose[k, :3, :3],
+            R,
             q[s],
             rest,
             lower,
@@ -126,15 +132,19 @@ class BatchIK:
         self.last_residual_m = np.full(n_slots, math.nan)
         self.err = np.zeros(n_slots)
         self._J = np.zeros((n_slots, 6, nq))
-        self._pose = np.zeros((n_slots, 4, 4))
+        self._Jrows = list(self._J)
         self._moving = np.zeros(n_slots, dtype=np.int64)
         self._diverged = np.zeros(n_slots, dtype=np.int64)
-        # Per slot: Pinocchio's model and data, the slot's row of q, and its TCP placement (a
-        # live view into the data, which the Jacobian's call updates).
+        # Per slot: Pinocchio's model and data, the slot's row of q, its TCP placement (a live
+        # view into the data, which the Jacobian's call updates) and the frame.
         self._pins = [
             (k.model, k.data, self.q[s], k.data.oMf[k.frame_id], k.frame_id)
             for s, k in enumerate(kins)
         ]
+        # Where the compiled call reads each slot's placement (the data's own memory).
+        self._placements = Placements(n_slots)
+        for s, (_, _, _, M, _) in enumerate(self._pins):
+            self._placements.set(s, M)
 
     def reset(self, slot: int, q: np.ndarray, R_des: np.ndarray) -> None:
         """Start slot ``slot`` from ``q``, holding ``R_des``."""
@@ -152,22 +162,25 @@ class BatchIK:
             ``q`` rows are left as they were).
         """
         q, err, res = self.q, self.err, self.last_residual_m
-        J, pose, pins = self._J, self._pose, self._pins
+        J, Jrows, pins = self._J, self._Jrows, self._pins
+        places = self._placements
         moving, diverged = self._moving, self._diverged
         compute = pin.computeFrameJacobian
         last = self._max_iterations
         pending = slots
         n_diverged = 0
         for it in range(1, last + 1):
-            for r, s in enumerate(pending.tolist()):
+            r = 0
+            for s in pending.tolist():
                 model, data, q_s, M, fid = pins[s]
-                J[r] = compute(model, data, q_s, fid, _LWA)  # also updates M (oMf[fid])
-                pose[r] = M.homogeneous
+                Jrows[r][...] = compute(model, data, q_s, fid, _LWA)  # also updates M (oMf[fid])
+                r += 1
+                places.copy(s)
             n, nd = dls_pass(
                 pending,
                 J,
                 target,
-                pose,
+                places.places,
                 self.last_target,
                 self.R_des,
                 q,
