@@ -339,7 +339,8 @@ class QPArbitrationBatch(BatchArbiter):
         for s in slots.tolist():
             model, data, q_s, fid, placement = pins[s]
             Jrows[s][...] = jacobian(model, data, q_s, fid, _LWA)
-            places.copy(s)
+            if places.copies:
+                places.copy(s)
         poses_into(slots, places.places, self.pose)
 
     def weight(self, slot: int) -> float:

@@ -92,6 +92,8 @@ class Placements:
         self._Ms: list[Any] = [None] * n
         self._views: list[Any] = [None] * n  # kept alive with their addresses
         self._copied = np.zeros(n, dtype=np.bool_)
+        #: Some row reads copies (:meth:`copy` is then to be called after each update).
+        self.copies = False
         self._t, self._R = np.zeros((n, 3)), np.zeros((n, 3, 3))
 
     def set(self, s: int, M: Any) -> None:
@@ -106,6 +108,7 @@ class Placements:
             self.places[s] = self._t[s].ctypes.data, self._R[s].ctypes.data
             self._views[s] = None
             self._copied[s] = True
+            self.copies = True
 
     def copy(self, s: int) -> None:
         """Row ``s``'s placement into this object's arrays, where its addresses are theirs (the

@@ -174,15 +174,15 @@ def _to_servo(
     TCP command, and its blended command, to the clipped targets'), 0 elsewhere. ``mode & 2``:
     the blended command in the ring plane, the servo command (:func:`feedforward`), ``q_prev``
     then taking ``q_ref``, and for a slot under a contact guard, the guard's bound at the
-    posture the step starts from (:func:`_near`). Returns how many slots have a flag, and how
-    many were clipped."""
+    posture the step starts from (:func:`_near`). Returns how many slots have an IK flag, how
+    many a ``_NEAR`` flag, and how many were clipped."""
     h, v, oh, ov, fail_err = ipar[_H], ipar[_V], par[_OH], par[_OV], par[_FAIL_ERR]
     nq = q_ref.shape[1]
-    count = 0
+    n_ik = 0
+    n_near = 0
     n_clipped = 0
     for k in range(slots.shape[0]):
         s = slots[k]
-        flagged = False
         if mode & 4:
             clipped[s] = 0
         if mode & 1:
@@ -193,14 +193,13 @@ def _to_servo(
                     f1[_MAX_IK_ERROR, s] = r
                     if r > fail_err:
                         flags[_IK_FLAG, s] = 1
-                        count += 1
+                        n_ik += 1
                         continue
                 elif r != r:
                     flags[_IK_FLAG, s] = 2
                     if i1[_STEPS, s] > 0:
-                        count += 1
+                        n_ik += 1
                         continue
-                    flagged = True
                 for c in range(nq):
                     q_ref[s, c] = ik_q[s, c]
         if mode & 4:
@@ -215,10 +214,8 @@ def _to_servo(
             for c in range(nq):
                 q_prev[s, c] = q_ref[s, c]
             if _near(flags, s, qpos, g_qc, g_w, g_slack):
-                flagged = True
-        if flagged:
-            count += 1
-    return count, n_clipped
+                n_near += 1
+    return n_ik, n_near, n_clipped
 
 
 @njit(cache=True, fastmath=False)
@@ -251,11 +248,13 @@ def _after_physics(
     flags: np.ndarray,
     par: np.ndarray,
     ipar: np.ndarray,
+    due: np.ndarray,
 ) -> int:  # pragma: no cover - compiled
     """Each slot's TCP in the ring plane, the operator's view, the effort accumulators and the
     reach rule, as the serial step does them after the physics; then its step count. Flags in
     ``_EVENTS`` what needs the slot's trial (1: the stability check, 2: a log row, 4: the
-    active target reached); returns how many slots have one."""
+    active target reached); the slots with one go to ``due`` (in the order of ``slots``), and
+    how many they are is returned."""
     h, v, oh, ov, inv_dt = ipar[_H], ipar[_V], par[_OH], par[_OV], par[_INV_DT]
     need_tcp2 = ipar[_NEED_TCP2] != 0
     observe_command = ipar[_OBSERVE_COMMAND] != 0
@@ -290,6 +289,7 @@ def _after_physics(
             e |= 4
         flags[_EVENTS, s] = e
         if e:
+            due[count] = s
             count += 1
     return count
 
@@ -665,6 +665,7 @@ class BatchRunner:
         # stability check's verdicts.
         self.logbuf = np.zeros((B, self.log_max, 13))
         self.bad = np.zeros(B, dtype=np.int64)
+        self._due = np.zeros(B, dtype=np.int64)  # the slots with events (_after_physics)
         self.checked = np.array([int(w) for w in _WARNINGS_CHECKED], dtype=np.int64)
         self.q_ref = np.zeros((B, nq))  # this step's joint targets (StepState.q_ref)
         self.q_prev = np.zeros((B, nq))  # the last step's
@@ -1228,12 +1229,12 @@ class BatchRunner:
         # commands (their targets' TCP: the serial loop's order, as the servo commands do not
         # read them).
         limits = self.limits_active and self.limits is not None
-        flagged, clipped = _to_servo(ids, 7 if limits else 3, *self._servo)
-        if flagged:
+        n_ik, n_near, n_clipped = _to_servo(ids, 7 if limits else 3, *self._servo)
+        if n_ik:
             self._ik_faults(ids)
-        if clipped:
+        if n_clipped:
             self._clipped(ids)
-        if flagged:  # contact guards whose bound failed (IK faults are gone already)
+        if n_near:  # contact guards whose bound failed (IK faults are gone already)
             self._near(ids)
         if gone:
             live = [s for s in live if s not in gone]
@@ -1249,7 +1250,9 @@ class BatchRunner:
             ids = np.array(live, dtype=np.int64)
         # 4. The view, the effort, the step count and the reach rule, all at once; then, per
         # trial where due, the stability check, a row of the log and the next target.
-        due = _after_physics(ids, self.tcp, p2, self.effort, f1, self.i1, flags, par, ipar)
+        n_due = _after_physics(
+            ids, self.tcp, p2, self.effort, f1, self.i1, flags, par, ipar, self._due
+        )
         fresh, self._fresh = self._fresh, []
         activated = self.arb_state.activated
         for s in fresh:  # the serial loop clears the flag after the step
@@ -1258,8 +1261,8 @@ class BatchRunner:
             if sl is not None and s not in gone:
                 assert sl.step is not None
                 sl.step.activated = False
-        if due:
-            self._after_events(ids)
+        if n_due:
+            self._after_events(self._due[:n_due])
 
     def _arbiters(self, live: list[int], ids: np.ndarray) -> np.ndarray:
         """Step 3 for the slots ``live`` (``ids``): every arbiter's command through its batched
@@ -1408,12 +1411,11 @@ class BatchRunner:
             for s in err.ids.tolist():
                 self._end(int(s), RuntimeError(self.batch.error(int(s))))
 
-    def _after_events(self, ids: np.ndarray) -> None:
-        """The slots among ``ids`` whose step has events (:func:`_after_physics`'s flags): the
+    def _after_events(self, due: np.ndarray) -> None:
+        """The slots ``due``, whose step has events (:func:`_after_physics`'s flags): the
         stability check and the log rows for all of them in one call (:func:`_log_and_check`),
         then per slot the arbiter's weight in its row, a fault, a reached target."""
         events = self.events
-        due = ids[events[ids] != 0]
         ast = self.arb_state
         n_bad = _log_and_check(
             due,

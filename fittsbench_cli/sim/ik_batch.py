@@ -175,7 +175,8 @@ class BatchIK:
                 model, data, q_s, M, fid = pins[s]
                 Jrows[r][...] = compute(model, data, q_s, fid, _LWA)  # also updates M (oMf[fid])
                 r += 1
-                places.copy(s)
+                if places.copies:
+                    places.copy(s)
             n, nd = dls_pass(
                 pending,
                 J,
