@@ -18,6 +18,7 @@ from fittsbench.arbiters.qp_kernels import (
     apply_velocity,
     equality_qp,
     qp_begin,
+    qp_finish,
     qp_pass_native,
     qp_step_terms,
     qp_terms_rows,
@@ -318,15 +319,12 @@ class QPArbitrationBatch(BatchArbiter):
             pending = np.array(going, dtype=np.int64)
             if len(pending) == 0:
                 break
+        done = slots
         if errors:
             done = np.array([s for s in slots.tolist() if s not in errors], dtype=np.int64)
-            out[done] = q[done]
-        else:
-            done = slots
-            out[slots] = q[slots]
         # The Jacobians at the targets: their TCP now, the next step's first Jacobian.
         self._jacobians(stale[: stale_rows(done, q_at, q, stale)])
-        self.tcp[done] = pose[done, :3, 3]
+        qp_finish(done, q, out, pose, self.tcp)
         return errors
 
     def _jacobians(self, slots: np.ndarray) -> None:

@@ -424,3 +424,17 @@ def qp_begin(
             q[s, c] = q_ref[s, c]
         last_active[s] = False
     return stale_rows(slots, q_at, q, stale)
+
+
+@njit(cache=True, fastmath=False)
+def qp_finish(
+    slots: np.ndarray, q: np.ndarray, out: np.ndarray, pose: np.ndarray, tcp: np.ndarray
+) -> None:  # pragma: no cover - compiled
+    """A batched QP step's end for the slots ``slots``: their joint targets ``q`` into ``out``
+    and their TCP (the translation of their ``pose`` rows) into ``tcp``."""
+    for k in range(slots.shape[0]):
+        s = slots[k]
+        for c in range(q.shape[1]):
+            out[s, c] = q[s, c]
+        for c in range(3):
+            tcp[s, c] = pose[s, c, 3]

@@ -78,6 +78,7 @@ def assert_same(a: TrialResult, b: TrialResult) -> None:
     assert (a.status, a.reason) == (b.status, b.reason), where
     assert a.steps == b.steps, where
     assert a.max_ik_error_m == b.max_ik_error_m, where
+    assert a.limit_clipped_steps == b.limit_clipped_steps, where
     assert a.info == b.info, where
     assert a.reaches == b.reaches, where  # dataclass equality: every field, exact floats
     assert list(a.trajectory) == list(b.trajectory), where
@@ -135,7 +136,7 @@ QP: dict[str, Any] = {
     ids=["base", "conditions", "speed_accuracy", "qp"],
 )
 def test_batches_reproduce_the_serial_loop_bit_for_bit(overrides: dict[str, Any]) -> None:
-    serial, batched = serial_and_batched(overrides, (2, 5, 32))
+    serial, batched = serial_and_batched(overrides, (1, 5, 16, 32))
     statuses = {r.status for r in serial}
     assert {"ok", "failed"} <= statuses  # reached and timed-out trials both refill slots
     assert any(r.reaches for r in serial if r.status == "failed")
@@ -192,10 +193,14 @@ def test_a_plugin_error_fails_its_trial_only() -> None:
         assert_same(run_trial(env, specs[k], trial_rng(sc, specs[k])), results[specs[k].trial])
 
 
-@pytest.mark.parametrize("jobs", [1, 2])
-def test_the_runner_batches(jobs: int) -> None:
+@pytest.mark.parametrize(
+    ("jobs", "overrides"), [(1, BASE), (2, BASE), (2, CONDITIONS)], ids=["1", "2", "2-conditions"]
+)
+def test_the_runner_batches(jobs: int, overrides: dict[str, Any]) -> None:
     """``ExecutorOptions.batch_size`` through the runner (in this process and in workers)."""
-    sc = parse_scenario(small_scenario_dict(**{**BASE, "arbiters": [{"name": "linear_blend"}]}))
+    sc = parse_scenario(
+        small_scenario_dict(**{**overrides, "arbiters": [{"name": "linear_blend"}]})
+    )
     specs = expand_trials(sc)
     serial: list[TrialResult] = []
     run_trials(sc, specs, ExecutorOptions(jobs=1, batch_size=1), serial.append)
@@ -486,4 +491,53 @@ def test_an_unstable_simulation_fails_the_same_way_in_a_batch(tmp_path: Path) ->
     serial, batched = serial_and_batched({"robot": {"model": str(mjcf)}}, (2,))
     assert all(r.reason.startswith("unstable") for r in serial), [r.reason for r in serial]
     for a, b in zip(serial, batched[2], strict=True):
+        assert_same(a, b)
+
+
+def test_the_conditions_are_computed_for_the_batch(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Under the benchmark's conditions the batch computes the delay lines, the conditioned
+    reference (inferred goal, wrong-goal episodes, noise) and the joint limits in its compiled
+    kernels: their per-trial methods, the serial loop's, are not called in the lock step (the
+    reference's ``activate`` still is: the batch reads its rows from it), and every operator
+    call is one call for the batch. The numbers are the serial loop's."""
+    from fittsbench.sim import conditions
+
+    sc = parse_scenario(small_scenario_dict(**CONDITIONS))
+    env = preflight(sc)
+    specs = expand_trials(sc)[:6]
+    serial = [run_trial(env, spec, trial_rng(sc, spec)) for spec in specs]
+    assert any(r.limit_clipped_steps for r in serial)  # the limits bind
+
+    def never(*_args: Any, **_kwargs: Any) -> Any:
+        raise AssertionError("a per-trial condition was called in the lock step")
+
+    for cls, name in [
+        (conditions.ConditionedReference, "command"),
+        (conditions.DelayLine, "push"),
+        (conditions.JointLimiter, "clip"),
+    ]:
+        monkeypatch.setattr(cls, name, never)
+    trials = [(spec, trial_rng(sc, spec)) for spec in specs]
+    results = sorted(run_batched(env, trials, 4, _error_result), key=lambda r: r.spec.trial)
+    for a, b in zip(serial, results, strict=True):
+        assert_same(a, b)
+
+
+def test_placements_copied_where_they_are_not_views(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Where Pinocchio's placements are not views of its memory, the IK's and the QP's compiled
+    calls read copies of them (fittsbench.plugin.placement), with the same numbers."""
+    from fittsbench.plugin import placement
+
+    overrides = {**CONDITIONS, "human": {"participants": 1}}
+    sc = parse_scenario(small_scenario_dict(**overrides))
+    env = preflight(sc)
+    specs = expand_trials(sc)
+    serial = [run_trial(env, spec, trial_rng(sc, spec)) for spec in specs]
+    monkeypatch.setattr(placement, "placement_addresses", lambda _M: None)
+    runner = BatchRunner(env, 3)
+    assert runner.ik._placements.copies
+    trials = [(spec, trial_rng(sc, spec)) for spec in specs]
+    results = sorted(runner.run(trials, _error_result), key=lambda r: r.spec.trial)
+    assert any(g.places.copies for g in runner.groups.values() if hasattr(g, "places"))
+    for a, b in zip(serial, results, strict=True):
         assert_same(a, b)

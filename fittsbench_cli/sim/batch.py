@@ -295,6 +295,19 @@ def _after_physics(
 
 
 @njit(cache=True, fastmath=False)
+def _copy_rows(
+    slots: np.ndarray, a: np.ndarray, a_to: np.ndarray, b: np.ndarray, b_to: np.ndarray
+) -> None:  # pragma: no cover - compiled
+    """Rows ``slots`` of ``a`` into ``a_to``, and of ``b`` into ``b_to``."""
+    for k in range(slots.shape[0]):
+        s = slots[k]
+        for c in range(a.shape[1]):
+            a_to[s, c] = a[s, c]
+        for c in range(b.shape[1]):
+            b_to[s, c] = b[s, c]
+
+
+@njit(cache=True, fastmath=False)
 def _step_times(
     slots: np.ndarray,
     steps: np.ndarray,
@@ -1311,8 +1324,9 @@ class BatchRunner:
             return ids
         q_ref, u_world, gone, slots = self.q_ref, self.u_world, self._gone, self.slots
         tcp = group.target_tcp
-        if tcp is not None:  # the arbiter's own (an ended slot's row is not read)
-            u_world[ids] = tcp[ids]
+        if tcp is not None:  # the arbiter's own (an ended slot's row is not read); the IK's
+            _copy_rows(ids, tcp, u_world, q_ref, self.ik.q)  # start for the next step
+            return ids[:0]
         else:
             for s in members:
                 if s in gone:
