@@ -78,6 +78,7 @@ __all__ = ["BatchRunner", "run_batched"]
 ErrorResult = Callable[[TrialSpec, Exception], TrialResult]
 
 _CONTACT_OFF = int(mujoco.mjtDisableBit.mjDSBL_CONTACT)
+_STAGE_NONE = int(mujoco.mjtStage.mjSTAGE_NONE)
 
 
 # The lock step's per-slot arrays, grouped by shape so that a compiled call takes a few of them
@@ -582,6 +583,15 @@ class BatchRunner:
         self.env = env
         self.n_slots = B = n_slots
         self.batch = mujoco.batch.Batch(model, B, nthread=1)
+        # mujoco.batch's compiled step, called directly for a subset of the slots (_step);
+        # None where this MuJoCo's batch has another layout (its public step then).
+        raw = getattr(self.batch, "_b", None)
+        self._raw_step = (
+            raw.step if callable(getattr(raw, "step", None)) and hasattr(self.batch, "_check")
+            else None
+        )  # fmt: skip
+        self._ids_from: np.ndarray | None = None
+        self._ids32 = np.zeros(0, dtype=np.int32)
         self.base_flags = int(model.opt.disableflags)
         self._flags: np.ndarray | None = None  # per-slot disable flags, once a slot needs them
         self.qpos = self.batch.bind("qpos")
@@ -1420,7 +1430,19 @@ class BatchRunner:
         if len(ids) == 0:
             return
         try:
-            self.batch.step(None if len(ids) == self.n_slots else ids, nstep)
+            if len(ids) == self.n_slots:
+                self.batch.step(None, nstep)
+            elif self._raw_step is not None:
+                # The slots as MuJoCo's batch takes them (int32), without its validation of
+                # every call's ids (sorted, unique, in range: the batch's own always are),
+                # which costs more than a slot's physics step; a failure raises as step() does.
+                if ids is not self._ids_from:
+                    self._ids_from, self._ids32 = ids, ids.astype(np.int32)
+                nfail = self._raw_step(self._ids32, nstep, _STAGE_NONE)
+                if nfail:
+                    self.batch._check(self._ids32, nfail)
+            else:
+                self.batch.step(ids, nstep)
         except mujoco.batch.SimulationError as err:
             for s in err.ids.tolist():
                 self._end(int(s), RuntimeError(self.batch.error(int(s))))

@@ -15,6 +15,7 @@ the compiled call, not copied out slot by slot (:mod:`fittsbench.plugin.placemen
 
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
@@ -141,6 +142,11 @@ class BatchIK:
             (k.model, k.data, self.q[s], k.data.oMf[k.frame_id], k.frame_id)
             for s, k in enumerate(kins)
         ]
+        # Each slot's Jacobian call (computeFrameJacobian on its data, its row of q, its frame).
+        self._jacobians = [
+            functools.partial(pin.computeFrameJacobian, model, data, q_s, fid, _LWA)
+            for model, data, q_s, _, fid in self._pins
+        ]
         # Where the compiled call reads each slot's placement (the data's own memory).
         self._placements = Placements(n_slots)
         for s, (_, _, _, M, _) in enumerate(self._pins):
@@ -162,18 +168,16 @@ class BatchIK:
             ``q`` rows are left as they were).
         """
         q, err, res = self.q, self.err, self.last_residual_m
-        J, Jrows, pins = self._J, self._Jrows, self._pins
+        J, Jrows, jacobians = self._J, self._Jrows, self._jacobians
         places = self._placements
         moving, diverged = self._moving, self._diverged
-        compute = pin.computeFrameJacobian
         last = self._max_iterations
         pending = slots
         n_diverged = 0
         for it in range(1, last + 1):
             r = 0
             for s in pending.tolist():
-                model, data, q_s, M, fid = pins[s]
-                Jrows[r][...] = compute(model, data, q_s, fid, _LWA)  # also updates M (oMf[fid])
+                Jrows[r][...] = jacobians[s]()  # also updates the slot's placement (oMf[fid])
                 r += 1
                 if places.copies:
                     places.copy(s)
