@@ -347,13 +347,15 @@ def measure_scenario(name: str, args: argparse.Namespace, sizes: tuple[int, ...]
             f"lock-step batches ({args.batch_trials} trials each, median of {args.repeat}): "
             f"{'arbiter':<16} {'B':>4} {'us/trial-step':>14} {'bare moving':>12} {'ratio':>6}"
         )
-        for arb in arbiters:
-            if arb.get("label"):
-                continue  # the QP's other paths: serial only
-            runs = [
-                batched_loop_rates(base, arb, args.batch_trials, sizes) for _ in range(args.repeat)
-            ]
-            rows = _median_rows(runs)
+        batched = [arb for arb in arbiters if not arb.get("label")]  # the QP's other paths:
+        # serial only. The repeats take the arbiters in turn, so that a slow spell of a shared
+        # machine falls on all of them rather than on one arbiter's runs.
+        runs: dict[str, list[list[dict]]] = {arb["name"]: [] for arb in batched}
+        for _ in range(args.repeat):
+            for arb in batched:
+                runs[arb["name"]].append(batched_loop_rates(base, arb, args.batch_trials, sizes))
+        for arb in batched:
+            rows = _median_rows(runs[arb["name"]])
             out["batched"][arb.get("label") or arb["name"]] = rows
             for r in rows:
                 spread = "/".join(f"{x:.2f}" for x in r["ratio_runs"])
