@@ -153,9 +153,18 @@ def batched_loop_rates(
     scenario_data: dict, arbiter: dict, n_trials: int, sizes: tuple[int, ...]
 ) -> list[dict]:
     """The lock-step loop (``fittsbench run --batch-size B``) per batch size: its cost per
-    trial-step over ``n_trials`` trials, and bare ``mj_step`` in motion measured right before
-    and right after each batch run (the servo commands of the first three trials replayed, the
-    fastest of five replays each time), so that both see the same machine load."""
+    trial-step over ``n_trials`` trials against bare ``mj_step`` in motion, two ways.
+
+    * ``ratio_in_motion``: bare ``mj_step`` measured right before and right after the batch
+      run (the servo commands of the first three trials replayed, the fastest of five replays
+      each time; the fastest bare step makes the ratio the least flattering);
+    * ``ratio_paired``: bare ``mj_step`` measured beside every stretch of the loop, so that
+      both see the same machine: each time a trial ends, the loop's time since the last one
+      and a short bare replay (``PAIRED_STEPS`` steps of the same recorded commands) are timed,
+      and the ratio is the loop's total time over the bare cost of as many steps, each stretch
+      priced at the bare rate measured beside it. On a machine whose speed moves by a factor of
+      two within seconds (this one, on some days) the first figure moves with it; the second
+      much less. Both are reported."""
     sc = parse_scenario({**scenario_data, "arbiters": [arbiter]}, base_dir=REPO / "scenarios")
     env = preflight(sc)
     specs = expand_trials(sc)[:n_trials]
@@ -171,16 +180,37 @@ def batched_loop_rates(
             sum(len(c) / bare_motion_rate(model, q0, c) for q0, c in replays) for _ in range(5)
         )
 
+    q_short, c_short = replays[0][0], replays[0][1][:PAIRED_STEPS]
+
+    def bare_short_us() -> float:
+        return 1e6 * substeps / bare_motion_rate(model, q_short, c_short)
+
     for size in sizes:
         runner = BatchRunner(env, size)
         before = bare_replays()
-        t = time.perf_counter()
-        results = list(runner.run([(s, trial_rng(sc, s)) for s in specs], _error_result))
-        loop_s = time.perf_counter() - t
+        loop_s = 0.0
+        paired_bare_s = 0.0
+        done_steps = 0  # trial-steps of the trials already ended
+        counted = 0  # trial-steps priced so far
+        results = []
+        queue = runner.run([(s, trial_rng(sc, s)) for s in specs], _error_result)
+        while True:
+            t = time.perf_counter()
+            r = next(queue, None)
+            dt = time.perf_counter() - t
+            loop_s += dt
+            if r is not None:
+                results.append(r)
+                done_steps += r.steps
+            running = sum(
+                int(runner.steps[k]) for k, sl in enumerate(runner.slots) if sl is not None
+            )
+            advanced = done_steps + (running if r is not None else 0) - counted
+            counted += advanced
+            paired_bare_s += 1e-6 * bare_short_us() * advanced
+            if r is None:
+                break
         steps = sum(r.steps for r in results)
-        # The fastest of five replays right before the batch run and five right after: a short
-        # measurement, where one hiccup of a shared machine would otherwise make the loop look
-        # cheap against it (the fastest bare step makes the ratio the least flattering).
         bare_s = min(before, bare_replays())
         bare_us = 1e6 * substeps * bare_s / sum(len(c) for _, c in replays)
         us = 1e6 * loop_s / steps
@@ -192,10 +222,15 @@ def batched_loop_rates(
                 "us_per_trial_step": us,
                 "bare_mj_step_in_motion_us": bare_us,
                 "ratio_in_motion": us / bare_us,
+                "ratio_paired": loop_s / paired_bare_s,
                 "failed": sum(r.status != "ok" for r in results),
             }
         )
     return rows
+
+
+#: Bare steps timed beside each stretch of the lock-step loop (``ratio_paired``).
+PAIRED_STEPS = 500
 
 
 _MEASURE = (
@@ -305,6 +340,8 @@ def _median_rows(runs: list[list[dict]]) -> list[dict]:
         ordered = sorted(per_size, key=lambda r: r["ratio_in_motion"])
         row = dict(ordered[(len(ordered) - 1) // 2])
         row["ratio_runs"] = [r["ratio_in_motion"] for r in per_size]
+        row["ratio_paired_runs"] = [r["ratio_paired"] for r in per_size]
+        row["ratio_paired_median"] = float(np.median(row["ratio_paired_runs"]))
         rows.append(row)
     return rows
 
@@ -359,10 +396,12 @@ def measure_scenario(name: str, args: argparse.Namespace, sizes: tuple[int, ...]
             out["batched"][arb.get("label") or arb["name"]] = rows
             for r in rows:
                 spread = "/".join(f"{x:.2f}" for x in r["ratio_runs"])
+                paired = "/".join(f"{x:.2f}" for x in r["ratio_paired_runs"])
                 print(
                     f"{'':<38}{arb['name']:<16} {r['batch_size']:>4} "
                     f"{r['us_per_trial_step']:>14.2f} {r['bare_mj_step_in_motion_us']:>12.2f} "
-                    f"{r['ratio_in_motion']:>6.2f}  ({spread})",
+                    f"{r['ratio_in_motion']:>6.2f}  ({spread}); paired "
+                    f"{r['ratio_paired_median']:.2f} ({paired})",
                     flush=True,
                 )
     if args.full or args.wall:
