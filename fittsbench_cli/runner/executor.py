@@ -286,22 +286,10 @@ def execute_batch(
     from fittsbench.sim.batch import run_batched
 
     env = _environment(scenario_json)
-    trials = ((spec, trial_rng(env.scenario, spec)) for spec in longest_first(env, specs))
+    trials = ((spec, trial_rng(env.scenario, spec)) for spec in specs)
     return [
         _deliver(env, r, parts_dir) for r in run_batched(env, trials, batch_size, _error_result)
     ]
-
-
-def longest_first(env: TrialEnvironment, specs: list[TrialSpec]) -> list[TrialSpec]:
-    """A lock-step queue's trials, the likely longest first: by the ring's index of
-    difficulty, highest first (a trial's length grows with it: on ``scenarios/benchmark.yaml``
-    from about 3800 control steps at 2.0 bits to 9800 at 5.1), then in the given order.
-
-    A batch refills its slots from the queue and drains at its end: started last, the short
-    trials leave few slots running alone. The results do not depend on the order (each trial
-    has its own generator); only the trials' ``wall_s`` shares do."""
-    rings = env.rings
-    return sorted(specs, key=lambda spec: -rings[spec.ring_index].id_bits)
 
 
 def _error_result(spec: TrialSpec, err: Exception) -> TrialResult:
@@ -403,7 +391,7 @@ def _batch_results(
 
     if options.jobs <= 1:
         env = _environment(payload)
-        trials = ((spec, trial_rng(env.scenario, spec)) for spec in longest_first(env, specs))
+        trials = ((spec, trial_rng(env.scenario, spec)) for spec in specs)
         for result in run_batched(env, trials, options.batch_size, _error_result):
             yield _deliver(env, result, parts_dir)
         return
