@@ -37,7 +37,8 @@ def _pointer(typingctx, address):  # type: ignore[no-untyped-def]  # pragma: no 
 def placement(places: np.ndarray, s: int) -> tuple[np.ndarray, np.ndarray]:  # pragma: no cover
     """Row ``s``'s position (3,) and rotation (3, 3) at the addresses ``places[s]`` (the
     rotation column-major, as Eigen stores it)."""
-    return carray(_pointer(places[s, 0]), (3,)), farray(_pointer(places[s, 1]), (3, 3))
+    t = carray(_pointer(places[s, 0]), (3,))  # type: ignore[call-arg]
+    return t, farray(_pointer(places[s, 1]), (3, 3))  # type: ignore[call-arg]
 
 
 @njit(cache=True, fastmath=False)

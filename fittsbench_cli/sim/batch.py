@@ -163,7 +163,7 @@ def _to_servo(
     clipped_steps: np.ndarray,
     clipped: np.ndarray,
     i1: np.ndarray,
-) -> tuple[int, int]:  # pragma: no cover - compiled
+) -> tuple[int, int, int]:  # pragma: no cover - compiled
     """From the IK's solutions to the servo commands, as the serial loop does it.
 
     ``mode & 1``, for the slots that went through the IK: the checks of its residual (the
@@ -585,8 +585,8 @@ class BatchRunner:
         self.batch = mujoco.batch.Batch(model, B, nthread=1)
         # mujoco.batch's compiled step, called directly for a subset of the slots (_step);
         # None where this MuJoCo's batch has another layout (its public step then).
-        raw = getattr(self.batch, "_b", None)
-        self._raw_step = (
+        raw: Any = getattr(self.batch, "_b", None)
+        self._raw_step: Callable[..., int] | None = (
             raw.step if callable(getattr(raw, "step", None)) and hasattr(self.batch, "_check")
             else None
         )  # fmt: skip

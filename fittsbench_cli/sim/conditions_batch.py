@@ -179,7 +179,7 @@ class BatchReferences:
 
     def _grow(self, n: int) -> None:
         """Room for ``n`` targets a slot (the rows kept)."""
-        old = getattr(self, "targets", None)
+        old: np.ndarray | None = getattr(self, "targets", None)
         B = self.f.shape[0]
         targets = np.zeros((B, n, 3))
         cost_start, mask, p = np.zeros((B, n)), np.zeros((B, n), dtype=np.int8), np.zeros((B, n))
@@ -187,7 +187,10 @@ class BatchReferences:
             m = old.shape[1]
             targets[:, :m], cost_start[:, :m] = old, self.cost_start
             mask[:, :m], p[:, :m] = self.mask, self.p
-        self.targets, self.cost_start, self.mask, self.p = targets, cost_start, mask, p
+        self.targets: np.ndarray = targets
+        self.cost_start: np.ndarray = cost_start
+        self.mask: np.ndarray = mask
+        self.p: np.ndarray = p
 
     def load(self, s: int, ref: ConditionedReference) -> None:
         """Slot ``s`` takes the trial's reference ``ref`` as it stands after its set-up (its
