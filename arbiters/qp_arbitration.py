@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Mapping
 from ctypes import c_int
 from typing import Any, ClassVar
@@ -162,7 +163,7 @@ class QPArbitrationBatch(BatchArbiter):
         self.no_rows = np.zeros((0, n))
         self.last_active = np.zeros(B, dtype=np.bool_)
         self.qp_count = np.zeros(B, dtype=np.int64)
-        self.pins: list[Any] = [None] * B
+        self.jacobians: list[Any] = [None] * B  # each slot's Jacobian call
         fn = self.fn
         self.native = (
             None
@@ -208,12 +209,13 @@ class QPArbitrationBatch(BatchArbiter):
         self.qp_count[slot] = 0
         self.q_at[slot] = np.nan
         # The trial's Pinocchio kinematics (fittsbench.sim.ik.Kinematics): the call its
-        # jacobian() makes, made directly; the TCP placement is a live view (last_pose()):
-        # taken once per trial.
+        # jacobian() makes, made directly on the slot's row of q; the TCP placement is a live
+        # view (last_pose()): taken once per trial.
         kin: Any = arb.kin
-        placement = kin.last_pose()
-        self.pins[slot] = (kin.model, kin.data, self.q[slot], kin.frame_id, placement)
-        self.places.set(slot, placement)
+        self.jacobians[slot] = functools.partial(
+            pin.computeFrameJacobian, kin.model, kin.data, self.q[slot], kin.frame_id, _LWA
+        )
+        self.places.set(slot, kin.last_pose())
 
     def command(self, slots: np.ndarray, out: np.ndarray) -> Mapping[int, Exception] | None:
         if self.inner is not None:
@@ -333,10 +335,9 @@ class QPArbitrationBatch(BatchArbiter):
         read in one compiled call: :mod:`fittsbench.plugin.placement`)."""
         if not len(slots):
             return
-        Jrows, pins, jacobian, places = self.Jrows, self.pins, pin.computeFrameJacobian, self.places
+        Jrows, jacobians, places = self.Jrows, self.jacobians, self.places
         for s in slots.tolist():
-            model, data, q_s, fid, placement = pins[s]
-            Jrows[s][...] = jacobian(model, data, q_s, fid, _LWA)
+            Jrows[s][...] = jacobians[s]()
             if places.copies:
                 places.copy(s)
         poses_into(slots, places.places, self.pose)

@@ -90,8 +90,7 @@ class Placements:
 
     def __init__(self, n: int) -> None:
         self.places = np.zeros((n, 2), dtype=np.int64)
-        self._Ms: list[Any] = [None] * n
-        self._views: list[Any] = [None] * n  # kept alive with their addresses
+        self._Ms: list[Any] = [None] * n  # kept: a row's addresses are its placement's memory
         self._copied = np.zeros(n, dtype=np.bool_)
         #: Some row reads copies (:meth:`copy` is then to be called after each update).
         self.copies = False
@@ -103,11 +102,9 @@ class Placements:
         self._Ms[s] = M
         if found is not None:
             self.places[s] = found
-            self._views[s] = (M.translation, M.rotation)
             self._copied[s] = False
         else:
             self.places[s] = self._t[s].ctypes.data, self._R[s].ctypes.data
-            self._views[s] = None
             self._copied[s] = True
             self.copies = True
 

@@ -524,7 +524,6 @@ class _Slot:
         "batched_human",
         "ref_mode",
         "reference_command",
-        "limiter",
         "joints_out",
         "kin",
         "uh2",
@@ -545,7 +544,6 @@ class _Slot:
     batched_human: bool  # the operator's batched form steps this slot with the others
     ref_mode: int  # _PLAIN, _CONDITIONED (computed for the batch) or _PER_SLOT
     reference_command: Callable[[float], np.ndarray]
-    limiter: JointLimiter | None
     joints_out: bool
     kin: Kinematics
     uh2: np.ndarray
@@ -716,7 +714,6 @@ class BatchRunner:
                 g.q_c, g.slack = self.g_qc[s], self.g_slack[s]
                 g.min_distance_m, g.distance_checks = math.inf, 0
         self.tau = _servo_time_constants(model) / self.dt  # per step of q_ref
-        self.limits_active = sc.limits.active
         # _to_servo's arrays after the slots (allocated once: the same objects every step).
         self._servo = (
             self.p2,
@@ -777,18 +774,11 @@ class BatchRunner:
     def _limits(env: TrialEnvironment) -> JointLimiter | None:
         """The scenario's joint limits (every trial's :class:`JointLimiter` is made alike), or
         None: none bind, or they are invalid (each trial's set-up then fails with the reason)."""
-        sc, robot = env.scenario, env.robot
+        sc = env.scenario
         if not (sc.conditions_active and sc.limits.active):
             return None
         try:
-            return JointLimiter(
-                robot.q_lower,
-                robot.q_upper,
-                robot.v_max,
-                sc.limits.joint_speed_scale,
-                sc.limits.joint_margin_rad,
-                1.0 / sc.rates.control_hz,
-            )
+            return JointLimiter.of(sc, env.robot)
         except ValueError:
             return None
 
@@ -915,7 +905,7 @@ class BatchRunner:
             self._per_slot_refs.discard(s)
         self.plain_flag[s] = sl.batched_human and sl.ref_mode != _PER_SLOT
         sl.reference_command = step._reference_command
-        sl.limiter, sl.joints_out, sl.kin = arm.limiter, arm.joints_out, self.kins[s]
+        sl.joints_out, sl.kin = arm.joints_out, self.kins[s]
         sl.uh2, sl.ur2 = self.uh[s], ur2
         flags = self.flags
         flags[_IK, s] = not arm.joints_out
@@ -1251,8 +1241,8 @@ class BatchRunner:
         # feed-forward and the contact guards' bounds, in one call; then the clipped slots' TCP
         # commands (their targets' TCP: the serial loop's order, as the servo commands do not
         # read them).
-        limits = self.limits_active and self.limits is not None
-        n_ik, n_near, n_clipped = _to_servo(ids, 7 if limits else 3, *self._servo)
+        mode = 3 if self.limits is None else 7
+        n_ik, n_near, n_clipped = _to_servo(ids, mode, *self._servo)
         if n_ik:
             self._ik_faults(ids)
         if n_clipped:
@@ -1337,16 +1327,15 @@ class BatchRunner:
         if tcp is not None:  # the arbiter's own (an ended slot's row is not read); the IK's
             _copy_rows(ids, tcp, u_world, q_ref, self.ik.q)  # start for the next step
             return ids[:0]
-        else:
-            for s in members:
-                if s in gone:
-                    continue
-                try:
-                    sl = slots[s]
-                    assert sl is not None
-                    sl.kin.tcp_into(q_ref[s], u_world[s])
-                except Exception as err:
-                    self._end(s, err)
+        for s in members:
+            if s in gone:
+                continue
+            try:
+                sl = slots[s]
+                assert sl is not None
+                sl.kin.tcp_into(q_ref[s], u_world[s])
+            except Exception as err:
+                self._end(s, err)
         # The IK's start for the next step (an ended slot's row is reset with its next trial).
         self.ik.q[ids] = q_ref[ids]
         return ids[:0]

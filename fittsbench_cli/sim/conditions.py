@@ -28,7 +28,7 @@ All positions are ring-plane offsets from the ring origin [m].
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from fittsbench.arbiters.goal_inference import GoalInference
@@ -230,6 +230,19 @@ class JointLimiter:
         self.v_max = np.asarray(v_max, dtype=float) * speed_scale
         self.step_max = self.v_max * dt_s
         self.clipped_steps = 0
+
+    @classmethod
+    def of(cls, scenario: Scenario, robot: Any) -> JointLimiter:
+        """The scenario's limits (``limits``) on the robot's joints (``q_lower``, ``q_upper``,
+        ``v_max``), at its control period; raises ``ValueError`` for an empty range."""
+        return cls(
+            robot.q_lower,
+            robot.q_upper,
+            robot.v_max,
+            scenario.limits.joint_speed_scale,
+            scenario.limits.joint_margin_rad,
+            1.0 / scenario.rates.control_hz,
+        )
 
     def clip(self, q_ref: np.ndarray, q_prev: np.ndarray) -> np.ndarray | None:
         """The clipped targets (a new array), or None when ``q_ref`` is within the limits."""

@@ -354,16 +354,8 @@ class _ArmMix:
         from fittsbench.sim.conditions import ConditionedReference, JointLimiter, errors_rng
 
         dt = 1.0 / sc.rates.control_hz
-        robot = self.env.robot
         if sc.limits.active:
-            self.limiter = JointLimiter(
-                robot.q_lower,
-                robot.q_upper,
-                robot.v_max,
-                sc.limits.joint_speed_scale,
-                sc.limits.joint_margin_rad,
-                dt,
-            )
+            self.limiter = JointLimiter.of(sc, self.env.robot)
         options: dict = {
             "view_delay_steps": int(round(sc.teleoperation.view_delay_s / dt)),
             "command_delay_steps": int(round(sc.teleoperation.command_delay_s / dt)),
