@@ -2,14 +2,12 @@
 
 from __future__ import annotations
 
-import functools
 from collections.abc import Mapping
 from ctypes import c_int
 from typing import Any, ClassVar
 
 import daqp
 import numpy as np
-import pinocchio as pin
 import qpsolvers
 import scipy.sparse as spa
 from fittsbench.arbiters import daqp_native
@@ -35,8 +33,6 @@ from fittsbench.plugin import (
     TrialFault,
 )
 from fittsbench.plugin.placement import Placements, poses_into
-
-_LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 
 
 def _osqp_polish_key() -> str:
@@ -208,13 +204,10 @@ class QPArbitrationBatch(BatchArbiter):
         self.last_active[slot] = False
         self.qp_count[slot] = 0
         self.q_at[slot] = np.nan
-        # The trial's Pinocchio kinematics (fittsbench.sim.ik.Kinematics): the call its
-        # jacobian() makes, made directly on the slot's row of q; the TCP placement is a live
-        # view (last_pose()): taken once per trial.
-        kin: Any = arb.kin
-        self.jacobians[slot] = functools.partial(
-            pin.computeFrameJacobian, kin.model, kin.data, self.q[slot], kin.frame_id, _LWA
-        )
+        # The trial's kinematics: its Jacobian call bound to the slot's row of q, and the TCP
+        # placement, a live view (last_pose()): taken once per trial.
+        kin = arb.kin
+        self.jacobians[slot] = kin.jacobian_at(self.q[slot])
         self.places.set(slot, kin.last_pose())
 
     def command(self, slots: np.ndarray, out: np.ndarray) -> Mapping[int, Exception] | None:

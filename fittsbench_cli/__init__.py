@@ -39,6 +39,7 @@ from fittsbench.core.errors import (  # noqa: E402
     ScenarioError,
     TrialFault,
 )
+from fittsbench.core.schema import ReachRecord, TrialResult, TrialSpec, TrialStatus  # noqa: E402
 from fittsbench.core.version import __version__  # noqa: E402
 
 __all__ = [
@@ -46,11 +47,15 @@ __all__ = [
     "EnvironmentProblem",
     "FittsbenchError",
     "PluginError",
+    "ReachRecord",
     "Result",
     "ResultsError",
     "RunError",
     "ScenarioError",
     "TrialFault",
+    "TrialResult",
+    "TrialSpec",
+    "TrialStatus",
     "__version__",
     "compare",
     "load",

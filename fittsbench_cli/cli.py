@@ -78,6 +78,8 @@ def _reading(
 
 
 EXIT_DRIFT = 1
+#: `fittsbench check`: the plug-in fails a check of its contract.
+EXIT_CHECK_FAILED = 1
 EXIT_USER = 2
 EXIT_ENVIRONMENT = 4
 #: A bug in fittsbench (BSD sysexits' EX_SOFTWARE), never a drift.
@@ -1145,6 +1147,68 @@ def human_models() -> None:
     from fittsbench.report.plugins import human_model_lines
 
     out_console.print("\n".join(human_model_lines()).rstrip(), highlight=False)
+
+
+def _json_object(text: str | None, option: str) -> dict[str, Any]:
+    if text is None:
+        return {}
+    import json
+
+    from fittsbench.core.errors import ScenarioError
+
+    try:
+        value = json.loads(text)
+    except ValueError as err:
+        raise ScenarioError(f"{option} {text!r} is not JSON ({err})") from None
+    if not isinstance(value, dict):
+        raise ScenarioError(
+            f"{option} {text!r} is not a JSON object; valid: e.g. '{{\"ramp_s\": 0.3}}'"
+        )
+    return value
+
+
+@_command()
+def check(
+    name: Annotated[
+        str,
+        typer.Argument(help="The plug-in: a registered name or package.module:Class."),
+    ],
+    kind: Annotated[
+        str, typer.Option("--kind", help="arbiter | human-model: what NAME is.")
+    ] = "arbiter",
+    params: Annotated[
+        str | None,
+        typer.Option(
+            "--params",
+            help="The arbiter's parameters (or the operator's options) as a JSON object "
+            "(default: its defaults).",
+        ),
+    ] = None,
+    plugin_path: PluginPathOption = None,
+) -> None:
+    """Run the plug-in contract's checks on an arbiter or a synthetic operator, in real short
+    trials on the simulated FR3; exit 1 if any check fails (fittsbench.plugin.checks)."""
+    from fittsbench.core.errors import ScenarioError
+
+    if kind not in ("arbiter", "human-model"):
+        raise ScenarioError(f"--kind {kind!r} is not valid; valid: arbiter, human-model")
+    values = _json_object(params, "--params")
+    if plugin_path:
+        from fittsbench.core.registry import plugin_paths, set_plugin_paths
+
+        set_plugin_paths([*plugin_paths(), *plugin_path])
+    from fittsbench.plugin.checks import check_arbiter, check_human_model
+
+    try:
+        if kind == "arbiter":
+            report = check_arbiter(name, values)
+        else:
+            report = check_human_model(name, values)
+    except FittsbenchError as err:
+        _fail(err)
+    out_console.print(str(report), highlight=False, markup=False)
+    if not report.ok:
+        raise typer.Exit(EXIT_CHECK_FAILED)
 
 
 def main() -> None:

@@ -13,6 +13,7 @@ Layers, lowest first (a module may import its own subpackage and any lower layer
     pipelines     compositions that compute and write (scoring pipeline, validation)
     scored_run    run then score (the scoring stack imported while the trials run)
     api, live     the Python API; live sessions (a web server driving the trial loop)
+    plugin.checks the contract checks shipped for plug-in authors (they run real trials)
     cli           the command line
     (package)     fittsbench/__init__.py
 
@@ -43,9 +44,12 @@ LAYERS: dict[str, int] = {
     "scored_run": 9,
     "api": 10,
     "live": 10,
+    "checks": 10,  # fittsbench.plugin.checks: above the simulator it runs
     "cli": 11,
     "": 12,  # fittsbench/__init__.py
 }
+#: The plug-in checks: shipped beside the plug-in API, but they run the simulator.
+CHECKS = "fittsbench.plugin.checks"
 #: Source folder -> the package name it is installed as.
 ROOTS = {
     "fittsbench_cli": "fittsbench",
@@ -89,6 +93,8 @@ def imports_of(name: str, path: Path) -> set[str]:
 
 def layer_of(module: str) -> str:
     """The layer a dotted fittsbench name belongs to."""
+    if module == CHECKS or module.startswith(CHECKS + "."):
+        return "checks"
     parts = module.split(".")
     return parts[1] if len(parts) > 1 else ""
 
@@ -137,6 +143,27 @@ def test_plugins_use_only_the_plugin_api(package: str) -> None:
             assert layer_of(target) in (package, "plugin"), (
                 f"{name} imports {target}: plug-ins may import only fittsbench.plugin"
             )
+
+
+@pytest.mark.parametrize("package", ["arbiters", "human_models"])
+def test_plugins_reach_the_robot_only_through_the_published_protocols(package: str) -> None:
+    """No shipped plug-in imports the simulator's own libraries: the kinematics come through
+    ``fittsbench.plugin.Kinematics`` (its Jacobian call bound by ``jacobian_at``)."""
+    for name, path in modules().items():
+        if layer_of(name) != package:
+            continue
+        tree = ast.parse(path.read_text(encoding="utf-8"))
+        for node in ast.walk(tree):
+            names = (
+                [a.name for a in node.names]
+                if isinstance(node, ast.Import)
+                else [node.module or ""]
+                if isinstance(node, ast.ImportFrom) and not node.level
+                else []
+            )
+            for module in names:
+                top = module.split(".")[0]
+                assert top not in ("pinocchio", "mujoco"), f"{name} imports {module}"
 
 
 def test_no_cycle_between_subpackages() -> None:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Protocol
 
@@ -43,6 +44,13 @@ class Kinematics(Protocol):
     def jacobian(self, q: np.ndarray) -> np.ndarray:
         """6 x nq TCP Jacobian (linear rows first) in the world-aligned TCP frame at ``q``; also
         updates :meth:`last_pose`."""
+        ...
+
+    def jacobian_at(self, q: np.ndarray) -> Callable[[], np.ndarray]:
+        """A call without arguments that computes :meth:`jacobian` at the contents of the array
+        ``q`` when it is called (``q`` is read then, not copied now): bound once per trial, it
+        spares a compiled loop the per-step argument handling. It also updates
+        :meth:`last_pose`."""
         ...
 
     def last_pose(self) -> Pose:

@@ -8,7 +8,9 @@ solution is the start point, so one or two iterations a step suffice for a smoot
 
 from __future__ import annotations
 
+import functools
 import math
+from collections.abc import Callable
 from typing import NamedTuple
 
 import numpy as np
@@ -71,6 +73,12 @@ class Kinematics:
         """6 x nq TCP Jacobian (linear rows first) in the world-aligned TCP frame; also updates
         the TCP placement in ``self.data.oMf``."""
         return pin.computeFrameJacobian(self.model, self.data, q, self.frame_id, _LWA)
+
+    def jacobian_at(self, q: np.ndarray) -> Callable[[], np.ndarray]:
+        """:meth:`jacobian` at the contents of ``q`` when called, its arguments bound once."""
+        return functools.partial(
+            pin.computeFrameJacobian, self.model, self.data, q, self.frame_id, _LWA
+        )
 
 
 class DampedLeastSquaresIK:

@@ -138,6 +138,7 @@ def run_trial(
     spec: TrialSpec,
     rng: np.random.Generator,
     human: HumanModel | None = None,
+    arbiter: Arbiter | None = None,
 ) -> TrialResult:
     """Simulate one trial. Faults are caught and returned as a failed result.
 
@@ -153,6 +154,10 @@ def run_trial(
         rng: the trial's random generator.
         human: the operator (default: a new instance of the scenario's human model); a live
             session passes one that returns a person's stick position.
+        arbiter: the arbiter instance (default: a new instance of the scenario's arbiter
+            ``spec.arbiter_index``); it is reset for the trial (and again if the trial is
+            simulated again), as a new one would be (:mod:`fittsbench.plugin.checks` passes
+            one that records every command).
     """
     sc = env.scenario
     ring = env.rings[spec.ring_index]
@@ -165,13 +170,13 @@ def run_trial(
         robot.set_contacts(True)
     info: dict[str, Any] = {"ring": ring.label, "gamma": gamma}
     try:
-        log, arm, status, reason = _simulate(env, spec, ring, gamma, rng, human, guarded)
+        log, arm, status, reason = _simulate(env, spec, ring, gamma, rng, human, guarded, arbiter)
     except _ContactPossible as near:
         info["contacts"] = f"simulated again with contacts on ({near})"
         rng.bit_generator.state = rng_state
         robot.set_contacts(True)
         try:
-            log, arm, status, reason = _simulate(env, spec, ring, gamma, rng, human, False)
+            log, arm, status, reason = _simulate(env, spec, ring, gamma, rng, human, False, arbiter)
         finally:
             robot.set_contacts(False)
     finally:
@@ -199,9 +204,10 @@ def _simulate(
     rng: np.random.Generator,
     human: HumanModel | None,
     guarded: bool,
+    arbiter: Arbiter | None = None,
 ) -> tuple[_TrajectoryLog, _ArmMix, TrialStatus, str]:
     log = _TrajectoryLog(env.scenario.task.trial_timeout_s, env.scenario.rates.log_hz)
-    arm = _ArmMix(env, spec, ring, gamma, rng, log, human, guarded)
+    arm = _ArmMix(env, spec, ring, gamma, rng, log, human, guarded, arbiter)
     status, reason = TrialStatus.OK, ""
     try:
         arm.run()
@@ -283,11 +289,13 @@ class _ArmMix:
         log: _TrajectoryLog,
         human: HumanModel | None = None,
         guarded: bool = False,
+        arbiter: Arbiter | None = None,
     ) -> None:
         self.env, self.spec, self.ring, self.gamma, self.rng = env, spec, ring, gamma, rng
         self.log = log
         self.guard = env.robot.guard if guarded else None
         self.human = human
+        self.given_arbiter = arbiter
         self.reaches: list[ReachRecord] = []
         self.checked_steps = 0  # steps at the last stability check
         self.max_ik_error = 0.0
@@ -389,7 +397,9 @@ class _ArmMix:
         )
 
     def _reset_arbiter(self) -> None:
-        arbiter = make_arbiter(self.env.scenario, self.spec.arbiter_index)
+        arbiter = self.given_arbiter
+        if arbiter is None:
+            arbiter = make_arbiter(self.env.scenario, self.spec.arbiter_index)
         arbiter.reset(self.arbiter_context())
         self.arbiter = arbiter
         self.joints_out = arbiter.output == "joints"

@@ -251,3 +251,28 @@ def test_the_command_line_reports_a_plugin_error_with_exit_2(plugin_folder, tmp_
     )
     assert result.exit_code == 2 and "sys.exit(42)" in result.output
     assert not (tmp_path / "o").exists()
+
+
+def test_the_documented_example_passes_the_shipped_checks_from_the_command_line(
+    installed_plugin: Path,
+) -> None:
+    """`fittsbench check` as a plug-in author runs it: every check passes (exit 0); a broken
+    parameter is reported as a failed check (exit 1)."""
+    from fittsbench.cli import app
+    from typer.testing import CliRunner
+
+    name = "my_arbiters.ramp_blend:RampBlend"
+    args = ["check", name, "--plugin-path", str(installed_plugin), "--params"]
+    ok = CliRunner().invoke(app, [*args, '{"ramp_s": 0.3}'])
+    assert ok.exit_code == 0, ok.output
+    assert "RampBlend: all checks pass" in ok.output
+    assert ok.output.count("PASS") == 7
+    # The guide shows this very output.
+    shown = DOC.read_text(encoding="utf-8").split("## Check your plug-in", 1)[1]
+    block = re.search(r"```console\n\$ (.*?)\n(.*?)```", shown, flags=re.S)
+    assert block is not None
+    assert block.group(1).startswith(f"fittsbench check {name} --params '{{\"ramp_s\": 0.3}}'")
+    assert ok.output.strip().splitlines() == block.group(2).strip().splitlines()
+    bad = CliRunner().invoke(app, [*args, '{"ramp_s": 30}'])
+    assert bad.exit_code == 1, bad.output
+    assert "FAIL  declaration" in bad.output and "ramp_s" in bad.output
