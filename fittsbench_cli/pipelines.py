@@ -21,6 +21,12 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import pandas as pd
+from fittsbench.analysis.measures import (
+    MEASURES,
+    MOVEMENT_COLUMNS,
+    ArbiterScores,
+    movement_measures,
+)
 from fittsbench.analysis.scoring.adapted_fitts import AdaptedFitts, fit_adapted_fitts
 from fittsbench.analysis.scoring.anova import (
     ANOVA_COLUMNS,
@@ -30,20 +36,11 @@ from fittsbench.analysis.scoring.anova import (
     posthoc_tests,
     rm_anova_ring_gamma,
 )
-from fittsbench.analysis.scoring.effort import (
-    EFFORT_MEASURES,
-    effort_from_trajectories,
-    effort_summary,
-)
+from fittsbench.analysis.scoring.effort import effort_from_trajectories, effort_summary
 from fittsbench.analysis.scoring.fitts_line import effective_id, fitts_lines
 from fittsbench.analysis.scoring.iso import iso_throughput
 from fittsbench.analysis.scoring.learning import LEARNING_COLUMNS, learning_effects
 from fittsbench.analysis.scoring.means import condition_means, gamma_key, group_labels
-from fittsbench.analysis.scoring.shared_control import (
-    SHARED_CONTROL_MEASURES,
-    TRAJECTORY_NEEDS,
-    shared_control_measures,
-)
 from fittsbench.analysis.scoring.study_data import TableInfo, load_table
 from fittsbench.analysis.scoring.units import describe_units
 from fittsbench.core.errors import DataError
@@ -140,6 +137,7 @@ def _coefficients_entry(
     block: pd.DataFrame,
     iso: Any,
     effort: dict[str, dict[str, float]],
+    movements: pd.DataFrame,
 ) -> dict[str, Any]:
     entry: dict[str, Any] = {}
     for key, coef in fit.coefficients.items():
@@ -164,16 +162,11 @@ def _coefficients_entry(
             "loglik_ml": fit.loglik_ml,
             "aic_ml": fit.aic_ml,
             "bic_ml": fit.bic_ml,
-            "r2_ols": fit.r2_ols,
-            "r2_marginal": fit.r2_marginal,
-            "r2_conditional": fit.r2_conditional,
             "n_participants": fit.n_participants,
             "n_observations": fit.n_observations,
             "fitts_by_gamma": {
                 gamma_key(r.gamma): {"a": r.a, "b": r.b, "r2": r.r2} for r in lines.itertuples()
             },
-            "mean_mt_s": float(block[MT_COLUMN].mean()),
-            "mean_mt_se_s": _participant_se(block[["participant", MT_COLUMN]]),
             "mean_mt_by_gamma_s": {
                 gamma_key(g): float(v) for g, v in block.groupby("gamma")[MT_COLUMN].mean().items()
             },
@@ -181,7 +174,6 @@ def _coefficients_entry(
                 gamma_key(g): (float(v) if np.isfinite(v) else None)
                 for g, v in block.groupby("gamma")["effective_id_bits"].mean().items()
             },
-            "throughput_bps": iso.throughput_bps,
             "throughput_note": iso.reason,
             "iso_effective_id_bits": iso.effective_id_bits,
             "effective_width_m": iso.effective_width_m,
@@ -189,15 +181,23 @@ def _coefficients_entry(
             "effort": effort,
         }
     )
+    entry.update(_measure_values(ArbiterScores(fit, block, movements, iso), block))
     return entry
 
 
-def _participant_se(data: pd.DataFrame) -> float:
-    """Standard error of the mean movement time over participants' means [s]."""
-    per_participant = data.groupby("participant")[MT_COLUMN].mean()
-    if len(per_participant) < 2:
-        return float("nan")
-    return float(per_participant.std(ddof=1) / np.sqrt(len(per_participant)))
+def _measure_values(scores: ArbiterScores, block: pd.DataFrame) -> dict[str, Any]:
+    """Every measure of the table, one value for the arbiter: a coefficient measure (and its
+    SE) as computed; a movement or trial measure as the mean of its condition means."""
+    values: dict[str, Any] = {}
+    for m in MEASURES:
+        if m.level == "coefficient":
+            assert m.compute is not None
+            values[m.name] = m.compute(scores)
+            if m.standard_error is not None and m.se_key:
+                values[m.se_key] = m.standard_error(scores)
+        elif m.name in block.columns and block[m.name].notna().any():
+            values[m.name] = float(block[m.name].mean())
+    return values
 
 
 def _scored_rows(
@@ -272,9 +272,9 @@ def score_tables(
     if trajectories is not None and len(trajectories):
         reaches = effort_from_trajectories(reaches, trajectories)
     effort_cols = [
-        c
-        for c in (*EFFORT_MEASURES, *SHARED_CONTROL_MEASURES, "limit_clipped_steps")
-        if c in reaches.columns and c not in measures
+        m.name
+        for m in MEASURES.of_level("movement", "trial")
+        if m.name in reaches.columns and m.name not in measures
     ]
     result = condition_means(
         reaches, [*measures, *effort_cols], first_movement=first_movement, trials=trials
@@ -317,9 +317,10 @@ def score_tables(
             )
         if fit.note:
             warnings_list.append(f"{group}: {fit.note}")
-        iso = iso_throughput(movements[movements["group"] == group], reach_rule=reach_rule)
+        moved = movements[movements["group"] == group]
+        iso = iso_throughput(moved, reach_rule=reach_rule)
         arbiters[group] = _coefficients_entry(
-            fit, lines[lines["arbiter"] == group], block, iso, effort_summary(means, group)
+            fit, lines[lines["arbiter"] == group], block, iso, effort_summary(means, group), moved
         )
         for measure in measures:
             empty = _empty_measure(block, measure)
@@ -732,13 +733,10 @@ def score_run(run: RunTables) -> None:
 
     out_dir, scenario, trials, manifest = run.out_dir, run.scenario, run.trials, run.manifest
     reaches, failures = run.reaches, run.failures
-    # The shared-control measures of every movement, from the trials' trajectories.
-    trajectories = results.read_trajectory_columns(out_dir, trials, TRAJECTORY_NEEDS)
-    if trajectories is not None:
-        reaches = shared_control_measures(reaches, trajectories)
-    if "limit_clipped_steps" in trials.columns:  # a trial's count, on each of its movements
-        per_trial = trials.set_index("trial")["limit_clipped_steps"].astype(float)
-        reaches = reaches.assign(limit_clipped_steps=reaches["trial"].map(per_trial))
+    # The movement measures of every movement, from the trials' trajectories, and the trial
+    # measures (a trial's value on each of its movements).
+    trajectories = results.read_trajectory_columns(out_dir, trials, ("trial", *MOVEMENT_COLUMNS))
+    reaches = movement_measures(reaches, trajectories, trials)
     lines = [
         f"- scenario sha256: `{manifest['scenario_sha256']}`",
         f"- seed: {scenario.seed}",

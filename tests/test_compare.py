@@ -9,11 +9,11 @@ from pathlib import Path
 
 import pytest
 from fittsbench.analysis.compare import (
-    DEFAULT_TOLERANCES,
     CompareResult,
     Tolerance,
     check_baseline,
     compare_dirs,
+    default_tolerances,
     parse_tolerances,
 )
 from fittsbench.core.errors import ResultsError
@@ -180,9 +180,11 @@ def test_baseline_refuses_another_scenario_but_not_another_seed(tmp_path) -> Non
 def test_tolerance_overrides(tmp_path) -> None:
     merged = parse_tolerances({"abs": 1.0})
     assert all(t.abs_tol == 1.0 for t in merged.values())
-    assert merged["b1"].rel_tol == DEFAULT_TOLERANCES["b1"].rel_tol
+    assert merged["b1"].rel_tol == default_tolerances()["b1"].rel_tol
     assert parse_tolerances({"b1": (0.5, 0.0)})["b1"] == Tolerance(0.5, 0.0)
-    assert parse_tolerances({"b1": {"rel": 0.5}})["b1"].abs_tol == DEFAULT_TOLERANCES["b1"].abs_tol
+    assert (
+        parse_tolerances({"b1": {"rel": 0.5}})["b1"].abs_tol == default_tolerances()["b1"].abs_tol
+    )
     with pytest.raises(ResultsError, match="unknown value 'b9'"):
         parse_tolerances({"b9": (1, 1)})
     with pytest.raises(ResultsError, match="abs_tol"):

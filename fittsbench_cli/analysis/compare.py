@@ -14,7 +14,9 @@ refused with the list of differences unless ``allow_mismatch``.
   movement time, whose SE is over participants' means), the difference lies
   outside the combined 95 % interval, ``|cand - base| > 1.96 * sqrt(se_base^2 + se_cand^2)``.
 
-Default tolerances (:data:`DEFAULT_TOLERANCES`):
+Default tolerances (:func:`default_tolerances`): the model's coefficients below, and every
+measure of :data:`fittsbench.analysis.measures.MEASURES` that declares a ``tolerance`` (the
+R² values 0.05 / 0; ``mean_mt_s`` 0.02 s / 0.05; ``throughput_bps`` 0.10 bits/s / 0.05):
 
 ============================  ============  ============
 value                         abs_tol       rel_tol
@@ -23,11 +25,6 @@ value                         abs_tol       rel_tol
 ``b1`` [s/bit]                0.02          0.10
 ``b2`` [s]                    0.05          0.10
 ``b3`` [s/bit]                0.02          0.10
-``r2_ols``                    0.05          0.0
-``r2_marginal``               0.05          0.0
-``r2_conditional``            0.05          0.0
-``mean_mt_s`` [s]             0.02          0.05
-``throughput_bps`` [bits/s]   0.10          0.05
 ============================  ============  ============
 
 An arbiter or a value present in the baseline but missing from the candidate is a drift too;
@@ -45,6 +42,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, NamedTuple
 
+from fittsbench.analysis.measures import MEASURES
 from fittsbench.core.errors import ResultsError
 from fittsbench.core.schema import COEFFICIENTS_SCHEMA_VERSION
 from fittsbench.runner.manifest import read_manifest
@@ -56,13 +54,12 @@ FORMATS = ("table", "md", "json", "csv")
 Z_95 = 1.959963984540054
 
 COEFFICIENT_NAMES = ("a", "b1", "b2", "b3")
-SCALAR_NAMES = (
-    "r2_ols",
-    "r2_marginal",
-    "r2_conditional",
-    "mean_mt_s",
-    "throughput_bps",
-)
+
+
+def scalar_names() -> tuple[str, ...]:
+    """The measures compared side by side and checked against a baseline: those of the table
+    (:data:`fittsbench.analysis.measures.MEASURES`) marked ``compare`` or with a tolerance."""
+    return tuple(m.name for m in MEASURES if m.compare or m.tolerance is not None)
 
 
 @dataclass(frozen=True)
@@ -79,17 +76,22 @@ class Tolerance:
                 raise ResultsError(f"tolerance {name} must be a finite number >= 0, got {value!r}")
 
 
-DEFAULT_TOLERANCES: dict[str, Tolerance] = {
+#: The model's coefficients' tolerances.
+COEFFICIENT_TOLERANCES: dict[str, Tolerance] = {
     "a": Tolerance(0.05, 0.10),
     "b1": Tolerance(0.02, 0.10),
     "b2": Tolerance(0.05, 0.10),
     "b3": Tolerance(0.02, 0.10),
-    "r2_ols": Tolerance(0.05, 0.0),
-    "r2_marginal": Tolerance(0.05, 0.0),
-    "r2_conditional": Tolerance(0.05, 0.0),
-    "mean_mt_s": Tolerance(0.02, 0.05),
-    "throughput_bps": Tolerance(0.10, 0.05),
 }
+
+
+def default_tolerances() -> dict[str, Tolerance]:
+    """The baseline gate's tolerances: the coefficients', then every measure's that declares
+    one."""
+    return {
+        **COEFFICIENT_TOLERANCES,
+        **{m.name: Tolerance(*m.tolerance) for m in MEASURES if m.tolerance is not None},
+    }
 
 
 class CompareResult(NamedTuple):
@@ -194,7 +196,7 @@ def scenario_differences(
 
 
 #: Scalar values whose standard error is stored under a sibling key.
-SE_KEYS = {"mean_mt_s": "mean_mt_se_s"}
+SE_KEYS = {m.name: m.se_key for m in MEASURES if m.se_key}
 
 
 def _estimate(entry: Mapping[str, Any], name: str) -> tuple[float | None, float | None]:
@@ -227,7 +229,7 @@ def comparison_rows(folders: Sequence[ResultFolder]) -> list[dict[str, Any]]:
                 est, se = _estimate(entry, name)
                 row[name] = est
                 row[f"{name}_se"] = se
-            for name in SCALAR_NAMES:
+            for name in scalar_names():
                 row[name] = _estimate(entry, name)[0]
             row["random_effects"] = entry.get("random_effects")
             row["n_participants"] = entry.get("n_participants")
@@ -250,27 +252,26 @@ def _pm(row: Mapping[str, Any], name: str) -> str:
     return f"{est:.3f} ± {se:.3f}" if se is not None else f"{est:.3f}"
 
 
-_DISPLAY = [
-    ("result", "result"),
-    ("seed", "seed"),
-    ("arbiter", "arbiter"),
-    ("a", "a [s]"),
-    ("b1", "b1 [s/bit]"),
-    ("b2", "b2 [s]"),
-    ("b3", "b3 [s/bit]"),
-    ("r2_ols", "R² OLS"),
-    ("r2_marginal", "R² marg."),
-    ("r2_conditional", "R² cond."),
-    ("mean_mt_s", "mean MT [s]"),
-    ("throughput_bps", "TPe [bit/s]"),
-    ("random_effects", "random effects"),
-    ("n_participants", "n"),
-]
+def _display() -> list[tuple[str, str]]:
+    """The columns shown (key, header): the coefficients, then the compared measures."""
+    names = scalar_names()
+    return [
+        ("result", "result"),
+        ("seed", "seed"),
+        ("arbiter", "arbiter"),
+        ("a", "a [s]"),
+        ("b1", "b1 [s/bit]"),
+        ("b2", "b2 [s]"),
+        ("b3", "b3 [s/bit]"),
+        *((m.name, m.label) for m in MEASURES if m.name in names),
+        ("random_effects", "random effects"),
+        ("n_participants", "n"),
+    ]
 
 
 def _display_cells(row: Mapping[str, Any]) -> list[str]:
     cells = []
-    for key, _ in _DISPLAY:
+    for key, _ in _display():
         cells.append(_pm(row, key) if key in COEFFICIENT_NAMES else _num(row.get(key)))
     return cells
 
@@ -286,7 +287,7 @@ def format_rows(rows: Sequence[Mapping[str, Any]], fmt: str, notes: Sequence[str
         writer.writeheader()
         writer.writerows(rows)
         return buffer.getvalue().rstrip("\n")
-    headers = [h for _, h in _DISPLAY]
+    headers = [h for _, h in _display()]
     if fmt == "md":
         lines = ["| " + " | ".join(headers) + " |", "|" + "|".join("---" for _ in headers) + "|"]
         lines += ["| " + " | ".join(_display_cells(r)) + " |" for r in rows]
@@ -566,7 +567,8 @@ def parse_tolerances(
     Raises:
         ResultsError: Unknown names or invalid numbers.
     """
-    merged = dict(DEFAULT_TOLERANCES)
+    defaults = default_tolerances()
+    merged = dict(defaults)
     if not tolerances:
         return merged
     global_abs, global_rel = tolerances.get("abs"), tolerances.get("rel")
@@ -581,10 +583,10 @@ def parse_tolerances(
     for name, value in tolerances.items():
         if name in ("abs", "rel"):
             continue
-        if name not in DEFAULT_TOLERANCES:
+        if name not in defaults:
             raise ResultsError(
                 f"tolerance for unknown value {name!r}; valid names are "
-                f"{sorted(DEFAULT_TOLERANCES)} or 'abs' / 'rel' for all"
+                f"{sorted(defaults)} or 'abs' / 'rel' for all"
             )
         if isinstance(value, Tolerance):
             merged[name] = value
@@ -666,7 +668,7 @@ def check_baseline(
     Args:
         base_dir: The committed baseline folder.
         cand_dir: The freshly computed folder.
-        tolerances: Overrides of :data:`DEFAULT_TOLERANCES` (see :func:`parse_tolerances`).
+        tolerances: Overrides of :func:`default_tolerances` (see :func:`parse_tolerances`).
 
     Returns:
         ``CompareResult(ok, text)``: ``ok`` is false when any value drifts; ``text`` lists

@@ -1010,15 +1010,12 @@ _MEAN_COLUMNS = [
 ]
 
 
-#: Measures of a run's reaches compared beside time (each arbiter's mean over its cells).
-VERDICT_MEASURES = {
-    "path_efficiency": "-",
-    "human_path_m": "m",
-    "human_mean_speed_mps": "m/s",
-    "robot_share": "-",
-    "disagreement_m": "m",
-    "limit_clipped_steps": "steps per trial",
-}
+def verdict_measures() -> dict[str, str]:
+    """Measures of a run's reaches compared beside time (each arbiter's mean over its cells):
+    the table's movement and trial measures marked ``verdict`` -> their units."""
+    from fittsbench.analysis.measures import MEASURES
+
+    return {m.name: m.unit for m in MEASURES.of_level("movement", "trial") if m.verdict}
 
 
 def _measure_differences(
@@ -1035,7 +1032,7 @@ def _measure_differences(
     data = data[data["participant"].isin(participants)]
     key = ["participant", "ring", "gamma"]
     rows = []
-    for measure, unit in VERDICT_MEASURES.items():
+    for measure, unit in verdict_measures().items():
         if measure not in data.columns or data[measure].isna().all():
             continue
         cells = {
@@ -1078,30 +1075,24 @@ def _measure_differences(
 
 
 def measure_means(folder: Path, first_movement: str) -> pd.DataFrame | None:
-    """Condition means of :data:`VERDICT_MEASURES` over the succeeded trials of a result
+    """Condition means of :func:`verdict_measures` over the succeeded trials of a result
     folder (``None`` without trajectories).
 
     The trajectories are read from the trials' parts where the folder has them (a run's
     verdict is computed while ``trajectories.parquet`` is still being written), otherwise from
     ``trajectories.parquet``: the same rows either way.
     """
-    from fittsbench.analysis.scoring.shared_control import (
-        TRAJECTORY_NEEDS,
-        shared_control_measures,
-    )
+    from fittsbench.analysis.measures import MOVEMENT_COLUMNS, movement_measures
     from fittsbench.runner.results import read_table, read_trajectory_columns
 
     reaches = read_table(folder, "reaches.parquet")
     trials = read_table(folder, "trials.parquet") if (folder / "trials.parquet").is_file() else None
-    trajectories = read_trajectory_columns(folder, trials, TRAJECTORY_NEEDS)
+    trajectories = read_trajectory_columns(folder, trials, ("trial", *MOVEMENT_COLUMNS))
     if trajectories is None:
         return None
-    enriched = shared_control_measures(reaches, trajectories)
-    if trials is not None and "limit_clipped_steps" in trials.columns:
-        # a trial's count, spread over its movements so that the cell mean is the trial's
-        per_trial = trials.set_index("trial")["limit_clipped_steps"].astype(float)
-        enriched["limit_clipped_steps"] = enriched["trial"].map(per_trial)
-    present = [m for m in VERDICT_MEASURES if m in enriched.columns]
+    # a trial measure's value is spread over the trial's movements: its cell mean is the trial's
+    enriched = movement_measures(reaches, trajectories, trials)
+    present = [m for m in verdict_measures() if m in enriched.columns]
     result = condition_means(enriched, present, first_movement=first_movement, trials=trials)
     return result.means.drop(columns=["arbiter"]).rename(columns={"group": "arbiter"})
 

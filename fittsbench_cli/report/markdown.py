@@ -606,26 +606,7 @@ def build_report(
             ]
     out += [""]
 
-    effort_rows = []
-    for group, entry in coefficients.items():
-        for measure, per_gamma in (entry.get("effort") or {}).items():
-            for gamma, value in per_gamma.items():
-                effort_rows.append([group, measure, gamma, fmt(value, 4)])
-    if effort_rows:
-        out += [
-            "## Human effort and shared control",
-            "",
-            "Per γ, the mean over condition means: the operator's command speed "
-            "(`human_*_speed_mps`), how far the robot's command leads it (`robot_lead_m`), "
-            "the TCP's path efficiency (straight line / path), the operator's command path "
-            "length (`human_path_m`), the robot's mean share of the blend (`robot_share`) and "
-            "the mean distance between the two commands (`disagreement_m`) and the control "
-            "steps per trial in which the joint limits clipped the targets "
-            "(`limit_clipped_steps`).",
-            "",
-            md_table(["arbiter", "measure", "γ", "mean"], effort_rows),
-            "",
-        ]
+    out += _measures_section(coefficients)
     out += [
         (
             "Files: `coefficients.json`, `fitts.csv`, `means.csv`, `anova.csv`, `posthoc.csv`, "
@@ -634,6 +615,34 @@ def build_report(
         "",
     ]
     return "\n".join(out)
+
+
+def _measures_section(coefficients: Mapping[str, Any]) -> list[str]:
+    """The movement and trial measures of the table (:mod:`fittsbench.analysis.measures`),
+    each described, and their means per arbiter and gamma."""
+    from fittsbench.analysis.measures import MEASURES
+
+    listed = MEASURES.of_level("movement", "trial")
+    rows = []
+    for group, entry in coefficients.items():
+        effort = entry.get("effort") or {}
+        for m in listed:
+            for gamma, value in (effort.get(m.name) or {}).items():
+                rows.append([group, m.name, gamma, fmt(value, 4)])
+    if not rows:
+        return []
+    shown = {r[1] for r in rows}
+    legend = [f"- `{m.name}` [{m.unit}]: {m.description}" for m in listed if m.name in shown]
+    return [
+        "## Human effort and shared control",
+        "",
+        "Per γ, the mean over condition means of each measure:",
+        "",
+        *legend,
+        "",
+        md_table(["arbiter", "measure", "γ", "mean"], rows),
+        "",
+    ]
 
 
 def append_section(out_dir: Path | str, markdown: str) -> Path:

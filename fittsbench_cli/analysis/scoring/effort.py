@@ -77,13 +77,14 @@ def effort_from_trajectories(reaches: pd.DataFrame, trajectories: pd.DataFrame) 
 
 
 def effort_summary(means: pd.DataFrame, group: str) -> dict[str, dict[str, float]]:
-    """Mean of each available effort and shared-control measure per gamma for one group."""
+    """Mean of each available movement and trial measure (:data:`fittsbench.analysis.measures.
+    MEASURES`) per gamma for one group."""
+    from fittsbench.analysis.measures import MEASURES
     from fittsbench.analysis.scoring.means import gamma_key
-    from fittsbench.analysis.scoring.shared_control import SHARED_CONTROL_MEASURES
 
     block = means[means["group"] == group]
     summary: dict[str, dict[str, float]] = {}
-    for column in (*EFFORT_MEASURES, *SHARED_CONTROL_MEASURES, "limit_clipped_steps"):
+    for column in MEASURES.names("movement") + MEASURES.names("trial"):
         if column in block.columns and block[column].notna().any():
             per_gamma = block.groupby("gamma")[column].mean()
             summary[column] = {gamma_key(g): float(v) for g, v in per_gamma.items()}
