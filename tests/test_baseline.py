@@ -41,6 +41,7 @@ def test_same_seed_passes_the_regression_check(quick_run: Path) -> None:
     assert result.exit_code == 0, result.output
 
 
+@pytest.mark.slow  # long end-to-end: `.ci/run` runs it (`-m slow`)
 def test_a_perturbed_arbiter_fails_the_regression_check(tmp_path: Path, monkeypatch) -> None:
     """A regression in the reference arbiter: it gives the robot only half its share."""
     original = LinearBlend.command

@@ -132,7 +132,14 @@ QP: dict[str, Any] = {
 
 @pytest.mark.parametrize(
     "overrides",
-    [BASE, CONDITIONS, INTERMITTENT, QP],
+    [
+        BASE,
+        # the two longest: in `.ci/run`'s `-m slow` pass (the conditions' batched kernels are
+        # also checked bit for bit in the default suite by the tests below, on shorter runs)
+        pytest.param(CONDITIONS, marks=pytest.mark.slow),
+        pytest.param(INTERMITTENT, marks=pytest.mark.slow),
+        QP,
+    ],
     ids=["base", "conditions", "speed_accuracy", "qp"],
 )
 def test_batches_reproduce_the_serial_loop_bit_for_bit(overrides: dict[str, Any]) -> None:

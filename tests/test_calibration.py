@@ -207,6 +207,7 @@ def test_validate_runs_on_a_small_subset(study_data: Path, tmp_path: Path) -> No
     assert "held out" in (tmp_path / "validation.md").read_text()
 
 
+@pytest.mark.slow  # long end-to-end: `.ci/run` runs it (`-m slow`)
 def test_validate_without_the_held_out_cells_gives_the_same_gamma0_figures(
     study_data: Path,
 ) -> None:

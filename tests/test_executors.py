@@ -13,6 +13,7 @@ from .conftest import small_scenario_dict
 
 
 @pytest.mark.parametrize("batch_size", [1, 3])
+@pytest.mark.slow  # long end-to-end: `.ci/run` runs it (`-m slow`)
 def test_dask_cluster_matches_serial(tmp_path: Path, batch_size: int) -> None:
     """One trial per task, or queues of trials that each Dask worker runs in lock-step
     batches of 3: the tables of one trial after another in this process."""

@@ -8,9 +8,12 @@ import os
 import subprocess
 import sys
 
+import pytest
+
 from .conftest import REPO
 
 
+@pytest.mark.slow  # long end-to-end: `.ci/run` runs it (`-m slow`)
 def test_the_hostile_sample_finds_nothing(tmp_path) -> None:
     out = tmp_path / "hostile.json"
     env = {**os.environ, "PYTHONPATH": str(REPO)}

@@ -95,6 +95,7 @@ def test_the_noise_floor_is_the_sampling_error_of_a_perfect_model() -> None:
     assert set(noise_floor(real, split, 12)) == {0.0, 0.8}
 
 
+@pytest.mark.slow  # long end-to-end: `.ci/run` runs it (`-m slow`)
 def test_a_fold_fit_never_reads_its_test_level(study_data: Path) -> None:
     """The left-out level's movement times scrambled: the fitted population is the same."""
     real = load_real(study_data / "all_times")
@@ -117,6 +118,7 @@ def test_a_fold_fit_never_reads_its_test_level(study_data: Path) -> None:
     assert moved.parameters != clean.parameters
 
 
+@pytest.mark.slow  # long end-to-end: `.ci/run` runs it (`-m slow`)
 def test_validate_protocol_end_to_end(study_data: Path, tmp_path: Path) -> None:
     out = tmp_path / "cv"
     res = runner.invoke(

@@ -123,6 +123,7 @@ def _children(pid: int) -> list[int]:
     [(signal.SIGKILL, 1), (signal.SIGINT, 1), (signal.SIGINT, 2), ("worker", 2)],
     ids=["kill-9", "ctrl-c", "ctrl-c-2-workers", "kill-9-a-worker"],
 )
+@pytest.mark.slow  # long end-to-end: `.ci/run` runs it (`-m slow`)
 def test_interrupted_run_resumes_to_identical_tables(write_scenario, tmp_path, sig, jobs) -> None:
     scenario = write_scenario(small_scenario_dict(human={"participants": 3}))
     ref = tmp_path / "ref"
@@ -309,6 +310,7 @@ def test_fuzzed_bytes_either_score_or_raise_a_data_error(tmp_path_factory, blob)
             assert str(err).strip()
 
 
+@pytest.mark.slow  # long end-to-end: `.ci/run` runs it (`-m slow`)
 @settings(
     max_examples=25, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture]
 )

@@ -80,6 +80,7 @@ def test_frame_state_matches_the_log_at_its_samples(folder: Path) -> None:
     assert times[0] == 0.0 and times[-1] == pytest.approx(replay.duration_s)
 
 
+@pytest.mark.slow  # long end-to-end: `.ci/run` runs it (`-m slow`)
 def test_still_and_gif(folder: Path, tmp_path: Path, needs_gl: None) -> None:
     from PIL import Image
 

@@ -51,6 +51,7 @@ def _two_arbiters() -> pd.DataFrame:
     return pd.concat([first, second], ignore_index=True)
 
 
+@pytest.mark.slow  # long end-to-end: `.ci/run` runs it (`-m slow`)
 def test_score_tables_in_workers_writes_the_same_files(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
@@ -105,6 +106,7 @@ def _resume_copy(source: Path, target: Path) -> None:
     (target / "manifest.json").write_text(json.dumps(manifest, indent=2), encoding="utf-8")
 
 
+@pytest.mark.slow  # long end-to-end: `.ci/run` runs it (`-m slow`)
 def test_run_tail_in_workers_matches_serial(tmp_path: Path) -> None:
     """Tables, scoring, verdict, plots and reports of a run: the same bytes with 1 and 2 jobs."""
     sc = parse_scenario(

@@ -36,6 +36,7 @@ def null_means(tmp_path_factory):
     return run_means(out)[0]
 
 
+@pytest.mark.slow  # long end-to-end: `.ci/run` runs it (`-m slow`)
 def test_the_replicate_meets_the_same_participants_with_other_noise(null_means) -> None:
     ref = null_means[null_means["arbiter"] == "linear_blend"].set_index(
         ["participant", "ring", "gamma"]
@@ -48,6 +49,7 @@ def test_the_replicate_meets_the_same_participants_with_other_noise(null_means) 
     assert abs(np.mean(diff)) < 3 * np.std(diff) / np.sqrt(len(diff))  # and no true effect
 
 
+@pytest.mark.slow  # long end-to-end: `.ci/run` runs it (`-m slow`)
 def test_null_comparisons_cover_zero_and_rarely_call_a_difference(null_means) -> None:
     result = null_comparisons(null_means, "linear_blend", "replicate", N)
     table = result.table.set_index("value")

@@ -26,9 +26,9 @@ form of its own, or a method replaced later, is called per trial (:func:`_declar
 The contract: a batched form computes, per slot, exactly what its per-trial form computes, bit
 for bit (the same floating-point operations in the same order), so that a run's results do not
 depend on the batch size. ``tests/test_batch.py`` checks it for every shipped arbiter against
-the one-trial-at-a-time loop; a plug-in author can run the same check
-(``fittsbench run --batch-size 1`` against ``--batch-size 8`` of a scenario: the same
-``reaches.csv`` and ``trajectories.parquet``).
+the one-trial-at-a-time loop; a plug-in author runs the ``batched form`` check of
+:mod:`fittsbench.plugin.checks` (``fittsbench check NAME``), which replays two real trials
+through the form, slot by slot, bit for bit.
 """
 
 from __future__ import annotations
@@ -83,6 +83,23 @@ class BatchStepState:
     previous: np.ndarray
     start_u: np.ndarray
     activated: np.ndarray
+
+    @classmethod
+    def zeros(cls, n_slots: int, nq: int = 7) -> BatchStepState:
+        """A batch's step rows for an arm of ``nq`` joints, all zero."""
+        return cls(
+            t_s=np.zeros(n_slots),
+            u_h=np.zeros((n_slots, 3)),
+            u_r=np.zeros((n_slots, 3)),
+            q=np.zeros((n_slots, nq)),
+            dq=np.zeros((n_slots, nq)),
+            q_ref=np.zeros((n_slots, nq)),
+            tcp=np.zeros((n_slots, 3)),
+            active=np.zeros(n_slots, dtype=np.int64),
+            previous=np.zeros(n_slots, dtype=np.int64),
+            start_u=np.zeros((n_slots, 3)),
+            activated=np.zeros(n_slots, dtype=np.bool_),
+        )
 
     @property
     def n_slots(self) -> int:

@@ -351,35 +351,25 @@ def _inside_limits(step: _ArbiterStep, ctx: ArbiterContext) -> bool:
     return bool(inside and slow)
 
 
-def _arbiter_same_twice(cls: type[Arbiter], params: dict[str, Any], reuse: bool) -> str:
-    shared = cls(**params)
-    runs = []
-    for _ in range(2):
-        inner = shared if reuse else cls(**params)
-        rec = _record_arbiter(lambda inner=inner: inner, 0.4)
-        runs.append(np.array([s.output for s in rec.steps]))
-    a, b = runs
+def _same_twice(run: Callable[[], np.ndarray], what: str, how: str) -> str:
+    """Two runs of ``run`` (each a trial's answers, a row per step) give the same, bit for bit."""
+    a, b = run(), run()
     assert a.shape == b.shape, f"{len(a)} steps, then {len(b)}"
     differ = np.flatnonzero(np.any(a != b, axis=tuple(range(1, a.ndim))))
-    assert not len(differ), f"the commands differ from step {int(differ[0])} on"
+    assert not len(differ), f"the {what} differ from step {int(differ[0])} on"
+    return f"{len(a)} steps, the same {what} bit for bit ({how})"
+
+
+def _arbiter_same_twice(cls: type[Arbiter], params: dict[str, Any], reuse: bool) -> str:
+    shared = cls(**params)
+
+    def run() -> np.ndarray:
+        inner = shared if reuse else cls(**params)
+        rec = _record_arbiter(lambda: inner, 0.4)
+        return np.array([s.output for s in rec.steps])
+
     how = "one instance, reset for each trial" if reuse else "two new instances"
-    return f"{len(a)} steps, the same commands bit for bit ({how})"
-
-
-def _batch_state(n_slots: int, nq: int) -> BatchStepState:
-    return BatchStepState(
-        t_s=np.zeros(n_slots),
-        u_h=np.zeros((n_slots, 3)),
-        u_r=np.zeros((n_slots, 3)),
-        q=np.zeros((n_slots, nq)),
-        dq=np.zeros((n_slots, nq)),
-        q_ref=np.zeros((n_slots, nq)),
-        tcp=np.zeros((n_slots, 3)),
-        active=np.zeros(n_slots, dtype=np.int64),
-        previous=np.zeros(n_slots, dtype=np.int64),
-        start_u=np.zeros((n_slots, 3)),
-        activated=np.zeros(n_slots, dtype=np.bool_),
-    )
+    return _same_twice(run, "commands", how)
 
 
 def _arbiter_batched(
@@ -387,7 +377,7 @@ def _arbiter_batched(
 ) -> str:
     assert len(recs) == 2, "no real trials to replay (the real trial check failed)"
     nq = recs[0.8].ctx.kinematics.nq if recs[0.8].ctx is not None else 7
-    state = _batch_state(3, nq)
+    state = BatchStepState.zeros(3, nq)
     form = batch_form(lambda: cls(**params), state)
     if isinstance(form, PerTrialArbiters):
         return "none declared: the batch calls the arbiter trial by trial"
@@ -530,17 +520,14 @@ def _human_same_twice(
     cls: type[HumanModel], options: dict[str, Any], params: dict[str, float], reuse: bool
 ) -> str:
     shared = cls(**options)
-    runs = []
-    for _ in range(2):
+
+    def run() -> np.ndarray:
         inner = shared if reuse else cls(**options)
-        rec = _record_human(lambda inner=inner: inner, 0.4, params, seed=11)
-        runs.append(np.array([hand for _, hand in rec.steps]))
-    a, b = runs
-    assert a.shape == b.shape, f"{len(a)} steps, then {len(b)}"
-    differ = np.flatnonzero(np.any(a != b, axis=1))
-    assert not len(differ), f"the stick positions differ from step {int(differ[0])} on"
+        rec = _record_human(lambda: inner, 0.4, params, seed=11)
+        return np.array([hand for _, hand in rec.steps])
+
     how = "one instance, reset for each trial" if reuse else "two new instances"
-    return f"{len(a)} steps, the same stick positions bit for bit ({how}, one seed)"
+    return _same_twice(run, "stick positions", f"{how}, one seed")
 
 
 def _human_batched(cls: type[HumanModel], recs: dict[float, _RecordingHuman]) -> str:

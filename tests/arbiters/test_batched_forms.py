@@ -31,19 +31,7 @@ from .helpers import Recorder, make, recorded_trial
 
 
 def _state(n_slots: int, nq: int = 7) -> BatchStepState:
-    return BatchStepState(
-        t_s=np.zeros(n_slots),
-        u_h=np.zeros((n_slots, 3)),
-        u_r=np.zeros((n_slots, 3)),
-        q=np.zeros((n_slots, nq)),
-        dq=np.zeros((n_slots, nq)),
-        q_ref=np.zeros((n_slots, nq)),
-        tcp=np.zeros((n_slots, 3)),
-        active=np.zeros(n_slots, dtype=np.int64),
-        previous=np.zeros(n_slots, dtype=np.int64),
-        start_u=np.zeros((n_slots, 3)),
-        activated=np.zeros(n_slots, dtype=np.bool_),
-    )
+    return BatchStepState.zeros(n_slots, nq)
 
 
 def _replay(form: BatchArbiter, recs: Mapping[int, Recorder]) -> None:

@@ -57,6 +57,8 @@ def _only_own(requests: list[str], url: str) -> None:
     assert not foreign, foreign
 
 
+@pytest.mark.slow  # long end-to-end: `.ci/run` runs it (`-m slow`)
+@pytest.mark.realtime
 def test_a_pointer_participant_completes_a_study(tmp_path: Path) -> None:
     scenario = write_yaml(tmp_path / "tiny.yaml", tiny_scenario())
     out = tmp_path / "study"
@@ -116,6 +118,8 @@ def test_a_pointer_participant_completes_a_study(tmp_path: Path) -> None:
     assert "study" in compared.output and "simulated" in compared.output
 
 
+@pytest.mark.slow  # long end-to-end: `.ci/run` runs it (`-m slow`)
+@pytest.mark.realtime
 def test_a_scripted_gamepad_does_a_trial(tmp_path: Path) -> None:
     data = tiny_scenario(n_targets=9, step=5)
     data["autonomy"]["levels"] = [0.4]
@@ -159,6 +163,8 @@ def test_a_scripted_gamepad_does_a_trial(tmp_path: Path) -> None:
         shutil.copyfile(shot, DOC_IMAGE)
 
 
+@pytest.mark.slow  # long end-to-end: `.ci/run` runs it (`-m slow`)
+@pytest.mark.realtime
 def test_a_killed_server_resumes_the_participant(tmp_path: Path) -> None:
     scenario = write_yaml(tmp_path / "tiny.yaml", tiny_scenario())
     out = tmp_path / "study"
@@ -199,6 +205,7 @@ def test_a_killed_server_resumes_the_participant(tmp_path: Path) -> None:
 
 
 @pytest.mark.slow
+@pytest.mark.realtime
 def test_a_participant_completes_a_small_quick_study(tmp_path: Path) -> None:
     """The shipped quick scenario (two rings, three autonomy levels), five targets a ring."""
     import yaml

@@ -35,6 +35,8 @@ def one_condition(tmp_path: Path) -> Path:
     return write_yaml(tmp_path / "one.yaml", data)
 
 
+@pytest.mark.slow  # long end-to-end: `.ci/run` runs it (`-m slow`)
+@pytest.mark.realtime
 def test_token_assets_and_a_scripted_participant(one_condition: Path, tmp_path: Path) -> None:
     out = tmp_path / "study"
     server = LiveServer(

@@ -140,6 +140,7 @@ def test_unbalanced_cells_are_averaged_and_stated(study_data, tmp_path) -> None:
     assert summary.coefficients["arbiters"]["data"]["n_observations"] == len(means)
 
 
+@pytest.mark.slow  # long end-to-end: `.ci/run` runs it (`-m slow`)
 def test_missing_cells_leave_the_anova_with_the_reason(study_data, tmp_path) -> None:
     def drop(t):
         return ~(t["Proband"].isin([3, 7, 11]) & (t["Assistenz"] == 0.4) & (t["Radius"] == 0.12))
@@ -163,6 +164,7 @@ def test_missing_cells_leave_the_anova_with_the_reason(study_data, tmp_path) -> 
     assert sparse.coefficients["not_computed"]
 
 
+@pytest.mark.slow  # long end-to-end: `.ci/run` runs it (`-m slow`)
 def test_blocks_give_a_learning_effect(study_data, tmp_path) -> None:
     raw = pd.read_csv(study_data / "all_data.csv")
     table = lab_conditions(study_data).assign(Sitzung=np.where(raw["trial_number"] <= 6, 1, 2))

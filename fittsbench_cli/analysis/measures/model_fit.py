@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import numpy as np
 from fittsbench.analysis.measures import ArbiterScores, Measure, register
 
@@ -21,6 +23,16 @@ def _mean_mt_se(scores: ArbiterScores) -> float:
     return float(per_participant.std(ddof=1) / np.sqrt(len(per_participant)))
 
 
+def _fit_value(name: str) -> Callable[[ArbiterScores], float | None]:
+    """The fit's own value ``name`` (an R²)."""
+
+    def value(scores: ArbiterScores) -> float | None:
+        got = getattr(scores.fit, name)
+        return None if got is None else float(got)
+
+    return value
+
+
 for _name, _label, _what, _rank in (
     ("r2_ols", "R² OLS", "R² of the fixed effects fitted by least squares", 1),
     ("r2_marginal", "R² marg.", "marginal R² of the mixed model (fixed effects)", 2),
@@ -33,7 +45,7 @@ for _name, _label, _what, _rank in (
             _label,
             "coefficient",
             f"{FIT}'s {_what}.",
-            compute=lambda s, _n=_name: getattr(s.fit, _n),
+            compute=_fit_value(_name),
             section=FIT,
             compare=True,
             tolerance=(0.05, 0.0),
