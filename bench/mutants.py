@@ -28,7 +28,7 @@ meta-path finder of an editable install, so the copy is what the tests import (t
 this before the first mutant). ``PYTHONDONTWRITEBYTECODE=1`` keeps a stale ``.pyc`` from hiding
 a mutation of equal length.
 
-``tests/test_mutation_script.py`` (in the default suite) checks that every mutant below still
+``tests/project/test_mutation_script.py`` (in the default suite) checks that every mutant below still
 applies exactly once to the current source and that its tests exist, so the list does not rot.
 """
 
@@ -118,7 +118,7 @@ MUTANTS: tuple[Mutant, ...] = (
         COMPARE,
         "beyond = abs(diff) > tol.abs_tol and abs(diff) > tol.rel_tol * abs(b_val)",
         "beyond = abs(diff) > tol.abs_tol",
-        ("tests/test_drift_rule.py",),
+        ("tests/analysis/test_drift_rule.py",),
     ),
     Mutant(
         "drift-abs-tol-ignored",
@@ -126,7 +126,7 @@ MUTANTS: tuple[Mutant, ...] = (
         COMPARE,
         "beyond = abs(diff) > tol.abs_tol and abs(diff) > tol.rel_tol * abs(b_val)",
         "beyond = abs(diff) > tol.rel_tol * abs(b_val)",
-        ("tests/test_drift_rule.py",),
+        ("tests/analysis/test_drift_rule.py",),
     ),
     Mutant(
         "drift-68-percent-interval",
@@ -134,7 +134,7 @@ MUTANTS: tuple[Mutant, ...] = (
         COMPARE,
         "Z_95 = 1.959963984540054",
         "Z_95 = 0.994457883209753",
-        ("tests/test_drift_rule.py",),
+        ("tests/analysis/test_drift_rule.py",),
     ),
     Mutant(
         "drift-interval-ignored",
@@ -142,7 +142,7 @@ MUTANTS: tuple[Mutant, ...] = (
         COMPARE,
         "beyond = beyond and abs(diff) > ci",
         "beyond = beyond",
-        ("tests/test_drift_rule.py",),
+        ("tests/analysis/test_drift_rule.py",),
     ),
     Mutant(
         "williams-cyclic",
@@ -150,7 +150,7 @@ MUTANTS: tuple[Mutant, ...] = (
         EXECUTOR,
         "rows = [[(c + r) % n for c in first] for r in range(n)]",
         "rows = [[(c + r) % n for c in range(n)] for r in range(n)]",
-        ("tests/test_counterbalance.py",),
+        ("tests/runner/test_counterbalance.py",),
     ),
     Mutant(
         "williams-odd-without-mirror",
@@ -158,7 +158,7 @@ MUTANTS: tuple[Mutant, ...] = (
         EXECUTOR,
         "    if n % 2 == 1:\n        rows += [list(reversed(row)) for row in rows]",
         "    if False:\n        rows += [list(reversed(row)) for row in rows]",
-        ("tests/test_counterbalance.py",),
+        ("tests/runner/test_counterbalance.py",),
     ),
     Mutant(
         "resume-without-scenario-check",
@@ -166,7 +166,7 @@ MUTANTS: tuple[Mutant, ...] = (
         SESSION,
         'if manifest["scenario_sha256"] != scenario.sha256():',
         "if False:",
-        ("tests/test_resume.py",),
+        ("tests/runner/test_resume.py",),
     ),
     Mutant(
         "resume-trusts-status-file",
@@ -177,7 +177,7 @@ MUTANTS: tuple[Mutant, ...] = (
         '            and stem.with_suffix(".traj.parquet").is_file()\n'
         "        ):\n",
         "        if True:\n",
-        ("tests/test_resume.py",),
+        ("tests/runner/test_resume.py",),
     ),
     Mutant(
         "random-effects-labels-swapped",
@@ -201,7 +201,7 @@ MUTANTS: tuple[Mutant, ...] = (
         SCHEMA,
         "    radius_m: float\n    width_m: float\n    amplitude_m: float\n",
         "    ring_radius_m: float\n    width_m: float\n    amplitude_m: float\n",
-        ("tests/test_reach_schema.py",),
+        ("tests/core/test_reach_schema.py",),
     ),
     Mutant(
         "reach-columns-reordered",
@@ -209,7 +209,7 @@ MUTANTS: tuple[Mutant, ...] = (
         SCHEMA,
         "    radius_m: float\n    width_m: float\n    amplitude_m: float\n",
         "    width_m: float\n    radius_m: float\n    amplitude_m: float\n",
-        ("tests/test_reach_schema.py",),
+        ("tests/core/test_reach_schema.py",),
     ),
 )
 

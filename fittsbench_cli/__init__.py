@@ -11,7 +11,7 @@ The Python API (``docs/api.md``)::
 
 Importing the package is cheap: the simulation and the statistics load when first used.
 
-Layers (imports only downward; ``tests/test_layers.py`` checks it): ``core`` -> ``plugin`` ->
+Layers (imports only downward; ``tests/project/test_layers.py`` checks it): ``core`` -> ``plugin`` ->
 (``arbiters``, ``human_models``) -> ``config`` -> ``sim`` -> ``runner`` -> ``analysis`` ->
 ``report`` -> ``pipelines``, ``api``, ``cli``. See ``docs/architecture.md``.
 """

@@ -20,7 +20,7 @@ The data flow of ``fittsbench calibrate DATA --model NAME --out FILE.yaml``:
    the data's trial layout (one trial per ring, the first movement dropped), so trial noise
    enters both sides alike instead of being subtracted by a model of it. Common random
    numbers and a fixed Jacobian make it a few Newton steps; the method's recovery is tested on
-   data simulated from a known population (``tests/test_calibration.py``).
+   data simulated from a known population (``tests/analysis/test_calibration.py``).
 4. The population (means, SDs, bounds), every option, the data's sha256 and the fittsbench
    version are written as a YAML file that a scenario's ``human.population`` reads.
 """

@@ -13,7 +13,7 @@ each group is one null comparison. Over the comparisons:
   average (so it lies above 5 % about half the time).
 
 The identical arbiter (bit-identical results, which the pipeline's common random numbers give;
-``tests/test_compare_verdicts.py`` checks that) is the second null: its difference is exactly
+``tests/analysis/test_compare_verdicts.py`` checks that) is the second null: its difference is exactly
 zero, and it must be found equivalent within the margin (TOST).
 """
 

@@ -25,7 +25,7 @@ form of its own, or a method replaced later, is called per trial (:func:`_declar
 
 The contract: a batched form computes, per slot, exactly what its per-trial form computes, bit
 for bit (the same floating-point operations in the same order), so that a run's results do not
-depend on the batch size. ``tests/test_batch.py`` checks it for every shipped arbiter against
+depend on the batch size. ``tests/sim/test_batch.py`` checks it for every shipped arbiter against
 the one-trial-at-a-time loop; a plug-in author runs the ``batched form`` check of
 :mod:`fittsbench.plugin.checks` (``fittsbench check NAME``), which replays two real trials
 through the form, slot by slot, bit for bit.

@@ -15,7 +15,7 @@ of the queue.
 Every trial keeps its own random generator (made by the caller, keyed per trial as the runner
 does), its own operator, arbiter, kinematics and MuJoCo state, so the batch changes nothing a
 trial computes: its reaches, trajectory, status and reason are bit for bit those of
-:func:`fittsbench.sim.trial.run_trial`, at any batch size (``tests/test_batch.py``). What
+:func:`fittsbench.sim.trial.run_trial`, at any batch size (``tests/sim/test_batch.py``). What
 differs is ``wall_s``: a trial's share of the batch's time (each lock step's time divided among
 the slots it advanced), so that the trials' wall times still add up to the batch's.
 

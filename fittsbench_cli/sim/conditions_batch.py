@@ -15,7 +15,7 @@ The per-trial classes stay the reference: each slot's trial still makes its own
 :class:`ConditionedReference` (its draws of the wrong goals and the noise's start come from
 it, and its ``activate`` runs at every activation), and its rows are loaded from it; the
 kernels do what its ``command`` does, the same floating-point operations in the same order,
-so a trial's numbers do not depend on the batch (``tests/test_batch.py``, ``conditions``).
+so a trial's numbers do not depend on the batch (``tests/sim/test_batch.py``, ``conditions``).
 
 The noise: the per-trial reference draws two standard normals a step from the errors'
 generator; a slot draws them ``NOISE_BLOCK`` steps at a time from the same generator (NumPy

@@ -1,7 +1,7 @@
 """The shipped operators' batched forms against their per-trial forms, on a display the closed
 loop seldom makes: one that drifts away after the operator has come to rest on the target.
 
-The lock-step tests (``tests/test_batch.py``) compare whole trials, where the display follows
+The lock-step tests (``tests/sim/test_batch.py``) compare whole trials, where the display follows
 the arm; a branch that only a drifting display reaches (``min_jerk`` correcting again after
 resting outside the target) is driven here directly, slot by slot, bit for bit.
 """

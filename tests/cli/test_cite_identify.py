@@ -1,0 +1,87 @@
+"""Cite and identify: LICENSE, CITATION.cff, --version, the installed plug-ins listed, and
+messages and help that keep their square brackets."""
+
+from __future__ import annotations
+
+import re
+
+import yaml
+from fittsbench import __version__
+from fittsbench.cli import app
+from typer.testing import CliRunner
+
+from ..conftest import REPO
+
+runner = CliRunner()
+
+
+def _project() -> dict[str, str]:
+    """``version`` and ``license`` of pyproject.toml's [project] table (Python 3.10 has no
+    tomllib)."""
+    text = (REPO / "pyproject.toml").read_text()
+    return {
+        key: re.search(rf'^{key} = "([^"]+)"', text, re.MULTILINE).group(1)
+        for key in ("version", "license")
+    }
+
+
+def test_license_is_the_full_apache_2_text_pyproject_declares() -> None:
+    declared = _project()["license"]
+    assert declared == "Apache-2.0"
+    text = (REPO / "LICENSE").read_text()
+    assert "Apache License" in text and "Version 2.0, January 2004" in text
+    assert "END OF TERMS AND CONDITIONS" in text
+    assert text.count("\n") > 190  # the full text, not a pointer to it
+
+
+def test_citation_file_names_fittsbench_and_the_study() -> None:
+    cff = yaml.safe_load((REPO / "CITATION.cff").read_text())
+    project = _project()
+    assert cff["cff-version"] == "1.2.0"
+    assert cff["version"] == project["version"] == __version__
+    assert cff["license"] == project["license"]
+    assert cff["authors"] and cff["title"].startswith("fittsbench")
+    study = cff["references"][0]
+    assert study["url"] == "https://github.com/mpan31415/AutonomyFitts"
+    assert study["authors"] and study["title"]
+    assert "doi" not in study  # none is known: the repository is the reference
+
+
+def test_version_option() -> None:
+    result = runner.invoke(app, ["--version"])
+    assert result.exit_code == 0
+    assert result.output.strip() == f"fittsbench {__version__}"
+
+
+def test_arbiters_and_human_models_are_listed_with_their_parameters() -> None:
+    result = runner.invoke(app, ["arbiters"])
+    assert result.exit_code == 0, result.output
+    assert "linear_blend  (built-in" in result.output
+    assert "policy_blend" in result.output and "rationality = 12" in result.output
+    result = runner.invoke(app, ["human-models"])
+    assert result.exit_code == 0, result.output
+    assert "min_jerk  (built-in" in result.output
+    assert "fitts_b_s: mean" in result.output
+    assert "calibrated by `fittsbench calibrate`: fitts_a_s, fitts_b_s" in result.output
+
+
+def test_square_brackets_survive_in_help_and_messages(tmp_path) -> None:
+    result = runner.invoke(app, ["render", "--help"], env={"COLUMNS": "120"})
+    assert "Image width [px]." in result.output and "Frames per second [Hz]." in result.output
+    bad = tmp_path / "t.csv"
+    bad.write_text("participant,gamma\n1,0\n")
+    result = runner.invoke(app, ["score", str(bad), "--out", str(tmp_path / "o")])
+    assert result.exit_code == 2
+    assert "missing column(s) ['mt_s', 'id_bits (or radius_m and width_m)']" in result.output
+
+
+def test_install_hints_name_the_extra_from_a_clone() -> None:
+    for path in ("fittsbench_cli/report/render.py", "fittsbench_cli/runner/executor.py"):
+        source = (REPO / path).read_text()
+        assert "fittsbench[" not in source
+    assert "pip install '.[render]'" in (REPO / "fittsbench_cli/report/render.py").read_text()
+
+
+def test_shell_completion_is_offered() -> None:
+    result = runner.invoke(app, ["--help"], env={"COLUMNS": "120"})
+    assert "--install-completion" in result.output
