@@ -1,0 +1,108 @@
+"""The house rule on function length, as a ratchet: no function of the package is over
+80 lines, except the ones listed here at the length they had when the rule was written.
+A listed function may shrink (then lower or remove its entry) but not grow, and no new one may
+pass the limit. The command line's long commands are listed too (their option declarations
+make most of their length)."""
+
+from __future__ import annotations
+
+import ast
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parents[2]
+ROOTS = ("fittsbench_cli", "arbiters", "human_models")
+LIMIT = 80
+
+#: path:qualified name -> its length in lines when the rule was written (2026-12-24).
+KNOWN: dict[str, int] = {
+    "arbiters/policy_blend.py:_policy_rows": 92,
+    "arbiters/qp_arbitration.py:QPArbitrationBatch.command": 111,
+    "arbiters/qp_kernels.py:qp_pass_native": 82,
+    "fittsbench_cli/analysis/calibration.py:calibrate": 82,
+    "fittsbench_cli/analysis/compare.py:compare_paths": 99,
+    "fittsbench_cli/analysis/data_compare.py:compare_with_data": 143,
+    "fittsbench_cli/analysis/power.py:power_from_means": 91,
+    "fittsbench_cli/analysis/protocol.py:_protocol_bars": 175,
+    "fittsbench_cli/analysis/protocol.py:_stage2": 182,
+    "fittsbench_cli/analysis/protocol.py:fold_figures": 84,
+    "fittsbench_cli/analysis/protocol.py:run_protocol": 97,
+    "fittsbench_cli/analysis/scoring/adapted_fitts.py:fit_adapted_fitts": 136,
+    "fittsbench_cli/analysis/scoring/anova.py:rm_anova_ring_gamma": 122,
+    "fittsbench_cli/analysis/scoring/means.py:condition_means": 85,
+    "fittsbench_cli/analysis/scoring/study_data.py:_load_table": 123,
+    "fittsbench_cli/analysis/validation.py:simulate": 113,
+    "fittsbench_cli/analysis/validation.py:validate": 152,
+    "fittsbench_cli/analysis/verdicts.py:Verdict.to_text": 187,
+    "fittsbench_cli/analysis/verdicts.py:fit_verdict": 261,
+    "fittsbench_cli/cli.py:compare": 108,
+    "fittsbench_cli/cli.py:live": 82,
+    "fittsbench_cli/cli.py:power": 110,
+    "fittsbench_cli/cli.py:run": 109,
+    "fittsbench_cli/cli.py:validate": 142,
+    "fittsbench_cli/live/server.py:run_live": 100,
+    "fittsbench_cli/pipelines.py:score_tables": 243,
+    "fittsbench_cli/report/comparison.py:data_markdown": 90,
+    "fittsbench_cli/report/comparison.py:verdict_markdown": 179,
+    "fittsbench_cli/report/html_report.py:markdown_to_html": 84,
+    "fittsbench_cli/report/markdown.py:build_report": 381,
+    "fittsbench_cli/runner/resume.py:check_resume": 89,
+    "fittsbench_cli/runner/session.py:run_scenario": 148,
+    "fittsbench_cli/sim/batch.py:BatchRunner.__init__": 197,
+    "fittsbench_cli/sim/batch.py:BatchRunner._start": 129,
+    "fittsbench_cli/sim/conditions_batch.py:_reference_rows": 87,
+    "fittsbench_cli/sim/replay_batch.py:_replay_batch": 125,
+    "fittsbench_cli/sim/trial.py:_ArmMix._bind_step": 139,
+    "fittsbench_cli/sim/trial.py:_ArmMix._bind_step.mix": 84,
+}
+
+
+def function_lengths(root: Path = REPO) -> dict[str, int]:
+    """Every function and method of the package: ``path:qualified.name`` -> lines."""
+    out: dict[str, int] = {}
+
+    class Visitor(ast.NodeVisitor):
+        def __init__(self, path: str) -> None:
+            self.path, self.stack = path, []
+
+        def visit_ClassDef(self, node: ast.ClassDef) -> None:
+            self.stack.append(node.name)
+            self.generic_visit(node)
+            self.stack.pop()
+
+        def visit_FunctionDef(self, node: ast.FunctionDef | ast.AsyncFunctionDef) -> None:
+            name = ".".join([*self.stack, node.name])
+            out[f"{self.path}:{name}"] = (node.end_lineno or node.lineno) - node.lineno + 1
+            self.stack.append(node.name)
+            self.generic_visit(node)
+            self.stack.pop()
+
+        visit_AsyncFunctionDef = visit_FunctionDef  # type: ignore[assignment]
+
+    for top in ROOTS:
+        for path in sorted((root / top).rglob("*.py")):
+            rel = path.relative_to(root).as_posix()
+            Visitor(rel).visit(ast.parse(path.read_text(encoding="utf-8")))
+    return out
+
+
+def test_no_function_grows_past_the_limit() -> None:
+    lengths = function_lengths()
+    for name, lines in sorted(lengths.items()):
+        if lines <= LIMIT:
+            continue
+        assert name in KNOWN, f"{name}: {lines} lines, over the limit of 80"
+        assert lines <= KNOWN[name], f"{name} grew from {KNOWN[name]} to {lines} lines"
+
+
+def test_the_list_holds_only_functions_still_over_the_limit() -> None:
+    lengths = function_lengths()
+    stale = [n for n in KNOWN if lengths.get(n, 0) <= LIMIT]
+    assert not stale, f"shorter now or gone: remove them from KNOWN: {stale}"
+
+
+def test_the_ratchet_sees_a_long_new_function(tmp_path: Path) -> None:
+    pkg = tmp_path / "arbiters"
+    pkg.mkdir()
+    body = "\n".join(f"        x{i} = {i}" for i in range(LIMIT))
+    (pkg / "long.py").write_text(f"class A:\n    def f(self):\n{body}\n", encoding="utf-8")
+    assert function_lengths(tmp_path) == {"arbiters/long.py:A.f": LIMIT + 1}
