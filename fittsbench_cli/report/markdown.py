@@ -258,6 +258,41 @@ def build_report(
     out: list[str] = [f"# {title or 'fittsbench scoring report'}", ""]
     if preamble.strip():
         out += [preamble.rstrip(), ""]
+    out += _data_section(
+        source_note, first_movement, first_movement_note, data_notes, counts, warnings_list
+    )
+    out += _fixed_effects_section(coefficients)
+    out += _information_criteria(coefficients)
+    out += _random_effects_table(coefficients)
+    out += _fit_summary(coefficients)
+    out += _fitts_lines_section(fitts, plots, figure_note)
+    out += _effective_id_section(coefficients)
+    out += _anova_section(anova, not_computed)
+    out += _normality_and_posthoc(normality, posthoc)
+    out += _box_plots(plots)
+    out += _learning_section(learning, coefficients)
+    out += _iso_section(coefficients)
+    out += _measures_section(coefficients)
+    out += [
+        (
+            "Files: `coefficients.json`, `fitts.csv`, `means.csv`, `anova.csv`, `posthoc.csv`, "
+            "`normality.csv`."
+        ),
+        "",
+    ]
+    return "\n".join(out)
+
+
+def _data_section(
+    source_note: str,
+    first_movement: str,
+    first_movement_note: str,
+    data_notes: Sequence[str],
+    counts: Mapping[str, Any],
+    warnings_list: Sequence[str],
+) -> list[str]:
+    """The data read, the first-movement rule, the counts and the warnings."""
+    out: list[str] = []
     rule = (
         "first movement of each trial **excluded** (rows flagged `excluded`)"
         if first_movement == "exclude"
@@ -278,7 +313,12 @@ def build_report(
     for warning in warnings_list:
         out += [f"- Warning: {warning}"]
     out += [""]
+    return out
 
+
+def _fixed_effects_section(coefficients: Mapping[str, Any]) -> list[str]:
+    """The adapted Fitts' law's fixed effects per arbiter."""
+    out: list[str] = []
     out += [
         "## Adapted Fitts' law",
         "",
@@ -300,6 +340,12 @@ def build_report(
         ),
         "",
     ]
+    return out
+
+
+def _information_criteria(coefficients: Mapping[str, Any]) -> list[str]:
+    """Log-likelihoods, AIC and BIC of each arbiter's model."""
+    out: list[str] = []
     out += [
         md_table(
             ["arbiter", "logLik (REML)", "AIC", "BIC", "logLik (ML)", "AIC (ML)", "BIC (ML)", "df"],
@@ -325,6 +371,12 @@ def build_report(
         ),
         "",
     ]
+    return out
+
+
+def _random_effects_table(coefficients: Mapping[str, Any]) -> list[str]:
+    """The random effects per participant."""
+    out: list[str] = []
     re_rows = []
     for group, entry in coefficients.items():
         cov = entry.get("random_effects_cov") or {}
@@ -346,6 +398,12 @@ def build_report(
             md_table(["arbiter", "term", "variance", "SD", "correlations"], re_rows),
             "",
         ]
+    return out
+
+
+def _fit_summary(coefficients: Mapping[str, Any]) -> list[str]:
+    """The random effects used, convergence, R² and the structures rejected."""
+    out: list[str] = []
     fit_rows = []
     for group, entry in coefficients.items():
         tried = "; ".join(
@@ -392,7 +450,14 @@ def build_report(
         if entry.get("model_note"):
             out += [f"- {group}: {entry['model_note']}."]
     out += [""]
+    return out
 
+
+def _fitts_lines_section(
+    fitts: pd.DataFrame, plots: Mapping[str, str], figure_note: str
+) -> list[str]:
+    """The Fitts line per autonomy level, and the MT-against-ID plot."""
+    out: list[str] = []
     out += [
         "## Fitts line per autonomy level",
         "",
@@ -413,7 +478,12 @@ def build_report(
         out += [f"![MT against ID]({plots['mt_vs_id']})", ""]
         if figure_note:
             out += [figure_note, ""]
+    return out
 
+
+def _effective_id_section(coefficients: Mapping[str, Any]) -> list[str]:
+    """The effective ID under assistance."""
+    out: list[str] = []
     out += [
         "## Effective ID under assistance",
         "",
@@ -425,7 +495,12 @@ def build_report(
         for gamma, value in (entry.get("effective_id_bits") or {}).items():
             eff_rows.append([group, gamma, fmt(value), fmt(entry["mean_mt_by_gamma_s"].get(gamma))])
     out += [md_table(["arbiter", "γ", "mean effective ID [bits]", "mean MT [s]"], eff_rows), ""]
+    return out
 
+
+def _anova_section(anova: pd.DataFrame, not_computed: Sequence[str]) -> list[str]:
+    """The repeated-measures ANOVA."""
+    out: list[str] = []
     out += [
         "## Repeated-measures ANOVA (ring × γ)",
         "",
@@ -465,50 +540,63 @@ def build_report(
                 ],
             ),
             "",
-            (
-                "Sums of squares, sphericity and both corrections (`anova.csv`; column names as "
-                "pingouin's, their rstatix names in docs/scoring.md):"
-            ),
-            "",
-            md_table(
-                [
-                    "arbiter",
-                    "measure",
-                    "effect",
-                    "SS",
-                    "SS error",
-                    "MS",
-                    "df (unc.)",
-                    "p (unc.)",
-                    "Mauchly W",
-                    "Mauchly p",
-                    "ε GG",
-                    "p GG",
-                    "ε HF",
-                    "p HF",
-                ],
-                [
-                    [
-                        r.arbiter,
-                        r.measure,
-                        r.effect,
-                        fmt(r.SS, 4),
-                        fmt(r.SS_error, 4),
-                        fmt(r.MS, 4),
-                        f"{fmt(r.ddof1)}, {fmt(r.ddof2)}",
-                        fmt_p(r.p_unc),
-                        fmt(r.W_spher),
-                        fmt_p(r.sphericity_p),
-                        fmt(r.epsilon),
-                        fmt_p(r.p_GG_corr),
-                        fmt(r.eps_HF),
-                        fmt_p(r.p_HF_corr),
-                    ]
-                    for r in anova.itertuples()
-                ],
-            ),
-            "",
         ]
+        out += _anova_details(anova)
+    return out
+
+
+def _anova_details(anova: pd.DataFrame) -> list[str]:
+    """The ANOVA's sums of squares, sphericity and both corrections (``anova.csv``)."""
+    return [
+        (
+            "Sums of squares, sphericity and both corrections (`anova.csv`; column names as "
+            "pingouin's, their rstatix names in docs/scoring.md):"
+        ),
+        "",
+        md_table(
+            [
+                "arbiter",
+                "measure",
+                "effect",
+                "SS",
+                "SS error",
+                "MS",
+                "df (unc.)",
+                "p (unc.)",
+                "Mauchly W",
+                "Mauchly p",
+                "ε GG",
+                "p GG",
+                "ε HF",
+                "p HF",
+            ],
+            [
+                [
+                    r.arbiter,
+                    r.measure,
+                    r.effect,
+                    fmt(r.SS, 4),
+                    fmt(r.SS_error, 4),
+                    fmt(r.MS, 4),
+                    f"{fmt(r.ddof1)}, {fmt(r.ddof2)}",
+                    fmt_p(r.p_unc),
+                    fmt(r.W_spher),
+                    fmt_p(r.sphericity_p),
+                    fmt(r.epsilon),
+                    fmt_p(r.p_GG_corr),
+                    fmt(r.eps_HF),
+                    fmt_p(r.p_HF_corr),
+                ]
+                for r in anova.itertuples()
+            ],
+        ),
+        "",
+    ]
+
+
+def _normality_and_posthoc(normality: pd.DataFrame, posthoc: pd.DataFrame) -> list[str]:
+    """The normality checks and the post-hoc tests."""
+    out: list[str] = []
     if not normality.empty:
         rejected = normality[normality["normal"].map(lambda v: v is False or v is np.False_)]
         out += [
@@ -552,10 +640,21 @@ def build_report(
             ),
             "",
         ]
+    return out
+
+
+def _box_plots(plots: Mapping[str, str]) -> list[str]:
+    """The box plots' links."""
+    out: list[str] = []
     box_links = [(k, v) for k, v in plots.items() if k.startswith("box:")]
     for key, link in box_links:
         out += [f"![{key[4:]}]({link})", ""]
+    return out
 
+
+def _learning_section(learning: pd.DataFrame | None, coefficients: Mapping[str, Any]) -> list[str]:
+    """Learning across blocks."""
+    out: list[str] = []
     if learning is not None and not learning.empty:
         out += [
             "## Learning across blocks",
@@ -590,7 +689,12 @@ def build_report(
                     f"{trend['n_participants']} participants."
                 ]
         out += [""]
+    return out
 
+
+def _iso_section(coefficients: Mapping[str, Any]) -> list[str]:
+    """ISO 9241-411 throughput per arbiter."""
+    out: list[str] = []
     out += ["## ISO 9241-411 throughput", ""]
     for group, entry in coefficients.items():
         if entry.get("throughput_bps") is None:
@@ -605,16 +709,7 @@ def build_report(
                 )
             ]
     out += [""]
-
-    out += _measures_section(coefficients)
-    out += [
-        (
-            "Files: `coefficients.json`, `fitts.csv`, `means.csv`, `anova.csv`, `posthoc.csv`, "
-            "`normality.csv`."
-        ),
-        "",
-    ]
-    return "\n".join(out)
+    return out
 
 
 def _measures_section(coefficients: Mapping[str, Any]) -> list[str]:
