@@ -44,6 +44,7 @@ This module runs the simulator: it sits above the simulation and the runner in t
 from __future__ import annotations
 
 import copy
+import functools
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field, replace
 from typing import Any
@@ -76,7 +77,7 @@ _SCENARIO: dict[str, Any] = {
     "arbiters": [{"name": "linear_blend"}],
     "human": {"name": "min_jerk", "participants": 1},
 }
-_GAMMA = {0.0: 0, 0.4: 1, 0.8: 2}
+_GAMMA = {g: i for i, g in enumerate(_SCENARIO["autonomy"]["levels"])}
 #: How close a joint arbiter's TCP must come to the operator's command at gamma 0 [m].
 _TCP_TOLERANCE_M = 1e-5
 
@@ -230,13 +231,10 @@ class _Trials:
         return run_trial(self.env, spec, rng, human=human, arbiter=arbiter)
 
 
-_CACHE: dict[str, _Trials] = {}
-
-
+@functools.cache
 def _trials() -> _Trials:
-    if "trials" not in _CACHE:
-        _CACHE["trials"] = _Trials()
-    return _CACHE["trials"]
+    """The checks' trials, their environment built once per process."""
+    return _Trials()
 
 
 def _completed(result: Any, what: str) -> None:
@@ -298,10 +296,8 @@ def _rejects_unknown(cls: type, name: str) -> str:
     raise AssertionError(f"{name}=1 was accepted without an error")
 
 
-def _record_arbiter(
-    make: Callable[[], Arbiter], gamma: float, rec: _RecordingArbiter | None = None
-) -> _RecordingArbiter:
-    rec = rec if rec is not None else _RecordingArbiter(make())
+def _record_arbiter(make: Callable[[], Arbiter], gamma: float) -> _RecordingArbiter:
+    rec = _RecordingArbiter(make())
     result = _trials().run(gamma, arbiter=rec)
     _completed(result, f"gamma {gamma}")
     return rec
@@ -493,9 +489,8 @@ def _record_human(
     gamma: float,
     params: dict[str, float],
     seed: int | None = None,
-    rec: _RecordingHuman | None = None,
 ) -> _RecordingHuman:
-    rec = rec if rec is not None else _RecordingHuman(make())
+    rec = _RecordingHuman(make())
     result = _trials().run(gamma, human=rec, params=params, seed=seed)
     _completed(result, f"gamma {gamma}")
     return rec

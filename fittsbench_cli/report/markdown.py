@@ -714,30 +714,36 @@ def _iso_section(coefficients: Mapping[str, Any]) -> list[str]:
 
 def _measures_section(coefficients: Mapping[str, Any]) -> list[str]:
     """The movement and trial measures of the table (:mod:`fittsbench.analysis.measures`),
-    each described, and their means per arbiter and gamma."""
+    under each one's ``section`` heading: each described, and their means per arbiter and
+    gamma."""
     from fittsbench.analysis.measures import MEASURES
 
-    listed = MEASURES.of_level("movement", "trial")
-    rows = []
-    for group, entry in coefficients.items():
-        effort = entry.get("effort") or {}
-        for m in listed:
-            for gamma, value in (effort.get(m.name) or {}).items():
-                rows.append([group, m.name, gamma, fmt(value, 4)])
-    if not rows:
-        return []
-    shown = {r[1] for r in rows}
-    legend = [f"- `{m.name}` [{m.unit}]: {m.description}" for m in listed if m.name in shown]
-    return [
-        "## Human effort and shared control",
-        "",
-        "Per γ, the mean over condition means of each measure:",
-        "",
-        *legend,
-        "",
-        md_table(["arbiter", "measure", "γ", "mean"], rows),
-        "",
-    ]
+    sections: dict[str, list[Any]] = {}
+    for m in MEASURES.of_level("movement", "trial"):
+        sections.setdefault(m.section, []).append(m)
+    out: list[str] = []
+    for title, listed in sections.items():
+        rows = []
+        for group, entry in coefficients.items():
+            effort = entry.get("effort") or {}
+            for m in listed:
+                for gamma, value in (effort.get(m.name) or {}).items():
+                    rows.append([group, m.name, gamma, fmt(value, 4)])
+        if not rows:
+            continue
+        shown = {r[1] for r in rows}
+        legend = [f"- `{m.name}` [{m.unit}]: {m.description}" for m in listed if m.name in shown]
+        out += [
+            f"## {title}",
+            "",
+            "Per γ, the mean over condition means of each measure:",
+            "",
+            *legend,
+            "",
+            md_table(["arbiter", "measure", "γ", "mean"], rows),
+            "",
+        ]
+    return out
 
 
 def append_section(out_dir: Path | str, markdown: str) -> Path:

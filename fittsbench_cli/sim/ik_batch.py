@@ -15,18 +15,14 @@ the compiled call, not copied out slot by slot (:mod:`fittsbench.plugin.placemen
 
 from __future__ import annotations
 
-import functools
 import math
 
 import numpy as np
-import pinocchio as pin
 from fittsbench.config.scenario import IKSpec
 from fittsbench.plugin.placement import Placements, placement
 from fittsbench.sim.ik import Kinematics
 from fittsbench.sim.kernels import dls_step
 from numba import njit
-
-_LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 
 
 @njit(cache=True, fastmath=False)
@@ -136,21 +132,13 @@ class BatchIK:
         self._Jrows = list(self._J)
         self._moving = np.zeros(n_slots, dtype=np.int64)
         self._diverged = np.zeros(n_slots, dtype=np.int64)
-        # Per slot: Pinocchio's model and data, the slot's row of q, its TCP placement (a live
-        # view into the data, which the Jacobian's call updates) and the frame.
-        self._pins = [
-            (k.model, k.data, self.q[s], k.data.oMf[k.frame_id], k.frame_id)
-            for s, k in enumerate(kins)
-        ]
-        # Each slot's Jacobian call (computeFrameJacobian on its data, its row of q, its frame).
-        self._jacobians = [
-            functools.partial(pin.computeFrameJacobian, model, data, q_s, fid, _LWA)
-            for model, data, q_s, _, fid in self._pins
-        ]
-        # Where the compiled call reads each slot's placement (the data's own memory).
+        # Each slot's Jacobian call, bound to its row of q (Kinematics.jacobian_at), and where
+        # the compiled call reads its TCP placement (a live view into the slot's Pinocchio data,
+        # which the Jacobian's call updates).
+        self._jacobians = [k.jacobian_at(self.q[s]) for s, k in enumerate(kins)]
         self._placements = Placements(n_slots)
-        for s, (_, _, _, M, _) in enumerate(self._pins):
-            self._placements.set(s, M)
+        for s, k in enumerate(kins):
+            self._placements.set(s, k.last_pose())
 
     def reset(self, slot: int, q: np.ndarray, R_des: np.ndarray) -> None:
         """Start slot ``slot`` from ``q``, holding ``R_des``."""

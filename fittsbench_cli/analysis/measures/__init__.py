@@ -110,7 +110,9 @@ class Measure:
         standard_error: Coefficient level: ``ArbiterScores -> float``, its SE (stored under
             ``se_key``), which the baseline gate uses.
         se_key: Where the SE is stored.
-        section: The report section that lists it.
+        section: The report section that lists it: a movement or trial measure's own heading
+            (measures that share one share a table); a coefficient measure's names the
+            section of the coefficient tables where it is shown.
         compare: ``fittsbench compare`` shows it.
         tolerance: ``(abs_tol, rel_tol)`` of the baseline gate (``None``: not gated).
         verdict: The arbiter verdict compares it beside the time (movement and trial level).
@@ -190,17 +192,20 @@ def movement_measures(
     trajectories: pd.DataFrame | None,
     trials: pd.DataFrame | None = None,
 ) -> pd.DataFrame:
-    """A copy of ``reaches`` with a column for every movement measure computed from the log
-    (NaN where a movement has fewer than two samples, or there is no log) and every trial
-    measure (a trial's value on each of its movements, where ``trials`` has what it needs)."""
-    computed = [m for m in MEASURES.of_level("movement") if m.compute is not None]
-    values = {m.name: np.full(len(reaches), np.nan) for m in computed}
-    if trajectories is not None and not reaches.empty and _has_log(trajectories):
-        for i, movement in _movements(reaches, trajectories):
-            for m in computed:
-                assert m.compute is not None
-                values[m.name][i] = m.compute(movement)
-    out = reaches.assign(**values)
+    """A copy of ``reaches`` with, where there are ``trajectories``, a column for every movement
+    measure computed from the log (NaN where a movement has fewer than two samples, or the log
+    lacks a column), and every trial measure (a trial's value on each of its movements, where
+    ``trials`` has what it needs)."""
+    out = reaches.copy()
+    if trajectories is not None:
+        computed = [m for m in MEASURES.of_level("movement") if m.compute is not None]
+        values = {m.name: np.full(len(reaches), np.nan) for m in computed}
+        if not reaches.empty and _has_log(trajectories):
+            for i, movement in _movements(reaches, trajectories):
+                for m in computed:
+                    assert m.compute is not None
+                    values[m.name][i] = m.compute(movement)
+        out = out.assign(**values)
     if trials is not None and len(trials) and "trial" in trials.columns:
         for m in MEASURES.of_level("trial"):
             assert m.compute is not None
