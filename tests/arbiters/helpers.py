@@ -6,11 +6,9 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-import pytest
 from fittsbench.arbiters import ARBITERS, Arbiter, ArbiterContext, StepState
 from fittsbench.config.scenario import Scenario, parse_scenario
 from fittsbench.runner.executor import expand_trials, preflight, trial_rng
-from fittsbench.sim import trial as trial_module
 from fittsbench.sim.trial import TrialEnvironment, TrialResult, run_trial
 
 from ..conftest import small_scenario_dict
@@ -86,15 +84,12 @@ def environment(sc: Scenario) -> TrialEnvironment:
     return _ENVS[key]
 
 
-def recorded_trial(
-    monkeypatch: pytest.MonkeyPatch, sc: Scenario, arbiter: Arbiter, trial: int = 0
-) -> tuple[TrialResult, Recorder]:
+def recorded_trial(sc: Scenario, arbiter: Arbiter, trial: int = 0) -> tuple[TrialResult, Recorder]:
     """Run trial ``trial`` of ``sc`` with ``arbiter`` in the real closed loop, recording it."""
     rec = Recorder(arbiter)
-    monkeypatch.setattr(trial_module, "make_arbiter", lambda _sc, _i: rec)
     env = environment(sc)
     spec = expand_trials(sc)[trial]
-    result = run_trial(env, spec, trial_rng(sc, spec))
+    result = run_trial(env, spec, trial_rng(sc, spec), arbiter=rec)  # type: ignore[arg-type]
     return result, rec
 
 

@@ -58,13 +58,11 @@ def _replay(form: BatchArbiter, recs: Mapping[int, Recorder]) -> None:
             assert form.weight(s) == step.weight, (s, i)
 
 
-def _record(
-    monkeypatch: pytest.MonkeyPatch, name: str, params: dict[str, Any], profile: str
-) -> dict[int, Recorder]:
+def _record(name: str, params: dict[str, Any], profile: str) -> dict[int, Recorder]:
     recs = {}
     for slot, gamma in ((2, 0.8), (0, 0.4)):
         sc = parse_scenario(small_scenario_dict(autonomy={"levels": [gamma], "profile": profile}))
-        result, rec = recorded_trial(monkeypatch, sc, make(name, **params))
+        result, rec = recorded_trial(sc, make(name, **params))
         assert result.status == "ok", result.reason
         recs[slot] = rec
     return recs
@@ -82,9 +80,9 @@ def _record(
     ],
 )
 def test_policy_blends_batched_form_answers_what_the_per_trial_form_does(
-    monkeypatch: pytest.MonkeyPatch, params: dict[str, Any], profile: str
+    params: dict[str, Any], profile: str
 ) -> None:
-    recs = _record(monkeypatch, "policy_blend", params, profile)
+    recs = _record("policy_blend", params, profile)
     form = batch_form(lambda: PolicyBlend(**params), _state(3))
     assert isinstance(form, PolicyBlendBatch)
     _replay(form, recs)
@@ -95,10 +93,8 @@ def test_policy_blends_batched_form_answers_what_the_per_trial_form_does(
         np.testing.assert_array_equal(form.probabilities(s), inner.inference.probabilities)
 
 
-def test_linear_blends_batched_form_answers_what_the_per_trial_form_does(
-    monkeypatch: pytest.MonkeyPatch,
-) -> None:
-    recs = _record(monkeypatch, "linear_blend", {}, "cosine")
+def test_linear_blends_batched_form_answers_what_the_per_trial_form_does() -> None:
+    recs = _record("linear_blend", {}, "cosine")
     form = batch_form(LinearBlend, _state(3))
     assert isinstance(form, LinearBlendBatch)
     _replay(form, recs)
@@ -127,10 +123,8 @@ class _Plain(Arbiter):
         return 0.5
 
 
-def test_a_per_trial_plugin_is_wrapped_one_new_instance_per_trial_and_fails_alone(
-    monkeypatch: pytest.MonkeyPatch,
-) -> None:
-    recs = _record(monkeypatch, "linear_blend", {}, "cosine")
+def test_a_per_trial_plugin_is_wrapped_one_new_instance_per_trial_and_fails_alone() -> None:
+    recs = _record("linear_blend", {}, "cosine")
     st = _state(3)
     _Plain.made = 0
     form = batch_form(lambda: _Plain(fail_at_s=0.5), st)
@@ -207,13 +201,11 @@ class _HalfBlend(Arbiter):
         return self._alpha
 
 
-def test_the_documented_example_of_a_batched_form_holds_its_contract(
-    monkeypatch: pytest.MonkeyPatch,
-) -> None:
+def test_the_documented_example_of_a_batched_form_holds_its_contract() -> None:
     recs = {}
     for slot, gamma in ((1, 0.8), (0, 0.4)):
         sc = parse_scenario(small_scenario_dict(autonomy={"levels": [gamma]}))
-        result, rec = recorded_trial(monkeypatch, sc, _HalfBlend())
+        result, rec = recorded_trial(sc, _HalfBlend())
         assert result.status == "ok", result.reason
         recs[slot] = rec
     form = batch_form(_HalfBlend, _state(2))

@@ -35,35 +35,27 @@ def test_blend_extremes_are_exact_and_between_is_convex(
         ("policy_blend", {"goal_known": True, "weight": "constant"}),
     ],
 )
-def test_gamma_one_is_the_robot_alone(
-    monkeypatch: pytest.MonkeyPatch, name: str, params: dict
-) -> None:
-    result, rec = recorded_trial(monkeypatch, scenario(1.0), make(name, **params))
+def test_gamma_one_is_the_robot_alone(name: str, params: dict) -> None:
+    result, rec = recorded_trial(scenario(1.0), make(name, **params))
     assert result.status == "ok", result.reason
     for step in rec.steps:
         assert np.array_equal(step.output, step.u_r)
 
 
-def test_policy_blend_inferring_at_gamma_one_follows_its_own_reference(
-    monkeypatch: pytest.MonkeyPatch,
-) -> None:
+def test_policy_blend_inferring_at_gamma_one_follows_its_own_reference() -> None:
     """Full confidence and gamma = 1: the command is the robot's, toward the predicted goal;
     while that prediction is the active target, it is exactly the trial's u_r."""
     arbiter = make("policy_blend", weight="constant")
-    result, rec = recorded_trial(monkeypatch, scenario(1.0), arbiter)
+    result, rec = recorded_trial(scenario(1.0), arbiter)
     assert result.status == "ok", result.reason
     assert len(result.reaches) == 8
 
 
 @pytest.mark.parametrize("gamma", [0.0, 0.4, 0.8, 1.0])
-def test_oracle_policy_blend_at_constant_weight_is_linear_blend_exactly(
-    monkeypatch: pytest.MonkeyPatch, gamma: float
-) -> None:
+def test_oracle_policy_blend_at_constant_weight_is_linear_blend_exactly(gamma: float) -> None:
     sc = scenario(gamma)
-    r_lin, rec_lin = recorded_trial(monkeypatch, sc, make("linear_blend"))
-    r_pb, rec_pb = recorded_trial(
-        monkeypatch, sc, make("policy_blend", goal_known=True, weight="constant")
-    )
+    r_lin, rec_lin = recorded_trial(sc, make("linear_blend"))
+    r_pb, rec_pb = recorded_trial(sc, make("policy_blend", goal_known=True, weight="constant"))
     assert r_lin.status == r_pb.status == "ok"
     assert len(rec_lin.steps) == len(rec_pb.steps)
     for a, b in zip(rec_lin.steps, rec_pb.steps, strict=True):
@@ -80,13 +72,13 @@ def test_oracle_policy_blend_at_constant_weight_is_linear_blend_exactly(
 @pytest.mark.parametrize("gamma", [0.0, 0.4, 0.8])
 @pytest.mark.parametrize(("solver", "shortcut"), [("daqp", False), ("osqp", False), ("daqp", True)])
 def test_qp_equals_blend_plus_ik_in_every_step_without_an_active_limit(
-    monkeypatch: pytest.MonkeyPatch, gamma: float, solver: str, shortcut: bool
+    gamma: float, solver: str, shortcut: bool
 ) -> None:
     """Per step, from the same joint reference: the QP's TCP and the TCP of fittsbench's IK on
     the linear blend agree within 1e-6 m wherever no joint limit binds in the QP."""
     sc = scenario(gamma, ik={"max_iterations": 1})
     arbiter = make("qp_arbitration", solver=solver, shortcut=shortcut)
-    result, rec = recorded_trial(monkeypatch, sc, arbiter)
+    result, rec = recorded_trial(sc, arbiter)
     assert result.status == "ok", result.reason
     assert rec.ctx is not None
     kin = rec.ctx.kinematics
@@ -107,13 +99,11 @@ def test_qp_equals_blend_plus_ik_in_every_step_without_an_active_limit(
 
 
 @pytest.mark.parametrize("shortcut", [False, True])
-def test_qp_respects_speed_limits_and_the_plane_where_the_blend_jumps(
-    monkeypatch: pytest.MonkeyPatch, shortcut: bool
-) -> None:
+def test_qp_respects_speed_limits_and_the_plane_where_the_blend_jumps(shortcut: bool) -> None:
     """At gamma > 0 the cosine reference restarts from the blended point when a target lights
     up, so the command jumps; the QP's steps stay within the speed and position limits."""
     sc = scenario(0.8)
-    result, rec = recorded_trial(monkeypatch, sc, make("qp_arbitration", shortcut=shortcut))
+    result, rec = recorded_trial(sc, make("qp_arbitration", shortcut=shortcut))
     assert result.status == "ok", result.reason
     ctx = rec.ctx
     assert ctx is not None
@@ -135,9 +125,7 @@ def test_qp_respects_speed_limits_and_the_plane_where_the_blend_jumps(
 
 
 @pytest.mark.parametrize("shortcut", [False, True])
-def test_qp_with_a_tight_speed_limit_still_finishes_and_never_exceeds_it(
-    monkeypatch: pytest.MonkeyPatch, shortcut: bool
-) -> None:
+def test_qp_with_a_tight_speed_limit_still_finishes_and_never_exceeds_it(shortcut: bool) -> None:
     sc = scenario(0.4)
     arbiter = make("qp_arbitration", shortcut=shortcut)
     original = arbiter.reset
@@ -147,7 +135,7 @@ def test_qp_with_a_tight_speed_limit_still_finishes_and_never_exceeds_it(
         original(ctx)
 
     arbiter.reset = slow_reset  # type: ignore[method-assign]
-    result, rec = recorded_trial(monkeypatch, sc, arbiter)
+    result, rec = recorded_trial(sc, arbiter)
     assert result.status == "ok", result.reason
     assert rec.ctx is not None
     limit = rec.ctx.v_max * rec.ctx.dt_s
@@ -159,14 +147,12 @@ def test_qp_with_a_tight_speed_limit_still_finishes_and_never_exceeds_it(
 @pytest.mark.parametrize(
     "solver", ["daqp", "quadprog", "proxqp", "clarabel", "piqp"]
 )  # osqp: above
-def test_every_supported_installed_solver_runs_a_trial(
-    monkeypatch: pytest.MonkeyPatch, solver: str
-) -> None:
+def test_every_supported_installed_solver_runs_a_trial(solver: str) -> None:
     import qpsolvers
 
     if solver not in qpsolvers.available_solvers:
         pytest.skip(f"{solver} is not installed")
-    result, rec = recorded_trial(monkeypatch, scenario(0.4), make("qp_arbitration", solver=solver))
+    result, rec = recorded_trial(scenario(0.4), make("qp_arbitration", solver=solver))
     assert result.status == "ok", result.reason
     assert len(result.reaches) == 8
 
@@ -193,12 +179,12 @@ def test_qp_invalid_parameters(params: dict, match: str) -> None:
         make("qp_arbitration", **params)
 
 
-def test_the_shortcut_gives_the_solvers_optimum(monkeypatch: pytest.MonkeyPatch) -> None:
+def test_the_shortcut_gives_the_solvers_optimum() -> None:
     """Closed-form plane-constrained step where no bound binds, the solver elsewhere: the same
     joint references as solving every step with the solver, to solver precision."""
     sc = scenario(0.8)
-    _, with_solver = recorded_trial(monkeypatch, sc, make("qp_arbitration"))
-    _, with_shortcut = recorded_trial(monkeypatch, sc, make("qp_arbitration", shortcut=True))
+    _, with_solver = recorded_trial(sc, make("qp_arbitration"))
+    _, with_shortcut = recorded_trial(sc, make("qp_arbitration", shortcut=True))
     n = min(len(with_solver.steps), len(with_shortcut.steps), 400)
     for a, b in zip(with_solver.steps[:n], with_shortcut.steps[:n], strict=True):
         assert np.abs(a.output - b.output).max() < 1e-9

@@ -38,7 +38,7 @@ def test_inferring_arbiters_never_read_the_active_target(
     inner = make(name, **params)
     original = inner.command
     monkeypatch.setattr(inner, "command", lambda state: original(_Blindfold(state)))
-    result, rec = recorded_trial(monkeypatch, scenario(0.8), inner)
+    result, rec = recorded_trial(scenario(0.8), inner)
     assert result.status == "ok", result.reason
     assert len(result.reaches) == 8
 
@@ -64,7 +64,7 @@ def test_the_prediction_ends_each_movement_on_the_active_target_with_confidence(
         return out
 
     monkeypatch.setattr(arbiter, "command", spy)
-    result, rec = recorded_trial(monkeypatch, scenario(0.4), arbiter)
+    result, rec = recorded_trial(scenario(0.4), arbiter)
     assert result.status == "ok", result.reason
     # The step before each reach: the command is inside the active target.
     ends = [i - 1 for i, s in enumerate(rec.steps) if s.activated and i > 0] + [len(rec.steps) - 1]
@@ -130,8 +130,8 @@ def test_confidence_ramp(c: float, expected: float) -> None:
     assert confidence_ramp(c, 0.4, 0.8) == pytest.approx(expected)
 
 
-def test_the_robot_share_is_capped_at_gamma(monkeypatch: pytest.MonkeyPatch) -> None:
-    result, rec = recorded_trial(monkeypatch, scenario(0.4), make("policy_blend"))
+def test_the_robot_share_is_capped_at_gamma() -> None:
+    result, rec = recorded_trial(scenario(0.4), make("policy_blend"))
     assert result.status == "ok", result.reason
     weights = np.array([s.weight for s in rec.steps])
     assert weights.min() == 0.0
@@ -172,23 +172,21 @@ def test_a_bad_parameter_in_a_scenario_is_a_user_error_before_any_trial() -> Non
 @pytest.mark.parametrize(
     ("name", "params"), [("policy_blend", {}), ("qp_arbitration", {"weight": "confidence"})]
 )
-def test_the_share_changes_at_a_bounded_rate(
-    monkeypatch: pytest.MonkeyPatch, name: str, params: dict
-) -> None:
+def test_the_share_changes_at_a_bounded_rate(name: str, params: dict) -> None:
     arbiter = make(name, weight_rate_per_s=5.0, **params)
-    result, rec = recorded_trial(monkeypatch, scenario(0.8), arbiter)
+    result, rec = recorded_trial(scenario(0.8), arbiter)
     assert result.status == "ok", result.reason
     weights = np.array([s.weight for s in rec.steps])
     assert np.abs(np.diff(weights)).max() <= 5.0 * 0.002 + 1e-12
     assert weights.max() > 0.5
 
 
-def test_the_command_stays_continuous_for_the_arm(monkeypatch: pytest.MonkeyPatch) -> None:
+def test_the_command_stays_continuous_for_the_arm() -> None:
     """No jump larger than the linear blend's own (its reference restarts at activation)."""
     sc = scenario(0.8)
     jumps = {}
     for name in ("linear_blend", "policy_blend"):
-        result, rec = recorded_trial(monkeypatch, sc, make(name))
+        result, rec = recorded_trial(sc, make(name))
         assert result.status == "ok", result.reason
         out = np.array([s.output for s in rec.steps])
         jumps[name] = np.linalg.norm(np.diff(out, axis=0), axis=1).max()

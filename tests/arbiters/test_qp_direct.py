@@ -49,9 +49,7 @@ def test_direct_daqp_equals_qpsolvers_on_problems_with_active_bounds(plane: bool
     assert active == 20  # every problem had a bound active at its optimum
 
 
-def test_a_trial_with_binding_speed_limits_is_the_same_through_either_call(
-    monkeypatch: pytest.MonkeyPatch,
-) -> None:
+def test_a_trial_with_binding_speed_limits_is_the_same_through_either_call() -> None:
     """A slower arm (half the FR3's speed limits): bounds bind at the activations; the joint
     references of every step are identical through the direct call and through qpsolvers."""
 
@@ -66,10 +64,8 @@ def test_a_trial_with_binding_speed_limits_is_the_same_through_either_call(
         return arbiter
 
     sc = scenario(0.4)
-    res_direct, direct = recorded_trial(monkeypatch, sc, slowed(make("qp_arbitration")))
-    res_wrapped, wrapped = recorded_trial(
-        monkeypatch, sc, slowed(make("qp_arbitration", via_qpsolvers=True))
-    )
+    res_direct, direct = recorded_trial(sc, slowed(make("qp_arbitration")))
+    res_wrapped, wrapped = recorded_trial(sc, slowed(make("qp_arbitration", via_qpsolvers=True)))
     assert direct.inner.direct and not wrapped.inner.direct
     assert res_direct.status == res_wrapped.status and res_direct.status.value == "ok"
     assert len(direct.steps) == len(wrapped.steps)
