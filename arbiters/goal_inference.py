@@ -180,7 +180,7 @@ class GoalInference:
 
 # The inference's two steps for row ``s`` of a batch's arrays, compiled: the operations of
 # GoalInference.update in its order, for the batched forms that run it (policy_blend's arbiter,
-# the trial loop's inferred goal in a lock-step batch: fittsbench.sim.conditions_batch).
+# the trial loop's inferred goal in a lock-step batch: fittsbench.sim.conditions.reference).
 
 
 @njit(cache=True, fastmath=False)

@@ -1,11 +1,12 @@
 """Cost per trial-step of lock-step batches (fittsbench.sim.batch) against bare MuJoCo.
 
 For each arbiter, one small scenario (the study's ring, 2 gammas, ``participants`` synthetic
-participants: 2 x participants trials) runs serially (sim.trial.run_trial, one trial after
-another) and in lock-step batches of each size; the cost per trial-step is the wall time over
-the control steps simulated. The reference is bare ``mujoco.mj_step`` on the same model, the
-same substeps a control step takes. Every batched result is compared with the serial one
-(``identical``: reaches, trajectories, statuses bit for bit). On a shared machine the figures
+participants: 2 x participants trials) runs one trial after another (``serial``:
+sim.trial.run_trial, the trial loop with one slot, set up afresh per trial) and in lock-step
+batches of each size; the cost per trial-step is the wall time over the control steps
+simulated. The reference is bare ``mujoco.mj_step`` on the same model, the same substeps a
+control step takes. Every batched result is compared with the one-by-one one (``identical``:
+reaches, trajectories, statuses bit for bit). On a shared machine the figures
 move by several microseconds from run to run; ``--repeat N`` runs each configuration N times
 and keeps the fastest (every run is compared with the serial one).
 

@@ -368,7 +368,7 @@ def simulate_ring_means(
         trials: trials per participant and ring.
         first_movement: ``exclude`` drops each trial's first movement.
     """
-    from fittsbench.sim.replay_batch import ReplayTrial, replay_many
+    from fittsbench.sim.replay import ReplayTrial, replay_many
 
     theta = np.asarray(theta, dtype=float)
     out = np.full((len(theta), len(rings)), math.nan)

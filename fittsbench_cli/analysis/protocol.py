@@ -421,8 +421,7 @@ def _stage2(
 ) -> tuple[dict[str, dict[str, float]], dict[str, Any]]:
     from fittsbench.analysis.calibration import data_rings, model_class
     from fittsbench.analysis.kinematics import movement_kinematics
-    from fittsbench.sim.replay import KinematicSetup
-    from fittsbench.sim.replay_batch import ReplayTrial, replay_many
+    from fittsbench.sim.replay import KinematicSetup, ReplayTrial, replay_many
 
     cls = model_class(model)
     assistance = tuple(getattr(cls, "assistance_parameters", ()))

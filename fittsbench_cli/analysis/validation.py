@@ -160,8 +160,7 @@ def simulate(
         run_trials,
         trial_rng,
     )
-    from fittsbench.sim.replay import KinematicSetup, kinematic_supported
-    from fittsbench.sim.replay_batch import ReplayTrial, replay_many
+    from fittsbench.sim.replay import KinematicSetup, ReplayTrial, kinematic_supported, replay_many
     from fittsbench.sim.task import build_rings
     from fittsbench.sim.trial import make_human
 

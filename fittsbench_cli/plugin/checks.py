@@ -228,7 +228,8 @@ class _Trials:
         if params is not None:
             spec = replace(spec, params=tuple(sorted(params.items())))
         rng = trial_rng(self.scenario, spec) if seed is None else np.random.default_rng(seed)
-        return run_trial(self.env, spec, rng, human=human, arbiter=arbiter)
+        # A model is replayable: contacts stay off under the guard, as in a run.
+        return run_trial(self.env, spec, rng, human=human, arbiter=arbiter, replayable=True)
 
 
 @functools.cache

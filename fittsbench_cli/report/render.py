@@ -168,28 +168,21 @@ def replay_trial(folder: Path, trial: int) -> TrialReplay:
     if not 0 <= trial < len(specs):
         raise ResultsError(f"--trial: the scenario of {folder} has trials 0..{len(specs) - 1}")
     spec = specs[trial]
-    data = env.data
     times: list[float] = []
     states: list[np.ndarray] = []
 
-    def record(_model: mujoco.MjModel, d: mujoco.MjData) -> None:
-        # Called inside every mj_step/mj_forward of the process, before integration: the state
-        # is the one the step starts from. Only the trial's own MjData is recorded.
-        if d is data:
-            times.append(d.time)
-            states.append(d.qpos.copy())
+    def record(t_s: float, qpos: np.ndarray) -> None:
+        # The start posture, then the posture after every control step's physics; a trial
+        # simulated again with contacts on starts again from its start.
+        if times and t_s <= times[-1]:
+            times.clear()
+            states.clear()
+        times.append(t_s)
+        states.append(qpos.copy())
 
-    mujoco.set_mjcb_control(record)
-    try:
-        run_trial(env, spec, trial_rng(scenario, spec))
-    finally:
-        mujoco.set_mjcb_control(None)
+    run_trial(env, spec, trial_rng(scenario, spec), on_step=record)
     t = np.asarray(times)
     q = np.asarray(states)
-    # mj_forward at the reset and the first step both start at t = 0: keep the later record
-    # of each time, the state the step actually started from.
-    keep = np.append(np.diff(t) > 0, True)
-    t, q = t[keep], q[keep]
     dev = tcp_deviation(env, log, t, q)
     return TrialReplay(scenario, trial, info, env.rings[spec.ring_index], log, t, q, dev, env)
 

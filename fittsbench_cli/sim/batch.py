@@ -29,6 +29,7 @@ import copy
 import math
 import time
 from collections.abc import Callable, Iterable, Iterator, Mapping
+from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any, cast
 
 import mujoco
@@ -38,6 +39,7 @@ from fittsbench.core import interrupt
 from fittsbench.core.errors import TrialFault
 from fittsbench.core.schema import TrialResult, TrialSpec, TrialStatus
 from fittsbench.plugin import (
+    Arbiter,
     AutonomousReference,
     BatchArbiter,
     BatchHumanModel,
@@ -45,37 +47,70 @@ from fittsbench.plugin import (
     BatchStepState,
     HumanContext,
     HumanModel,
-    InputDevice,
     Observation,
+    PerTrialArbiters,
     batch_form,
     human_batch_form,
 )
-from fittsbench.sim.conditions import ConditionedReference, JointLimiter
-from fittsbench.sim.conditions_batch import BatchReferences, delay_rows, limit_slot
+from fittsbench.sim.conditions import (
+    BatchReferences,
+    ConditionedReference,
+    JointLimiter,
+    delay_rows,
+    limit_slot,
+)
 from fittsbench.sim.ik import Kinematics
 from fittsbench.sim.ik_batch import BatchIK
 from fittsbench.sim.kernels import accumulate_effort, contact_clear, feedforward
 from fittsbench.sim.step import TrialStep
-from fittsbench.sim.trial import (
-    _WARNINGS_CHECKED,
+from fittsbench.sim.trial_setup import (
     TRAJECTORY_COLUMNS,
+    WARNINGS_CHECKED,
+    TrajectoryLog,
     TrialEnvironment,
-    _ArmMix,
-    _servo_time_constants,
-    _TrajectoryLog,
+    TrialSetup,
     make_arbiter,
     make_human,
     reach_record,
+    servo_time_constants,
 )
 from numba import njit
 
 if TYPE_CHECKING:
     from fittsbench.sim.robot import ContactGuard
 
-__all__ = ["BatchRunner", "run_batched"]
+__all__ = ["BatchRunner", "TrialPlugins", "run_batched"]
 
 #: A callable making a failed result for a trial whose plug-in raised (the runner's own).
 ErrorResult = Callable[[TrialSpec, Exception], TrialResult]
+
+
+@dataclass(frozen=True)
+class TrialPlugins:
+    """What a trial of the queue brings instead of the scenario's own (all optional).
+
+    Attributes:
+        human: the operator instance (reset for the trial), called per trial; unless it is
+            ``replayable``, with contacts on (a person, in a live session, cannot be simulated
+            again when the contact guard fires).
+        arbiter: the arbiter instance (reset for the trial), called per trial.
+        on_step: called after each control step's physics with the slot's simulation time
+            [s] and its joint positions (a view), and once at the start posture.
+        replayable: ``human`` gives the same commands when the trial is simulated again from
+            its start with its generator restored (a model, not a person).
+    """
+
+    human: HumanModel | None = None
+    arbiter: Arbiter | None = None
+    on_step: Callable[[float, np.ndarray], None] | None = None
+    replayable: bool = False
+
+
+#: A trial of the queue: its spec and generator, and what it brings of its own.
+QueuedTrial = (
+    tuple[TrialSpec, np.random.Generator] | tuple[TrialSpec, np.random.Generator, TrialPlugins]
+)
+_NONE = TrialPlugins()
 
 _CONTACT_OFF = int(mujoco.mjtDisableBit.mjDSBL_CONTACT)
 _STAGE_NONE = int(mujoco.mjtStage.mjSTAGE_NONE)
@@ -96,7 +131,7 @@ _H, _V, _LOG_MAX, _NEED_TCP2, _OBSERVE_COMMAND, _REACH_ON_COMMAND = range(6)
 # Columns of the slots' reference state (an AutonomousReference's, copied at each activation).
 _R_T0, _R_DURATION, _R_COSINE, _R_SX, _R_SY, _R_DX, _R_DY = range(7)
 # A slot's reference: the plain one (_drive), the scenario's conditioned one
-# (conditions_batch.BatchReferences), or another, called per slot.
+# (conditions.BatchReferences), or another, called per slot.
 _PLAIN, _CONDITIONED, _PER_SLOT = range(3)
 
 
@@ -170,7 +205,7 @@ def _to_servo(
     ``_IK_FLAG`` flag: 1 above the scenario's ``fail_error_m``, 2 nan, a fault after the first
     step, where the slot's step ends here), the largest residual so far, and the joint targets from the IK. ``mode & 4``: the
     joint limits (``lim``: the speed limit's step, the lower and the upper bound, rows of a
-    (3, nq) array; :func:`~fittsbench.sim.conditions_batch.limit_slot`), ``clipped[s]`` 1 where
+    (3, nq) array; :func:`~fittsbench.sim.conditions.limit_slot`), ``clipped[s]`` 1 where
     they clipped a target (and its ``clipped_steps`` counted: the caller then sets the slot's
     TCP command, and its blended command, to the clipped targets'), 0 elsewhere. ``mode & 2``:
     the blended command in the ring plane, the servo command (:func:`feedforward`), ``q_prev``
@@ -458,29 +493,6 @@ def _log_and_check(
     return count
 
 
-class _SlotData:
-    """What the serial set-up reads of an ``MjData``: a slot's rows of the batch."""
-
-    __slots__ = ("qpos", "qvel", "site_xpos")
-
-    def __init__(self, qpos: np.ndarray, qvel: np.ndarray, site_xpos: np.ndarray) -> None:
-        self.qpos, self.qvel, self.site_xpos = qpos, qvel, site_xpos
-
-
-class _SlotEnv:
-    """What the serial set-up reads of a :class:`TrialEnvironment`, with the slot's own
-    kinematics and MuJoCo state."""
-
-    def __init__(self, env: TrialEnvironment, kin: Kinematics, data: _SlotData) -> None:
-        self.scenario = env.scenario
-        self.robot = env.robot
-        self.rings = env.rings
-        self.R_des = env.R_des
-        self.start_posture = env.start_posture
-        self.kin = kin
-        self.data = data
-
-
 class _SlotHuman(HumanModel):
     """A slot's operator, for its :class:`TrialStep`, when the operator has a batched form: the
     step's set-up resets the form's slot (the batch steps the form for all its slots; a step
@@ -507,6 +519,12 @@ class _SlotHuman(HumanModel):
         return o.hand_2d[s]
 
 
+def _group_order(item: tuple[object, list[int]]) -> tuple[int, int]:
+    """The arbiters' calls in a lock step: the scenario's in their order, then given ones."""
+    key, members = item
+    return (0, key) if isinstance(key, int) else (1, members[0])
+
+
 class _ContactPossible(Exception):
     """The slot's contact guard could not rule a contact out (simulate it with contacts on)."""
 
@@ -515,8 +533,10 @@ class _Slot:
     """One trial in its slot: its objects and what the lock step calls of them."""
 
     __slots__ = (
-        "arm",
+        "setup",
         "spec",
+        "plugins",
+        "group_key",
         "step",
         "obs",
         "group",
@@ -535,8 +555,10 @@ class _Slot:
         "rng",
     )
 
-    arm: _ArmMix
+    setup: TrialSetup
     spec: TrialSpec
+    plugins: TrialPlugins
+    group_key: object  # the arbiter's index in the scenario, or the slot's own for a given one
     step: TrialStep | None  # None until the trial's step is made (a set-up can raise first)
     obs: Observation
     group: BatchArbiter  # the batched form of the trial's arbiter (its slot is the trial's)
@@ -575,11 +597,20 @@ class BatchRunner:
     def __init__(self, env: TrialEnvironment, n_slots: int) -> None:
         if n_slots < 1:
             raise ValueError(f"n_slots must be >= 1, got {n_slots}")
-        sc = env.scenario
-        robot = env.robot
-        model = robot.model
         self.env = env
-        self.n_slots = B = n_slots
+        self.n_slots = n_slots
+        self._simulation(env.robot, env.scenario)
+        self._constants(env)
+        self._rows(env.robot.nq)
+        self._conditions(env)
+        self._log_rows(env.robot.nq)
+        self._guard_rows(env.robot.nq)
+        self._views(env.robot.model)
+
+    def _simulation(self, robot: Any, sc: Any) -> None:
+        """MuJoCo's batch of the slots' simulations, its rows, the slots' kinematics, IK and
+        contact guards."""
+        B, model = self.n_slots, robot.model
         self.batch = mujoco.batch.Batch(model, B, nthread=1)
         # mujoco.batch's compiled step, called directly for a subset of the slots (_step);
         # None where this MuJoCo's batch has another layout (its public step then).
@@ -600,17 +631,18 @@ class BatchRunner:
         self.warning = self.batch.warning
         self.kins = [Kinematics(robot) for _ in range(B)]
         self.ik = BatchIK(self.kins, sc.ik)
-        self.slot_env = [
-            _SlotEnv(env, self.kins[s], _SlotData(self.qpos[s], self.qvel[s], self.site_xpos[s]))
-            for s in range(B)
-        ]
+        self.time = self.batch.bind("time")
         # Contacts off under a guard (sim.robot.ContactGuard): each slot its own guard, whose
         # reference posture and slacks are its rows of the batch's (below). The guards share
         # the robot's guard's model, its MjData (a scratch space every distance computation
         # overwrites, as the serial loop's trials share it) and its weights.
         guard = getattr(robot, "guard", None)
         self.guards = [copy.copy(guard) for _ in range(B)] if guard is not None else None
-        # The ring plane is the scenario's (sim.task.build_rings): one origin, one pair of axes.
+
+    def _constants(self, env: TrialEnvironment) -> None:
+        """The scenario's ring plane, rates, rules and limits the lock step reads."""
+        sc = env.scenario
+        # One origin, one pair of axes (sim.task.build_rings makes the rings so).
         ring = env.rings[0]
         for other in env.rings[1:]:
             if not (
@@ -630,9 +662,12 @@ class BatchRunner:
         self.need_tcp2 = not (self.reach_on_command and self.observe_command)
         self.fail_err = sc.ik.fail_error_m
         self.log_every = sc.rates.control_hz / sc.rates.log_hz
-        self.log_max = len(_TrajectoryLog(self.timeout, sc.rates.log_hz).cols["t_s"])
+        self.log_max = len(TrajectoryLog(self.timeout, sc.rates.log_hz).cols["t_s"])
         self.inv_dt = 1.0 / self.dt
-        nq = robot.nq
+
+    def _rows(self, nq: int) -> None:
+        """The per-slot arrays of the step's commands, display, books and flags."""
+        B = self.n_slots
         # The per-slot arrays (see _UH and the other row names), each row a named view.
         self.p2 = p2 = np.zeros((7, B, 2))
         self.uh = p2[_UH]  # the human's command, ring plane [m] (TrialStep.uh_2d)
@@ -660,7 +695,11 @@ class BatchRunner:
         # for the batch (_Slot.ref_mode is not _PER_SLOT); and that mode.
         self.plain_flag = np.zeros(B, dtype=np.bool_)
         self.ref_mode = np.zeros(B, dtype=np.int8)
-        # The scenario's conditions, as rows of the batch (sim.conditions_batch): the delay
+
+    def _conditions(self, env: TrialEnvironment) -> None:
+        """The scenario's conditions as rows of the batch (:mod:`fittsbench.sim.conditions`)."""
+        B, sc = self.n_slots, env.scenario
+        # The scenario's conditions, as rows of the batch (sim.conditions): the delay
         # lines of the operator's view (what it is shown: self.shown) and of its command, the
         # conditioned references, the joint limits.
         self.view_delay, self.command_delay = (
@@ -682,12 +721,16 @@ class BatchRunner:
         )
         self.clipped_steps = np.zeros(B, dtype=np.int64)
         self.clipped = np.zeros(B, dtype=np.int8)
+
+    def _log_rows(self, nq: int) -> None:
+        """The log rows, the stability check's verdicts, the joint targets, the constants."""
+        B = self.n_slots
         # The log rows of every slot (copied into the trial's log when it ends) and the
         # stability check's verdicts.
         self.logbuf = np.zeros((B, self.log_max, 13))
         self.bad = np.zeros(B, dtype=np.int64)
         self._due = np.zeros(B, dtype=np.int64)  # the slots with events (_after_physics)
-        self.checked = np.array([int(w) for w in _WARNINGS_CHECKED], dtype=np.int64)
+        self.checked = np.array([int(w) for w in WARNINGS_CHECKED], dtype=np.int64)
         self.q_ref = np.zeros((B, nq))  # this step's joint targets (StepState.q_ref)
         self.q_prev = np.zeros((B, nq))  # the last step's
         self.par = np.array([self.oh, self.ov, self.inv_dt, self.fail_err, self.dt, self.log_every])
@@ -702,6 +745,10 @@ class BatchRunner:
             ],
             dtype=np.int64,
         )
+
+    def _guard_rows(self, nq: int) -> None:
+        """The contact guards' rows."""
+        B, guard = self.n_slots, getattr(self.env.robot, "guard", None)
         # The contact guards' reference postures (one per pair) and slacks, rows per slot (each
         # slot's guard works on its rows), and their lever weights, the same for all (one model).
         n_pairs = len(guard.pairs) if guard is not None else 0
@@ -713,7 +760,12 @@ class BatchRunner:
                 self.g_qc[s], self.g_slack[s] = g.q_c, g.slack
                 g.q_c, g.slack = self.g_qc[s], self.g_slack[s]
                 g.min_distance_m, g.distance_checks = math.inf, 0
-        self.tau = _servo_time_constants(model) / self.dt  # per step of q_ref
+
+    def _views(self, model: Any) -> None:
+        """What the compiled calls, the arbiters and the operators are given: the batch's
+        rows, allocated once (the same objects every step)."""
+        B = self.n_slots
+        self.tau = servo_time_constants(model) / self.dt  # per step of q_ref
         # _to_servo's arrays after the slots (allocated once: the same objects every step).
         self._servo = (
             self.p2,
@@ -752,7 +804,7 @@ class BatchRunner:
             start_u=np.zeros((B, 3)),
             activated=np.zeros(B, dtype=np.bool_),
         )
-        self.groups: dict[int, BatchArbiter] = {}
+        self.groups: dict[object, BatchArbiter] = {}
         # What a batched operator sees (plugin.batch.BatchObservation): the display, the
         # target, its index and activation are the batch's own rows; the hands its output.
         self.human_obs = BatchObservation(
@@ -769,6 +821,9 @@ class BatchRunner:
         self.ref = np.zeros((B, 7))
         self.slots: list[_Slot | None] = [None] * B
         self._fresh: list[int] = []  # slots whose step.activated is True
+        # The slots whose trial observes its steps (TrialPlugins.on_step).
+        self._on_step: dict[int, Callable[[float, np.ndarray], None]] = {}
+        self.busy = False  # a queue is being run
 
     @staticmethod
     def _limits(env: TrialEnvironment) -> JointLimiter | None:
@@ -784,111 +839,132 @@ class BatchRunner:
 
     # --- slots ---------------------------------------------------------------------------------
 
-    def _start(self, s: int, spec: TrialSpec, rng: np.random.Generator, on: bool = False) -> None:
+    def _start(
+        self,
+        s: int,
+        spec: TrialSpec,
+        rng: np.random.Generator,
+        plugins: TrialPlugins = _NONE,
+        on: bool = False,
+    ) -> None:
         """Trial ``spec`` into slot ``s``, the arm at rest on the ring's first target (``on``:
-        with contacts on, for a trial simulated again); raises as the serial set-up does."""
+        with contacts on, for a trial simulated again or a person's); raises where the trial's
+        set-up fails."""
         env, sc, batch = self.env, self.env.scenario, self.batch
-        ring = env.rings[spec.ring_index]
-        gamma = sc.autonomy.levels[spec.gamma_index]
+        on = on or (plugins.human is not None and not plugins.replayable)
         sl = _Slot()
         self.slots[s] = sl
-        sl.spec, sl.rng, sl.wall_s, sl.step = spec, rng, 0.0, None
+        sl.spec, sl.rng, sl.plugins, sl.wall_s, sl.step = spec, rng, plugins, 0.0, None
         sl.guard = None if self.guards is None or on else self.guards[s]
         sl.rng_state = rng.bit_generator.state if sl.guard is not None else None
-        sl.info = {"ring": ring.label, "gamma": gamma}
+        sl.info = {"ring": env.rings[spec.ring_index].label,
+                   "gamma": sc.autonomy.levels[spec.gamma_index]}  # fmt: skip
         self.steps[s] = 0
         self.max_ik_error[s] = 0.0
         if self._flags is not None or on:
             if self._flags is None:
                 self._flags = batch.expand("opt.disableflags")
             self._flags[s] = self.base_flags & ~_CONTACT_OFF if on else self.base_flags
-        log = _TrajectoryLog(self.timeout, sc.rates.log_hz)
-        # The slot's environment stands in for a TrialEnvironment: it has what the set-up
-        # methods called here read (_SlotEnv), the slot's kinematics and MuJoCo rows.
-        slot_env = cast("TrialEnvironment", self.slot_env[s])
-        sl.arm = arm = _ArmMix(slot_env, spec, ring, gamma, rng, log)
-        # The arm at rest, the IK warm-started there (as _ArmMix._reset_arm, on the slot).
-        arm.q0 = q0 = env.start_posture(spec.ring_index)
+        sl.setup = setup = TrialSetup(env, spec, rng, TrajectoryLog(self.timeout, sc.rates.log_hz))
+        # The arm at rest, the IK warm-started there.
+        q0 = setup.q0
         ids = [s]
         batch.reset(ids, stage=mujoco.mjtStage.mjSTAGE_NONE)
         self.qpos[s] = q0
         self.ctrl[s] = q0
         batch.forward(ids)
         self.ik.reset(s, q0, env.R_des)
-        # The operator (reset with the trial's generator first), the device and the reference
-        # (as _ArmMix._make_step, with the batch's rows as the display and command buffers).
-        device = InputDevice(sc.human.input_scale, sc.human.workspace_m)
-        form = self._human_form()
-        human = make_human(sc) if form is None else _SlotHuman(form, s)
-        # The delay lines are the batch's (below), not the step's.
-        options = arm._condition_options()
-        options.pop("view_delay_steps", None)
-        options.pop("command_delay_steps", None)
-        arm.step = step = TrialStep(
-            human,
-            dict(spec.params),
-            device,
-            ring,
-            sc.autonomy.profile,
-            self.dt,
-            self.timeout,
-            rng,
-            seen_2d=self.seen2[s],
-            uh_2d=self.uh[s],
-            **options,
-        )
+        if plugins.on_step is not None:
+            self._on_step[s] = plugins.on_step
+            plugins.on_step(float(self.time[s]), self.qpos[s])
+        else:
+            self._on_step.pop(s, None)
+        # The operator (reset with the trial's generator first), the device and the reference,
+        # with the batch's rows as the display and command buffers.
+        form = None if plugins.human is not None else self._human_form()
+        human = (
+            plugins.human if plugins.human is not None
+            else make_human(sc) if form is None
+            else _SlotHuman(form, s)
+        )  # fmt: skip
+        step = setup.make_step(human, self.seen2[s], self.uh[s])
         sl.step = step
-        if self.view_delay:  # DelayLine(view_delay, start): the start shown before the delay
-            self.view_line[s] = step.start_2d
-            self.view_at[s] = 0
-            self.shown[s] = step.start_2d
-            step.obs.seen_2d = self.shown[s]
-        if self.command_delay:  # the stick's start command before the delay (TrialStep._delay)
-            self.command_line[s] = device.command(step.start_2d / device.scale, np.zeros(2))
-            self.command_at[s] = 0
+        self._start_delays(s, step)
         self.clipped_steps[s] = 0
-        # The arbiter: the slot's trial in its batched form (plugin.batch), with the context
-        # the serial loop gives it (the same calls, in the same order).
-        index = spec.arbiter_index
-        group = self.groups.get(index)
-        if group is None:
-            group = self.groups[index] = batch_form(lambda: make_arbiter(sc, index), self.arb_state)
-        group.reset(s, arm.arbiter_context())
-        arm.joints_out = group.output == "joints"
-        arm._prepare_step_buffers()
-        # The step's buffers become rows of the batch's arrays (the same values).
-        state, ast = arm.state, self.arb_state
-        self.u_h[s] = state.u_h
-        self.u_r[s] = state.u_r
-        ast.start_u[s] = state.start_u
+        # The arbiter: the slot's trial in its batched form (plugin.batch).
+        self._start_arbiter(s, sl)
+        # The step's first commands: the operator's, the robot's and the blended one on the
+        # ring's first target, the TCP there.
+        u_world = setup.ring.to_world(step.start_2d)
+        ast = self.arb_state
+        self.u_h[s] = u_world
+        self.u_r[s] = u_world
+        ast.start_u[s] = u_world
+        self.u_world[s] = u_world
         self.q_ref[s] = q0
         self.q_prev[s] = q0
-        self.u2[s] = arm.blended_2d
-        self.tcp2[s] = arm.tcp_2d
+        self.u2[s] = step.start_2d
+        self.tcp2[s] = step.start_2d
         self.uh_prev[s] = step.start_2d
         self.effort[s] = 0.0
         self.goal[s] = step.goal_2d
         self.half_w2[s] = step.half_width2
-        self.u_world[s] = arm.u_world
         self.next_log[s] = 0.0
         self.log_n[s] = 0
+        self._start_reference(s, sl, step, isinstance(human, _SlotHuman))
+        sl.kin, sl.uh2 = self.kins[s], self.uh[s]
+        self.flags[_IK, s], self.flags[_GUARDED, s] = not sl.joints_out, sl.guard is not None
+        self._fresh.append(s)  # the first target is active from the first step
+        if sl.guard is not None:  # contacts off: see _physics
+            sl.guard.reset()
+
+    def _start_delays(self, s: int, step: TrialStep) -> None:
+        """Slot ``s``'s delay lines: the start shown, and the stick's start command sent, until
+        the delay has passed (the rows of :func:`~fittsbench.sim.conditions.delay_rows`)."""
+        if self.view_delay:
+            self.view_line[s] = step.start_2d
+            self.view_at[s] = 0
+            self.shown[s] = step.start_2d
+            step.obs.seen_2d = self.shown[s]
+        if self.command_delay:
+            device = step.device
+            self.command_line[s] = device.command(step.start_2d / device.scale, np.zeros(2))
+            self.command_at[s] = 0
+
+    def _start_arbiter(self, s: int, sl: _Slot) -> None:
+        """Slot ``s``'s arbiter reset for its trial: in the batched form of the scenario's
+        arbiter, or a given instance in a form of its own (called per trial)."""
+        given = sl.plugins.arbiter
+        if given is None:
+            index = sl.spec.arbiter_index
+            sl.group_key = index
+            group = self.groups.get(index)
+            if group is None:
+                sc = self.env.scenario
+                group = batch_form(lambda: make_arbiter(sc, index), self.arb_state)
+                self.groups[index] = group
+        else:
+            sl.group_key = ("given", s)
+            group = PerTrialArbiters(lambda: given, given, self.arb_state)
+            self.groups[sl.group_key] = group
+        group.reset(s, sl.setup.arbiter_context(self.kins[s]))
+        sl.group = group
+        sl.joints_out = group.output == "joints"
+
+    def _start_reference(self, s: int, sl: _Slot, step: TrialStep, batched_human: bool) -> None:
+        """How slot ``s``'s operator and reference are stepped: a batched operator with the
+        batch's others (its rows of ``human_obs``); the plain and the scenario's conditioned
+        reference computed for the batch (:func:`_drive`, ``BatchReferences``), another per
+        slot; the device computed for the batch."""
         ur2 = self.ur[s]
-        if step._reference_command == getattr(step.reference, "command", None) and hasattr(
-            step.reference, "bind_output"
-        ):
-            step.reference.bind_output(ur2)  # the reference writes into the batch's row
-        sl.obs, sl.group = step.obs, group
-        sl.human_step = step._human_step
-        # A batched operator is stepped with the batch's others (its rows of self.human_obs:
-        # the display and the target are the batch's own rows).
-        sl.batched_human = isinstance(human, _SlotHuman) and step._human_step == human.step
-        # The device is computed for the batch (_drive), and so is the reference, unless it is
-        # neither the plain nor the scenario's conditioned one.
-        self.dev[s] = device.scale, device.workspace_m
         reference = step.reference
-        if step._reference_command != getattr(reference, "command", None):
-            sl.ref_mode = _PER_SLOT
-        elif type(reference) is AutonomousReference:
+        if hasattr(reference, "bind_output"):
+            reference.bind_output(ur2)  # the reference writes into the batch's row
+        sl.obs = step.obs
+        sl.human_step = step._human_step
+        sl.batched_human = batched_human
+        self.dev[s] = step.device.scale, step.device.workspace_m
+        if type(reference) is AutonomousReference:
             sl.ref_mode = _PLAIN
             self._reference_row(s)
         elif type(reference) is ConditionedReference:
@@ -905,14 +981,7 @@ class BatchRunner:
             self._per_slot_refs.discard(s)
         self.plain_flag[s] = sl.batched_human and sl.ref_mode != _PER_SLOT
         sl.reference_command = step._reference_command
-        sl.joints_out, sl.kin = arm.joints_out, self.kins[s]
-        sl.uh2, sl.ur2 = self.uh[s], ur2
-        flags = self.flags
-        flags[_IK, s] = not arm.joints_out
-        flags[_GUARDED, s] = sl.guard is not None
-        self._fresh.append(s)  # the first target is active from the first step
-        if sl.guard is not None:  # contacts off: see _physics
-            sl.guard.reset()
+        sl.ur2 = ur2
 
     def _reference_row(self, s: int) -> None:
         """Slot ``s``'s reference state into its row (at the start and each activation)."""
@@ -939,11 +1008,11 @@ class BatchRunner:
     def _result(self, s: int, status: TrialStatus, reason: str) -> TrialResult:
         sl = self.slots[s]
         assert sl is not None
-        arm = sl.arm
+        setup = sl.setup
         if sl.step is not None:
             sl.step.steps = int(self.steps[s])
-        arm.max_ik_error = float(self.max_ik_error[s])
-        log, n = arm.log, int(self.log_n[s])
+        setup.max_ik_error = float(self.max_ik_error[s])
+        log, n = setup.log, int(self.log_n[s])
         rows = self.logbuf[s, :n]
         for k, col in enumerate(_LOG_COLUMNS):
             log.cols[col][:n] = rows[:, k]
@@ -952,13 +1021,13 @@ class BatchRunner:
             spec=sl.spec,
             status=status,
             reason=reason,
-            reaches=arm.reaches,
-            trajectory=arm.log.arrays(),
+            reaches=setup.reaches,
+            trajectory=log.arrays(),
             wall_s=sl.wall_s,
-            steps=arm.steps,
-            max_ik_error_m=arm.max_ik_error,
+            steps=setup.steps,
+            max_ik_error_m=setup.max_ik_error,
             info=sl.info,
-            limit_clipped_steps=int(self.clipped_steps[s]) if arm.limiter is not None else 0,
+            limit_clipped_steps=int(self.clipped_steps[s]) if setup.limiter is not None else 0,
         )
 
     def _end(self, s: int, err: Exception) -> None:
@@ -980,9 +1049,11 @@ class BatchRunner:
         self._ended.append((s, result))
         self.slots[s] = None
 
-    def _begin(self, s: int, spec: TrialSpec, rng: np.random.Generator) -> None:
+    def _begin(
+        self, s: int, spec: TrialSpec, rng: np.random.Generator, plugins: TrialPlugins = _NONE
+    ) -> None:
         try:
-            self._start(s, spec, rng)
+            self._start(s, spec, rng, plugins)
         except Exception as err:
             self._end(s, err)
 
@@ -995,7 +1066,7 @@ class BatchRunner:
             old.rng.bit_generator.state = old.rng_state
             info = f"simulated again with contacts on ({near})"
             try:
-                self._start(s, old.spec, old.rng, on=True)
+                self._start(s, old.spec, old.rng, old.plugins, on=True)
             except Exception as err:
                 self._end(s, err)
             sl = self.slots[s]
@@ -1007,15 +1078,12 @@ class BatchRunner:
 
     # --- the queue -----------------------------------------------------------------------------
 
-    def run(
-        self,
-        trials: Iterable[tuple[TrialSpec, np.random.Generator]],
-        on_error: ErrorResult,
-    ) -> Iterator[TrialResult]:
+    def run(self, trials: Iterable[QueuedTrial], on_error: ErrorResult) -> Iterator[TrialResult]:
         """Run ``trials`` (each with its generator), yielding each result as it finishes.
 
         Args:
-            trials: the queue: (spec, generator) pairs, taken as slots free up.
+            trials: the queue: (spec, generator) pairs, or (spec, generator, plug-ins), taken
+                as slots free up.
             on_error: the failed result of a trial whose plug-in raised an unexpected error
                 (the runner's, which a serial run records for it).
 
@@ -1023,7 +1091,16 @@ class BatchRunner:
             fittsbench.core.interrupt.Interrupt: on Ctrl-C / SIGTERM (checked every lock step);
                 the unfinished trials are dropped.
         """
-        queue = iter(trials)
+        self.busy = True
+        try:
+            yield from self._run(iter(trials), on_error)
+        finally:
+            self.busy = False
+
+    def _run(self, queue: Iterator[QueuedTrial], on_error: ErrorResult) -> Iterator[TrialResult]:
+        self.slots = [None] * self.n_slots  # nothing of an earlier queue is kept
+        self._fresh = []
+        self._on_step = {}
         self._on_error = on_error
         self._ended: list[tuple[int, TrialResult]] = []
         self._again: list[tuple[int, str]] = []
@@ -1256,6 +1333,8 @@ class BatchRunner:
             ids = np.array(live, dtype=np.int64)
         # The physics: one batch step.
         self._physics(live, ids)
+        if self._on_step:
+            self._observe(live)
         if gone:
             live = [s for s in live if s not in gone]
             if not live:
@@ -1277,6 +1356,16 @@ class BatchRunner:
         if n_due:
             self._after_events(self._due[:n_due])
 
+    def _observe(self, live: list[int]) -> None:
+        """The slots among ``live`` whose trial observes its steps: their time and posture."""
+        for s in live:
+            on_step = self._on_step.get(s)
+            if on_step is not None and s not in self._gone:
+                try:
+                    on_step(float(self.time[s]), self.qpos[s])
+                except Exception as err:
+                    self._end(s, err)
+
     def _arbiters(self, live: list[int], ids: np.ndarray) -> np.ndarray:
         """Step 3 for the slots ``live`` (``ids``): every arbiter's command through its batched
         form; a joint-target arbiter's targets and their TCP point set. Returns the slots whose
@@ -1285,14 +1374,14 @@ class BatchRunner:
         if len(groups) == 1:
             (group,) = groups.values()
             return self._arbiter_call(group, ids, live)
-        by_group: dict[int, list[int]] = {}
+        by_group: dict[object, list[int]] = {}
         for s in live:
             sl = slots[s]
             assert sl is not None
-            by_group.setdefault(sl.spec.arbiter_index, []).append(s)
+            by_group.setdefault(sl.group_key, []).append(s)
         ik: list[np.ndarray] = []
-        for index, members in sorted(by_group.items()):
-            ik.append(self._arbiter_call(groups[index], np.array(members, dtype=np.int64), members))
+        for key, members in sorted(by_group.items(), key=_group_order):
+            ik.append(self._arbiter_call(groups[key], np.array(members, dtype=np.int64), members))
         return np.sort(np.concatenate(ik))
 
     def _operators(self, batched: list[int], ids: np.ndarray) -> list[int]:
@@ -1482,7 +1571,7 @@ class BatchRunner:
         """Slot ``s``'s stability check failed (``bad``: see :func:`_log_and_check`)."""
         n = int(self.steps[s])
         t = (n - 1) * self.dt
-        sl.arm.checked_steps = n
+        sl.setup.checked_steps = n
         if bad == 1:
             err = TrialFault("unstable", f"non-finite simulation state at t = {t:.3f} s")
         else:
@@ -1517,12 +1606,12 @@ class BatchRunner:
     def _on_reach(self, s: int, sl: _Slot, t: float, n: int, point: np.ndarray) -> float:
         """Record the movement just completed (as the serial loop's ``on_reach``); its reach
         time [s]."""
-        arm, step = sl.arm, sl.step
+        setup, step = sl.setup, sl.step
         assert step is not None
         t_reach = t if self.reach_on_command else n * self.dt
         effort = self.effort[s]
-        arm.reaches.append(
-            reach_record(arm.reach_prefix, step, t_reach, point, effort, arm.first_excluded)
+        setup.reaches.append(
+            reach_record(setup.reach_prefix, step, t_reach, point, effort, setup.first_excluded)
         )
         self.arb_state.start_u[s] = self.u_world[s]
         effort[:] = 0.0

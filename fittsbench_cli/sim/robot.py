@@ -117,15 +117,6 @@ class Robot:
         self.contacts = "guarded" if pairs else "none"
         self.model.opt.disableflags |= _CONTACT_OFF
 
-    def set_contacts(self, on: bool) -> None:
-        """Switch contact processing of the model on (a trial simulated again) or back off."""
-        if self.contacts == "on":
-            return
-        if on:
-            self.model.opt.disableflags &= ~_CONTACT_OFF
-        else:
-            self.model.opt.disableflags |= _CONTACT_OFF
-
     def new_data(self) -> mujoco.MjData:
         """A fresh MuJoCo state."""
         return mujoco.MjData(self.model)

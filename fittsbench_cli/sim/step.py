@@ -1,10 +1,9 @@
 """One trial step, stated once: operator -> autonomous reference -> mix -> reach rule.
 
-Both the MuJoCo trial loop (:mod:`fittsbench.sim.trial`, where the mix is the arbiter, the IK
-and the physics) and the arm-free replay (:mod:`fittsbench.sim.replay`, where the mix is the
-linear blend on the ring plane) run :func:`run_steps` with their own :class:`Mix`; so the
-order of operations that makes the replay reproduce the simulator's movement times exists in
-one place:
+The trial loop (:mod:`fittsbench.sim.batch`, which runs one trial as a batch of one slot) and
+the arm-free replay (:mod:`fittsbench.sim.replay`, where the mix is the linear blend on the
+ring plane, likewise in lock step) make each step in this order, with a trial's
+:class:`TrialStep` (its operator, reference and target sequence):
 
 1. the operator looks at ``seen_2d`` (what the last step left on the display) and moves the
    stick; the device turns the stick into the human's command ``u_h``;
@@ -22,10 +21,9 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from typing import Any, NamedTuple, Protocol
+from typing import Any, NamedTuple
 
 import numpy as np
-from fittsbench.core import interrupt
 from fittsbench.plugin import (
     AutonomousReference,
     HumanContext,
@@ -45,23 +43,6 @@ class Endpoint(NamedTuple):
     actual_amplitude_m: float
 
 
-class Mix(Protocol):
-    """The part of a step between the two commands and the reach rule."""
-
-    #: The blended command of the last step, ring plane [m] (the next reference starts there).
-    blended_2d: np.ndarray
-
-    def mix(self, i: int, t_s: float, uh_2d: np.ndarray, ur_2d: np.ndarray) -> np.ndarray:
-        """Step ``i`` at time ``t_s``: combine the commands, update the display
-        (``TrialStep.seen_2d``) and return the point the reach rule checks [m]."""
-        ...
-
-    def on_reach(self, i: int, t_s: float, point_2d: np.ndarray) -> float:
-        """The active target was reached at step ``i`` (time ``t_s``) by ``point_2d``: record
-        the movement and return its reach time [s]."""
-        ...
-
-
 class TrialStep:
     """The operator, the robot's reference and the target sequence of one trial.
 
@@ -77,8 +58,6 @@ class TrialStep:
         reference: makes the robot's reference from this step (default: the study's
             :class:`AutonomousReference` toward the active target; see
             :mod:`fittsbench.sim.conditions`).
-        view_delay_steps: the operator sees the display this many control steps late.
-        command_delay_steps: the operator's command reaches the robot this many steps late.
         seen_2d, uh_2d: arrays (2,) to hold the display and the human's command, written in
             place (a lock-step batch passes rows of its own arrays, :mod:`fittsbench.sim.batch`);
             default: new arrays.
@@ -95,8 +74,6 @@ class TrialStep:
         timeout_s: float,
         rng: np.random.Generator,
         reference: Callable[[TrialStep], Any] | None = None,
-        view_delay_steps: int = 0,
-        command_delay_steps: int = 0,
         seen_2d: np.ndarray | None = None,
         uh_2d: np.ndarray | None = None,
     ) -> None:
@@ -142,58 +119,16 @@ class TrialStep:
         self.t_start_s = 0.0
         self.activated = True
         self.last_reach_2d = self.start_2d.copy()
-        self.steps = 0  # control steps completed (set when run_steps returns or raises)
+        self.steps = 0  # control steps completed (set by the trial loop when the trial ends)
         self.reference.activate(0.0, self.start_2d, self.targets_2d[self.previous], self.goal_2d)
         self._see_target()
         self._human_step: Callable[[Observation], np.ndarray] = human.step
-        self._device_command: Callable[[np.ndarray, np.ndarray], np.ndarray] = device.command
         self._reference_command = self.reference.command
-        if view_delay_steps > 0 or command_delay_steps > 0:
-            self._delay(view_delay_steps, command_delay_steps)
-
-    def _delay(self, view_steps: int, command_steps: int) -> None:
-        """Replay the display to the operator, and the operator's command to the robot, late:
-        the loop's operator and device calls are wrapped (the default path has no wrapper)."""
-        from fittsbench.sim.conditions import DelayLine
-
-        if view_steps > 0:
-            live = self.seen_2d  # the mix writes the display here every step
-            seen = DelayLine(view_steps, self.start_2d)
-            self.obs.seen_2d = delayed = self.start_2d.copy()
-            step_human = self._human_step
-
-            def human_step(obs: Observation) -> np.ndarray:
-                seen.push(live, delayed)
-                return step_human(obs)
-
-            self._human_step = human_step
-        if command_steps > 0:
-            device = self.device
-            first = device.command(self.start_2d / device.scale, np.zeros(2))
-            line = DelayLine(command_steps, first)
-            fresh = np.zeros(2)
-
-            def device_command(hand: np.ndarray, out: np.ndarray) -> np.ndarray:
-                device.command(hand, fresh)
-                return line.push(fresh, out)
-
-            self._device_command = device_command
 
     def _see_target(self) -> None:
         """The operator sees the active target (set at activation: it holds until the next)."""
         self.obs.target_2d = self.goal_2d
         self.obs.active = self.active
-
-    def operate(self, t_s: float) -> np.ndarray:
-        """Steps 1 and 2 (as :func:`run_steps` does them inline): the operator acts
-        (``uh_2d``) and the robot's reference is returned (a view reused between calls)."""
-        obs = self.obs
-        obs.t_s = t_s
-        obs.activated = self.activated
-        hand = self._human_step(obs)
-        obs.hand_2d = hand
-        self._device_command(hand, self.uh_2d)
-        return self._reference_command(t_s)
 
     def endpoint(self, point_2d: np.ndarray) -> Endpoint:
         """End point of a reach along and across the movement axis, from the target centre,
@@ -223,47 +158,3 @@ class TrialStep:
         self._see_target()
         self.activated = True
         return True
-
-
-def run_steps(step: TrialStep, mix: Mix) -> bool:
-    """Run the trial's steps until the last movement is reached (True) or the time-out (False).
-
-    Args:
-        step: the operator, reference and target sequence.
-        mix: what combines the commands (and moves the arm).
-    """
-    dt, timeout, half_w2 = step.dt_s, step.timeout_s, step.half_width2
-    mix_step, blended, uh2, obs = mix.mix, mix.blended_2d, step.uh_2d, step.obs
-    human_step, device_command = step._human_step, step._device_command
-    reference_command = step._reference_command
-    goal = step.goal_2d
-    stop = interrupt.FLAG  # set by Ctrl-C / SIGTERM during a run: checked between steps
-    i = 0
-    try:
-        while True:
-            t = i * dt
-            if t > timeout:
-                return False
-            if stop.signum:
-                raise interrupt.Interrupt(stop.signum)
-            # 1. The operator sees the display and moves the stick (TrialStep.operate, inline).
-            obs.t_s = t
-            obs.activated = step.activated
-            hand = human_step(obs)
-            obs.hand_2d = hand
-            device_command(hand, uh2)
-            # 2. The robot's autonomous reference.
-            ur2 = reference_command(t)
-            # 3. The mix (and, with the arm, the physics).
-            point = mix_step(i, t, uh2, ur2)
-            step.activated = False
-            i += 1
-            ex = point[0] - goal[0]
-            ey = point[1] - goal[1]
-            if ex * ex + ey * ey < half_w2:  # 4. the reach rule
-                t_reach = mix.on_reach(i, t, point)
-                if not step.advance(t_reach, point, blended):
-                    return True
-                goal = step.goal_2d
-    finally:
-        step.steps = i

@@ -13,8 +13,7 @@ from fittsbench.config.scenario import SHIPPED_DIR, load_scenario
 from fittsbench.human_models import HUMAN_MODELS, Intermittent, SpeedAccuracy
 from fittsbench.human_models.speed_accuracy import _cancel, _min_jerk
 from fittsbench.plugin import HumanContext, InputDevice, Observation
-from fittsbench.sim.replay import KinematicSetup
-from fittsbench.sim.replay_batch import ReplayTrial, replay_many
+from fittsbench.sim.replay import KinematicSetup, ReplayTrial, replay_many
 from fittsbench.sim.task import build_rings
 
 DT = 0.002

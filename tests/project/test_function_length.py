@@ -46,12 +46,8 @@ KNOWN: dict[str, int] = {
     "fittsbench_cli/report/html_report.py:markdown_to_html": 84,
     "fittsbench_cli/runner/resume.py:check_resume": 89,
     "fittsbench_cli/runner/session.py:run_scenario": 148,
-    "fittsbench_cli/sim/batch.py:BatchRunner.__init__": 197,
-    "fittsbench_cli/sim/batch.py:BatchRunner._start": 129,
-    "fittsbench_cli/sim/conditions_batch.py:_reference_rows": 87,
-    "fittsbench_cli/sim/replay_batch.py:_replay_batch": 125,
-    "fittsbench_cli/sim/trial.py:_ArmMix._bind_step": 139,
-    "fittsbench_cli/sim/trial.py:_ArmMix._bind_step.mix": 84,
+    "fittsbench_cli/sim/conditions/reference.py:_reference_rows": 87,
+    "fittsbench_cli/sim/replay.py:_replay_batch": 116,
 }
 
 

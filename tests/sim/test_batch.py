@@ -1,11 +1,13 @@
-"""Lock-step batches (fittsbench.sim.batch) against the serial trial loop: bit for bit.
+"""Lock-step batches (fittsbench.sim.batch) against trials run one by one: bit for bit.
 
-Each scenario runs serially (sim.trial.run_trial, one trial after another) and in lock-step
-batches of several sizes smaller than the number of trials, so slots are refilled after trials
-that ended on reaching all targets, on a time-out or on a fault. Every field a trial records
-must be identical (wall time aside); a slot that kept anything of its previous trial (a
-generator, the arm's state, the IK's warm start, an accumulator, a log row), or trials that
-shared a generator, would change the numbers.
+Each scenario runs one trial after another (sim.trial.run_trial: the trial loop with one slot,
+the operator and the arbiter called through their per-trial forms) and in lock-step batches
+of several sizes smaller than the number of trials (the plug-ins' batched forms), so slots are
+refilled after trials that ended on reaching all targets, on a time-out or on a fault. Every
+field a trial records must be identical (wall time aside); a slot that kept anything of its
+previous trial (a generator, the arm's state, the IK's warm start, an accumulator, a log row),
+trials that shared a generator, or a batched form that differs from its per-trial form would
+change the numbers.
 """
 
 from __future__ import annotations
@@ -36,7 +38,6 @@ from fittsbench.runner.executor import (
     trial_rng,
 )
 from fittsbench.sim import batch as batch_module
-from fittsbench.sim import trial as trial_module
 from fittsbench.sim.batch import BatchRunner, run_batched
 from fittsbench.sim.robot import build_robot
 from fittsbench.sim.trial import TrialEnvironment, run_trial
@@ -88,13 +89,27 @@ def assert_same(a: TrialResult, b: TrialResult) -> None:
         assert x.tobytes() == y.tobytes(), f"{where}, {col}"
 
 
+def one_by_one(env: Any, spec: Any) -> TrialResult:
+    """The trial alone, its operator and arbiter called through their per-trial forms
+    (instances of the scenario's, as a run makes them)."""
+    sc = env.scenario
+    return run_trial(
+        env,
+        spec,
+        trial_rng(sc, spec),
+        human=batch_module.make_human(sc),
+        arbiter=batch_module.make_arbiter(sc, spec.arbiter_index),
+        replayable=True,
+    )
+
+
 def serial_and_batched(
     overrides: dict[str, Any], sizes: tuple[int, ...]
 ) -> tuple[list[TrialResult], dict[int, list[TrialResult]]]:
     sc = parse_scenario(small_scenario_dict(**overrides))
     env = preflight(sc)
     specs = expand_trials(sc)
-    serial = [run_trial(env, spec, trial_rng(sc, spec)) for spec in specs]
+    serial = [one_by_one(env, spec) for spec in specs]
     batched = {}
     for size in sizes:
         trials = [(spec, trial_rng(sc, spec)) for spec in specs]
@@ -197,7 +212,7 @@ def test_a_plugin_error_fails_its_trial_only() -> None:
     results = {r.spec.trial: r for r in run_batched(env, trials, 3, _error_result)}
     assert results[specs[1].trial].reason.startswith("error: ")
     for k in (0, 2, 3):
-        assert_same(run_trial(env, specs[k], trial_rng(sc, specs[k])), results[specs[k].trial])
+        assert_same(one_by_one(env, specs[k]), results[specs[k].trial])
 
 
 @pytest.mark.parametrize(
@@ -229,7 +244,7 @@ def test_contacts_guard_and_the_rerun_with_contacts_on(tmp_path: Path) -> None:
     assert robot.guard is not None
     env = TrialEnvironment(sc, robot=robot)
     specs = expand_trials(sc)
-    serial = [run_trial(env, spec, trial_rng(sc, spec)) for spec in specs]
+    serial = [one_by_one(env, spec) for spec in specs]
     assert any("contacts" in r.info for r in serial)
     for size in (1, 2):
         trials = [(spec, trial_rng(sc, spec)) for spec in specs]
@@ -275,7 +290,7 @@ def test_the_linear_blend_is_computed_for_the_batch(monkeypatch: pytest.MonkeyPa
     sc = parse_scenario(small_scenario_dict(**{**BASE, "arbiters": [{"name": "linear_blend"}]}))
     env = preflight(sc)
     specs = expand_trials(sc)[:3]
-    serial = [run_trial(env, spec, trial_rng(sc, spec)) for spec in specs]
+    serial = [one_by_one(env, spec) for spec in specs]
     sizes = _only_the_batched_form(monkeypatch, LinearBlend, LinearBlendBatch)
     trials = [(spec, trial_rng(sc, spec)) for spec in specs]
     results = sorted(run_batched(env, trials, 2, _error_result), key=lambda r: r.spec.trial)
@@ -304,7 +319,7 @@ def test_the_qp_arbiter_is_computed_for_the_batch(
     sc = parse_scenario(small_scenario_dict(**one))
     env = preflight(sc)
     specs = expand_trials(sc)
-    serial = [run_trial(env, spec, trial_rng(sc, spec)) for spec in specs]
+    serial = [one_by_one(env, spec) for spec in specs]
     binding: list[bool] = []
     sizes = _only_the_batched_form(
         monkeypatch,
@@ -429,7 +444,6 @@ def test_an_operators_batched_form_gives_its_per_trial_forms_results(
 ) -> None:
     """An operator with a batched form is stepped in one call for the batch (behind the
     batch's delay lines in ``conditions``), with the per-trial form's results exactly."""
-    monkeypatch.setattr(trial_module, "make_human", lambda _sc: _Stepper())
     monkeypatch.setattr(batch_module, "make_human", lambda _sc: _Stepper())
     _StepperBatch.calls.clear()
     serial, batched = serial_and_batched(overrides, (5,))
@@ -481,7 +495,6 @@ def test_an_operator_failing_in_its_batched_form_fails_its_trials_only(
 ) -> None:
     """Slots whose batched operator reports a fault fail as the serial loop fails them (same
     reason, same step); the batch's other slots go on, bit for bit."""
-    monkeypatch.setattr(trial_module, "make_human", lambda _sc: _Tripping())
     monkeypatch.setattr(batch_module, "make_human", lambda _sc: _Tripping())
     serial, batched = serial_and_batched(BASE, (5,))
     failed = [r for r in serial if r.status != "ok"]
@@ -512,7 +525,7 @@ def test_the_conditions_are_computed_for_the_batch(monkeypatch: pytest.MonkeyPat
     sc = parse_scenario(small_scenario_dict(**CONDITIONS))
     env = preflight(sc)
     specs = expand_trials(sc)[:6]
-    serial = [run_trial(env, spec, trial_rng(sc, spec)) for spec in specs]
+    serial = [one_by_one(env, spec) for spec in specs]
     assert any(r.limit_clipped_steps for r in serial)  # the limits bind
 
     def never(*_args: Any, **_kwargs: Any) -> Any:
@@ -539,7 +552,7 @@ def test_placements_copied_where_they_are_not_views(monkeypatch: pytest.MonkeyPa
     sc = parse_scenario(small_scenario_dict(**overrides))
     env = preflight(sc)
     specs = expand_trials(sc)
-    serial = [run_trial(env, spec, trial_rng(sc, spec)) for spec in specs]
+    serial = [one_by_one(env, spec) for spec in specs]
     monkeypatch.setattr(placement, "placement_addresses", lambda _M: None)
     runner = BatchRunner(env, 3)
     assert runner.ik._placements.copies

@@ -9,11 +9,9 @@ import numpy as np
 import pytest
 from fittsbench.config.scenario import load_scenario, parse_scenario
 from fittsbench.core.errors import ScenarioError
-from fittsbench.plugin import HumanContext, HumanModel, InputDevice, Observation
+from fittsbench.plugin import HumanContext, HumanModel, Observation
 from fittsbench.runner.executor import expand_trials, preflight, trial_rng
 from fittsbench.sim.conditions import DelayLine, JointLimiter
-from fittsbench.sim.step import TrialStep, run_steps
-from fittsbench.sim.task import build_rings
 from fittsbench.sim.trial import run_trial
 
 from ..conftest import small_scenario_dict
@@ -119,53 +117,43 @@ class _Recorder(HumanModel):
         return self.hand
 
 
-class _Display:
-    """A mix that shows the step number on the display and never reaches a target."""
-
-    def __init__(self, step: TrialStep) -> None:
-        self.step = step
-        self.blended_2d = np.zeros(2)
-        self.received: list[float] = []
-
-    def mix(self, i: int, t_s: float, uh_2d: np.ndarray, ur_2d: np.ndarray) -> np.ndarray:
-        self.received.append(float(uh_2d[0]))
-        self.step.seen_2d[0] = float(i + 1)
-        return np.array([10.0, 10.0])
-
-    def on_reach(self, i: int, t_s: float, point_2d: np.ndarray) -> float:
-        raise AssertionError("no reach expected")
-
-
-@pytest.mark.parametrize(("view", "command"), [(0, 0), (5, 0), (0, 3), (4, 7)])
-def test_delays_replay_the_display_and_the_command_whole_steps_late(view, command) -> None:
-    sc = parse_scenario(small_scenario_dict())
-    ring = build_rings(sc.task, sc.ring, sc.autonomy.duration_s)[0]
-    human = _Recorder()
-    device = InputDevice(3.0, 0.05)
-    step = TrialStep(
-        human,
-        {},
-        device,
-        ring,
-        "cosine",
-        0.002,
-        0.1,
-        np.random.default_rng(0),
-        view_delay_steps=view,
-        command_delay_steps=command,
+def _seen_and_sent(view: int, command: int) -> tuple[np.ndarray, np.ndarray]:
+    """What the operator saw every step, and the blended command the arm was sent (logged), of
+    a 0.1 s trial at gamma 0 whose operator ramps the stick whatever it sees, under a view and
+    a command delay of ``view`` and ``command`` control steps."""
+    sc = parse_scenario(
+        small_scenario_dict(
+            task={"trial_timeout_s": 0.1},
+            autonomy={"levels": [0.0]},
+            rates={"control_hz": 500, "log_hz": 500},
+            teleoperation={"view_delay_s": view * 0.002, "command_delay_s": command * 0.002},
+        )
     )
-    mix = _Display(step)
-    assert not run_steps(step, mix)
-    seen = np.array(human.seen)
-    start = step.start_2d[0]
-    # step i sees what the mix showed after step i - 1 - view (the start before that)
-    for i in range(len(seen)):
-        expected = float(i - view) if i - view >= 1 else start
-        assert seen[i] == pytest.approx(expected), (i, view)
-    received = np.array(mix.received)
-    live = 3.0 * (human.ctx.hand_start_2d[0] + 1e-4 * np.arange(len(received)))
-    assert np.allclose(received[command:], live[: len(received) - command])
-    assert np.allclose(received[:command], 3.0 * human.ctx.hand_start_2d[0])
+    env = preflight(sc)
+    (spec,) = expand_trials(sc)
+    human = _Recorder()
+    result = run_trial(env, spec, trial_rng(sc, spec), human=human)
+    assert result.reason.startswith("timeout")  # the ramp reaches no target
+    return np.array(human.seen), result.trajectory["u_y"]
+
+
+@pytest.mark.parametrize(("view", "command"), [(5, 0), (0, 3), (4, 7)])
+def test_delays_replay_the_display_and_the_command_whole_steps_late(view, command) -> None:
+    """The trial loop's delay lines: with a view delay the operator sees, at step i, what it
+    would have seen at step i - view without one (the start before); with a command delay
+    the arm is sent, at step i, the command of step i - command (the stick's start before)."""
+    seen0, sent0 = _seen_and_sent(0, 0)
+    seen, sent = _seen_and_sent(view, command)
+    n = len(seen0)
+    assert len(seen) == n and len(sent0) == len(sent) > 40
+    start = seen0[0]
+    if command == 0:
+        assert np.array_equal(seen[view:], seen0[: n - view])
+        assert np.all(seen[:view] == start)
+    assert np.array_equal(sent[command:], sent0[: len(sent) - command])
+    assert np.all(sent[:command] == sent0[0])
+    if view and command:  # the operator sees the delayed command's display, view steps late
+        assert np.array_equal(seen[view + command :], seen0[: n - view - command])
 
 
 def test_delay_line_and_joint_limiter() -> None:

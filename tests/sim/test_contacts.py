@@ -125,9 +125,10 @@ def test_a_model_with_an_obstacle_keeps_its_contacts_and_the_arm_touches_it(
     spec = expand_trials(sc)[0]
     touched = run_trial(env, spec, trial_rng(sc, spec))
     assert touched.status.value == "ok"
-    # The same trial with contacts off goes through the sphere: another trajectory.
+    # The same trial with contacts off goes through the sphere: another trajectory (an
+    # environment's trial loop is made of its model as it stands: a new one after the change).
     robot.model.opt.disableflags |= CONTACT_OFF
-    through = run_trial(env, spec, trial_rng(sc, spec))
+    through = run_trial(TrialEnvironment(sc, robot=robot), spec, trial_rng(sc, spec))
     assert not _same(touched, through)
 
 

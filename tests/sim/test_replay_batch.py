@@ -1,4 +1,5 @@
-"""The lock-step arm-free replay (``replay_many``) against the per-trial replay, bit for bit."""
+"""The arm-free replay in lock step (``replay_many``, the operators' batched forms) against each
+trial replayed alone with a new instance of its operator (its per-trial form), bit for bit."""
 
 from __future__ import annotations
 
@@ -6,8 +7,13 @@ import numpy as np
 import pytest
 from fittsbench.config.scenario import SHIPPED_DIR, load_scenario
 from fittsbench.human_models import HUMAN_MODELS
-from fittsbench.sim.replay import KinematicSetup, kinematic_log, kinematic_trial
-from fittsbench.sim.replay_batch import ReplayTrial, replay_many
+from fittsbench.sim.replay import (
+    KinematicSetup,
+    ReplayTrial,
+    kinematic_log,
+    kinematic_trial,
+    replay_many,
+)
 from fittsbench.sim.task import build_rings
 
 
@@ -43,7 +49,7 @@ def test_replay_many_gives_each_trial_its_per_trial_replay_bit_for_bit(
     rings, setup = study_rings
     cls, specs = _trials(name, rings, extra)
     serial = [
-        kinematic_log(cls, p, r, g, np.random.default_rng(list(key)), setup)
+        kinematic_log(cls(), p, r, g, np.random.default_rng(list(key)), setup)
         for p, r, g, key in specs
     ]
     # Batches of 5 (uneven, several batches) and one batch of all.
@@ -72,6 +78,6 @@ def test_replay_many_without_a_log_and_with_a_timeout(study_rings) -> None:
     )
     for (p, r, g, k), (res, log) in zip(specs, batch, strict=True):
         assert log is None
-        assert res == kinematic_trial(cls, p, r, g, np.random.default_rng(list(k)), short)
+        assert res == kinematic_trial(cls(), p, r, g, np.random.default_rng(list(k)), short)
     # A 3 s limit stops most of these 8-movement trials: they are reported incomplete.
     assert any(not res.completed for res, _ in batch)

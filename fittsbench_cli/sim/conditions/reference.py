@@ -1,21 +1,10 @@
-"""The scenario's conditions (:mod:`fittsbench.sim.conditions`) for a lock-step batch, compiled.
+"""What the robot knows of the goal (``autonomy.goal``) and autonomy that errs
+(``autonomy.errors``): the robot's reference under the scenario's conditions.
 
-A lock-step batch (:mod:`fittsbench.sim.batch`) runs every condition of its trials as rows of
-its own arrays, one compiled call per lock step for all the slots:
-
-* the delay lines (:class:`~fittsbench.sim.conditions.DelayLine`): the operator's view and the
-  operator's command, each a ring buffer per slot (:func:`delay_rows`);
-* the robot's reference under the scenario's goal knowledge and errors
-  (:class:`~fittsbench.sim.conditions.ConditionedReference`: the inferred goal, the wrong-goal
-  episodes, the bias and the smooth noise; :class:`BatchReferences`);
-* the joint limits (:class:`~fittsbench.sim.conditions.JointLimiter`: :func:`limit_slot`, which the batch's
-  servo kernel calls).
-
-The per-trial classes stay the reference: each slot's trial still makes its own
-:class:`ConditionedReference` (its draws of the wrong goals and the noise's start come from
-it, and its ``activate`` runs at every activation), and its rows are loaded from it; the
-kernels do what its ``command`` does, the same floating-point operations in the same order,
-so a trial's numbers do not depend on the batch (``tests/sim/test_batch.py``, ``conditions``).
+:class:`ConditionedReference` is the per-trial form: each trial makes one (its draws of the
+wrong goals and the noise's start come from it, and its ``activate`` runs at every
+activation); :class:`BatchReferences` the batched form, whose rows are loaded from each
+trial's own and whose compiled call does what its ``command`` does.
 
 The noise: the per-trial reference draws two standard normals a step from the errors'
 generator; a slot draws them ``NOISE_BLOCK`` steps at a time from the same generator (NumPy
@@ -25,13 +14,163 @@ gives the same numbers either way, and nothing else draws from that generator).
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING
 
 import numpy as np
-from fittsbench.arbiters.goal_inference import posterior_rows, start_rows
-from fittsbench.sim.conditions import ConditionedReference
+from fittsbench.arbiters.goal_inference import GoalInference, posterior_rows, start_rows
+from fittsbench.config.scenario import Scenario
+from fittsbench.plugin import AutonomousReference, RingGeometry, StepState
 from numba import njit
 
-__all__ = ["NOISE_BLOCK", "BatchReferences", "delay_rows", "limit_slot"]
+if TYPE_CHECKING:
+    from fittsbench.sim.step import TrialStep
+
+__all__ = ["NOISE_BLOCK", "BatchReferences", "ConditionedReference", "errors_rng"]
+
+
+def errors_rng(scenario: Scenario, participant: int, ring_index: int, gamma_index: int):
+    """The generator of a trial's autonomy errors: keyed like the trial's own generator (by
+    seed, participant and condition, never by arbiter), on a stream of its own."""
+    return np.random.default_rng(
+        np.random.SeedSequence([scenario.seed, 3, participant, ring_index, gamma_index])
+    )
+
+
+class ConditionedReference:
+    """The robot's autonomous command under the scenario's goal knowledge and errors; it has
+    the interface of :class:`fittsbench.plugin.AutonomousReference` (``activate``,
+    ``command``), so :class:`fittsbench.sim.step.TrialStep` uses it in its place.
+
+    Args:
+        scenario: the scenario (``autonomy.*``).
+        ring: the ring's geometry.
+        step: the trial's step (the operator's command ``uh_2d``, the sequence).
+        rng: the errors' generator (:func:`errors_rng`).
+        dt_s: control period [s].
+    """
+
+    def __init__(
+        self,
+        scenario: Scenario,
+        ring: RingGeometry,
+        step: TrialStep,
+        rng: np.random.Generator,
+        dt_s: float,
+    ) -> None:
+        autonomy = scenario.autonomy
+        errors = autonomy.errors
+        self.step = step
+        self.targets_2d = ring.targets_2d
+        self.profile = autonomy.profile
+        self.duration_s = ring.reference_duration_s
+        self.base = AutonomousReference(autonomy.profile, ring.reference_duration_s)
+        self.astray = AutonomousReference(autonomy.profile, ring.reference_duration_s)
+        self.inferred = autonomy.goal == "inferred"
+        if self.inferred:
+            self.inference = GoalInference(autonomy.rationality)
+            targets3 = np.column_stack([ring.targets_2d, np.zeros(len(ring.targets_2d))])
+            self.inference.reset_targets(
+                targets3, ring.amplitude_m, autonomy.profile, ring.reference_duration_s
+            )
+            self.state = StepState()
+            self._pending = False
+        # Per movement k (1..n): a wrong target or -1; drawn once, whatever the arbiter.
+        n_moves = len(ring.order) - 1
+        self.wrong: list[int] = [-1] * (n_moves + 1)
+        if errors.wrong_goal_probability > 0.0:
+            draws = rng.random(n_moves)
+            picks = rng.random(n_moves)
+            order = ring.order
+            for k in range(1, n_moves + 1):
+                if draws[k - 1] < errors.wrong_goal_probability:
+                    others = [
+                        t for t in range(len(ring.targets_2d)) if t not in (order[k - 1], order[k])
+                    ]
+                    self.wrong[k] = others[min(int(picks[k - 1] * len(others)), len(others) - 1)]
+        self.wrong_duration_s = errors.wrong_goal_duration_s
+        self.bias = np.array(errors.bias_m, dtype=float)
+        self.noise_sd = errors.noise_m
+        self.noise = np.zeros(2)
+        self.noise_a = math.exp(-dt_s / errors.noise_time_constant_s)
+        self.noise_b = errors.noise_m * math.sqrt(1.0 - self.noise_a**2)
+        self.rng = rng
+        if self.noise_sd > 0.0:  # start in the stationary distribution
+            self.noise = rng.normal(0.0, self.noise_sd, 2)
+        self.episode_end = -1.0  # end of a wrong-goal episode [s]; < 0: none
+        self.goal_2d = np.zeros(2)
+        self.previous_2d = np.zeros(2)
+        self.raw = np.zeros(2)  # the reference before bias and noise
+        self.out = np.zeros(2)
+
+    def activate(
+        self,
+        t_s: float,
+        blended_2d: np.ndarray,
+        previous_target_2d: np.ndarray,
+        target_2d: np.ndarray,
+    ) -> None:
+        """A new target becomes active at ``t_s`` (movement ``step.k``)."""
+        self.goal_2d[:] = target_2d
+        self.previous_2d[:] = previous_target_2d
+        wrong = self.wrong[self.step.k]
+        if wrong >= 0:
+            self.astray.activate(t_s, blended_2d, previous_target_2d, self.targets_2d[wrong])
+            self.episode_end = t_s + self.wrong_duration_s
+        else:
+            self.episode_end = -1.0
+        if self.inferred:
+            self._pending = True
+            self._start = np.asarray(blended_2d, dtype=float).copy()
+        else:
+            self.base.activate(t_s, blended_2d, previous_target_2d, target_2d)
+
+    def command(self, t_s: float) -> np.ndarray:
+        """The reference at ``t_s`` (a view reused between calls)."""
+        raw = self.raw
+        if self.inferred:
+            p = self._infer(t_s)
+        if self.episode_end >= 0.0:
+            if t_s < self.episode_end:
+                raw[:] = self.astray.command(t_s)
+                return self._perturb(raw)
+            # The episode ends: start afresh toward the goal from where the robot is.
+            here = self.astray.command(t_s).copy()
+            self.episode_end = -1.0
+            if self.inferred:
+                self.inference.restart(t_s, np.array([here[0], here[1], 0.0]))
+                p = self.inference.robot_command(t_s)
+            else:
+                self.base.activate(t_s, here, here, self.goal_2d)
+        if self.inferred:
+            raw[0], raw[1] = p[0], p[1]
+        else:
+            raw[:] = self.base.command(t_s)
+        return self._perturb(raw)
+
+    def _infer(self, t_s: float) -> np.ndarray:
+        """Fold in this step's operator command; the robot's command toward the predicted goal."""
+        state, uh = self.state, self.step.uh_2d
+        state.t_s = t_s
+        state.u_h[0], state.u_h[1] = uh[0], uh[1]
+        if self._pending:
+            state.activated = True
+            state.previous = int(self.step.previous)
+            state.start_u[0], state.start_u[1] = self._start[0], self._start[1]
+            self._pending = False
+        else:
+            state.activated = False
+        self.inference.update(state)
+        return self.inference.robot_command(t_s)
+
+    def _perturb(self, raw: np.ndarray) -> np.ndarray:
+        out = self.out
+        if self.noise_sd > 0.0:
+            self.noise *= self.noise_a
+            self.noise += self.noise_b * self.rng.standard_normal(2)
+        out[0] = raw[0] + self.bias[0] + self.noise[0]
+        out[1] = raw[1] + self.bias[1] + self.noise[1]
+        return out
+
 
 #: Steps of noise a slot draws at a time.
 NOISE_BLOCK = 512
@@ -267,75 +406,3 @@ class BatchReferences:
                 assert rng is not None
                 self.noise[s] = rng.standard_normal((NOISE_BLOCK, 2))
                 iv[s, _NOISE_I] = 0
-
-
-@njit(cache=True, fastmath=False)
-def delay_rows(
-    slots: np.ndarray, value: np.ndarray, buffer: np.ndarray, at: np.ndarray, out: np.ndarray
-) -> None:  # pragma: no cover - compiled
-    """:meth:`DelayLine.push` for the rows ``slots``: each slot's ``value`` row stored in its
-    ring ``buffer`` (B, steps + 1, 2) at its count ``at``, and the value of ``steps`` steps
-    ago into its row of ``out``."""
-    n = buffer.shape[1]
-    for k in range(slots.shape[0]):
-        s = slots[k]
-        i = at[s]
-        row = buffer[s, i % n]
-        row[0], row[1] = value[s, 0], value[s, 1]
-        old = buffer[s, (i + 1) % n]
-        out[s, 0], out[s, 1] = old[0], old[1]
-        at[s] = i + 1
-
-
-@njit(cache=True, fastmath=False)
-def _max(a: float, b: float) -> float:  # pragma: no cover - compiled
-    """NumPy's clip's lower bound (its ``_NPY_MAX``: a NaN ``a`` kept)."""
-    if a != a:
-        return a
-    return a if a > b else b
-
-
-@njit(cache=True, fastmath=False)
-def _min(a: float, b: float) -> float:  # pragma: no cover - compiled
-    """NumPy's clip's upper bound (its ``_NPY_MIN``)."""
-    if a != a:
-        return a
-    return a if a < b else b
-
-
-@njit(cache=True, fastmath=False)
-def _clip1(
-    x: float, prev: float, step: float, lower: float, upper: float
-) -> float:  # pragma: no cover
-    """One joint of :meth:`JointLimiter.clip`: the speed limit's ``np.clip``, then the range's
-    (bounds ``np.minimum(lower, prev)``, ``np.maximum(upper, prev)``: a NaN of either kept)."""
-    q = _min(_max(x, prev - step), prev + step)
-    lo = lower if lower != lower else prev if prev != prev else lower if lower <= prev else prev
-    hi = upper if upper != upper else prev if prev != prev else upper if upper >= prev else prev
-    return _min(_max(q, lo), hi)
-
-
-@njit(cache=True, fastmath=False)
-def limit_slot(
-    s: int,
-    q_ref: np.ndarray,
-    q_prev: np.ndarray,
-    step_max: np.ndarray,
-    lower: np.ndarray,
-    upper: np.ndarray,
-) -> bool:  # pragma: no cover - compiled
-    """:meth:`JointLimiter.clip` for row ``s``: its targets ``q_ref`` clipped in place where one
-    changes (True: the step from ``q_prev`` to the speed limit, then the range), left as they
-    are otherwise (False)."""
-    nq = q_ref.shape[1]
-    changed = False
-    for c in range(nq):
-        x = q_ref[s, c]
-        if not _clip1(x, q_prev[s, c], step_max[c], lower[c], upper[c]) == x:
-            changed = True  # np.array_equal: a NaN is never equal
-            break
-    if not changed:
-        return False
-    for c in range(nq):
-        q_ref[s, c] = _clip1(q_ref[s, c], q_prev[s, c], step_max[c], lower[c], upper[c])
-    return True
