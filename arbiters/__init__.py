@@ -1,23 +1,22 @@
-"""Pluggable arbitration schemes, one class per module, registered by name."""
+"""Pluggable arbitration schemes, one module per arbiter, registered by the module's name.
+
+A module of this package that names its class in ``ARBITER`` is the arbiter of that name
+(``linear_blend.py`` is ``linear_blend``): adding an arbiter is adding its module (and its
+section in ``docs/arbiters.md``, whose parameter table a test reads).
+"""
 
 from __future__ import annotations
 
-from fittsbench.arbiters.linear_blend import LinearBlend
-from fittsbench.arbiters.policy_blend import PolicyBlend
-from fittsbench.arbiters.qp_arbitration import QPArbitration
+import importlib
+import pkgutil
+
 from fittsbench.plugin import Arbiter, ArbiterContext, Registry, StepState
 
 ARBITERS: Registry[Arbiter] = Registry("arbiter", "fittsbench.arbiters", Arbiter)  # type: ignore[type-abstract]
-ARBITERS.register("linear_blend", LinearBlend)
-ARBITERS.register("policy_blend", PolicyBlend)
-ARBITERS.register("qp_arbitration", QPArbitration)
 
-__all__ = [
-    "ARBITERS",
-    "Arbiter",
-    "ArbiterContext",
-    "LinearBlend",
-    "PolicyBlend",
-    "QPArbitration",
-    "StepState",
-]
+for _module in sorted(pkgutil.iter_modules(__path__), key=lambda m: m.name):
+    _arbiter = getattr(importlib.import_module(f"{__name__}.{_module.name}"), "ARBITER", None)
+    if _arbiter is not None:
+        ARBITERS.register(_module.name, _arbiter)
+
+__all__ = ["ARBITERS", "Arbiter", "ArbiterContext", "StepState"]

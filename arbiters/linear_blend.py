@@ -61,3 +61,7 @@ class LinearBlend(Arbiter):
 
     def command(self, state: StepState) -> np.ndarray:
         return self.blend(self._gamma, state.u_r, state.u_h, self._out)
+
+
+#: This module's arbiter (registered as the module's name: fittsbench.arbiters).
+ARBITER = LinearBlend

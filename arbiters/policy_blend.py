@@ -7,14 +7,14 @@ from collections.abc import Mapping
 from typing import Any, ClassVar
 
 import numpy as np
-from fittsbench.arbiters.goal_inference import (
+from fittsbench.plugin import Arbiter, ArbiterContext, BatchArbiter, BatchStepState, StepState
+from fittsbench.plugin.goal_inference import (
     GoalInference,
     confidence_ramp,
     posterior_rows,
     start_rows,
     toward,
 )
-from fittsbench.plugin import Arbiter, ArbiterContext, BatchArbiter, BatchStepState, StepState
 from numba import njit
 
 # Columns of the batched form's per-slot floats ...
@@ -215,7 +215,7 @@ class PolicyBlend(Arbiter):
     """Blend the human's command with a robot that infers the goal and heads for it.
 
     Every step the robot updates a posterior over the ring's targets from the human's motion
-    (``arbiters.goal_inference``: minimum-cost / maximum-entropy inference with path length as
+    (``fittsbench.plugin.goal_inference``: minimum-cost / maximum-entropy inference with path length as
     the cost); it is not told the active target. Its command follows the scenario's autonomous
     reference toward the most likely target, and the robot's share of the command is
 
@@ -306,3 +306,7 @@ class PolicyBlend(Arbiter):
 
     def weight(self) -> float:
         return self._alpha
+
+
+#: This module's arbiter (registered as the module's name: fittsbench.arbiters).
+ARBITER = PolicyBlend

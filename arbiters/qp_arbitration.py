@@ -11,7 +11,6 @@ import numpy as np
 import qpsolvers
 import scipy.sparse as spa
 from fittsbench.arbiters import daqp_native
-from fittsbench.arbiters.goal_inference import GoalInference, confidence_ramp, toward
 from fittsbench.arbiters.qp_kernels import (
     apply_rows,
     apply_velocity,
@@ -32,6 +31,7 @@ from fittsbench.plugin import (
     StepState,
     TrialFault,
 )
+from fittsbench.plugin.goal_inference import GoalInference, confidence_ramp, toward
 from fittsbench.plugin.placement import Placements, poses_into
 
 
@@ -615,3 +615,7 @@ class QPArbitration(Arbiter):
             P, qv, self._no_rows if A is None else A, bupper, blower, self._sense, **self.settings
         )
         return x if exitflag > 0 else None
+
+
+#: This module's arbiter (registered as the module's name: fittsbench.arbiters).
+ARBITER = QPArbitration

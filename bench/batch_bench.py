@@ -88,7 +88,7 @@ def batch_bench(
     timeout_s: float = 8.0,
     repeat: int = 1,
 ) -> dict[str, Any]:
-    """The figures: per arbiter, the serial loop's and each batch size's cost per trial-step
+    """The figures: per arbiter, one trial after another's and each batch size's cost per trial-step
     [us] (the fastest of ``repeat`` runs), their ratio to bare ``mj_step``, and whether every
     batched trial equals its serial run."""
     rows: list[dict[str, Any]] = []

@@ -1,27 +1,21 @@
-"""Pluggable synthetic operators, one class per module, registered by name."""
+"""Pluggable synthetic operators, one module per operator, registered by the module's name.
+
+A module of this package that names its class in ``HUMAN_MODEL`` is the operator of that name
+(``min_jerk.py`` is ``min_jerk``): adding an operator is adding its module.
+"""
 
 from __future__ import annotations
 
-from fittsbench.human_models.intermittent import Intermittent
-from fittsbench.human_models.min_jerk import MinJerk
-from fittsbench.human_models.speed_accuracy import SpeedAccuracy
-from fittsbench.human_models.visual_feedback import VisualFeedback
+import importlib
+import pkgutil
+
 from fittsbench.plugin import HumanContext, HumanModel, InputDevice, Observation, Registry
 
 HUMAN_MODELS: Registry[HumanModel] = Registry("human model", "fittsbench.human_models", HumanModel)  # type: ignore[type-abstract]
-HUMAN_MODELS.register("intermittent", Intermittent)
-HUMAN_MODELS.register("min_jerk", MinJerk)
-HUMAN_MODELS.register("speed_accuracy", SpeedAccuracy)
-HUMAN_MODELS.register("visual_feedback", VisualFeedback)
 
-__all__ = [
-    "HUMAN_MODELS",
-    "HumanContext",
-    "HumanModel",
-    "InputDevice",
-    "Intermittent",
-    "MinJerk",
-    "Observation",
-    "SpeedAccuracy",
-    "VisualFeedback",
-]
+for _module in sorted(pkgutil.iter_modules(__path__), key=lambda m: m.name):
+    _model = getattr(importlib.import_module(f"{__name__}.{_module.name}"), "HUMAN_MODEL", None)
+    if _model is not None:
+        HUMAN_MODELS.register(_module.name, _model)
+
+__all__ = ["HUMAN_MODELS", "HumanContext", "HumanModel", "InputDevice", "Observation"]

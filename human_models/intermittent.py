@@ -687,3 +687,7 @@ class Intermittent(HumanModel):
         hand[0] = hx_held
         hand[1] = hy_held
         return hand
+
+
+#: This module's operator (registered as the module's name: fittsbench.human_models).
+HUMAN_MODEL = Intermittent

@@ -411,3 +411,7 @@ class MinJerk(HumanModel):
             if ex * ex + ey * ey >= self.half_w * self.half_w:
                 self.plan_at = obs.t_s + self.corr_delay
         return self.hand
+
+
+#: This module's operator (registered as the module's name: fittsbench.human_models).
+HUMAN_MODEL = MinJerk

@@ -399,3 +399,7 @@ class SpeedAccuracy(Intermittent):
             return
         self.strokes.append(stroke)
         self.primary = False
+
+
+#: This module's operator (registered as the module's name: fittsbench.human_models).
+HUMAN_MODEL = SpeedAccuracy

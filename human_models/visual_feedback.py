@@ -229,3 +229,7 @@ class VisualFeedback(HumanModel):
         self.hand[0] += self.vel[0] * dt
         self.hand[1] += self.vel[1] * dt
         return self.hand
+
+
+#: This module's operator (registered as the module's name: fittsbench.human_models).
+HUMAN_MODEL = VisualFeedback

@@ -207,7 +207,7 @@ class AutonomySpec(_Strict):
         "oracle",
         description="What the robot knows of the goal: `oracle`, the active target (the "
         "study); `inferred`, the target it infers from the operator's command (the inference "
-        "of `policy_blend`, arbiters/goal_inference.py), the same for every arbiter.",
+        "of `policy_blend`, fittsbench.plugin.goal_inference), the same for every arbiter.",
     )
     rationality: float = Field(
         12.0,

@@ -20,6 +20,7 @@ from fittsbench.plugin.batch import (
     human_batch_form,
 )
 from fittsbench.plugin.geometry import AutonomousReference, RingGeometry
+from fittsbench.plugin.goal_inference import GoalInference
 from fittsbench.plugin.human import HumanContext, HumanModel, InputDevice, Observation
 from fittsbench.plugin.kinematics import IKSettings, Kinematics, Pose, hand_down_rotation
 
@@ -31,6 +32,7 @@ __all__ = [
     "BatchHumanModel",
     "BatchObservation",
     "BatchStepState",
+    "GoalInference",
     "HumanContext",
     "HumanModel",
     "IKSettings",

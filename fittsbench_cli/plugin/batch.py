@@ -15,9 +15,8 @@ does for it automatically (:func:`batch_form`).
 
 An operator class (:class:`fittsbench.plugin.HumanModel`) may likewise name a
 :class:`BatchHumanModel` subclass in ``batched``: the batch then calls it once a step for all
-its slots with a :class:`BatchObservation` (where the scenario delays the operator's view or
-command, the batch calls it slot by slot behind the delay lines). An operator without one is
-called trial by trial, as in the serial loop.
+its slots with a :class:`BatchObservation` (behind the batch's delay lines where the scenario
+delays the operator's view or command). An operator without one is called trial by trial.
 
 A batched form stands for the per-trial methods its class had when the class was made: a
 subclass that overrides ``command`` (or ``step``, ``reset``, ``weight``) without declaring a
@@ -162,7 +161,7 @@ class BatchArbiter(ABC):
 
 class PerTrialArbiters(BatchArbiter):
     """The batched form of an arbiter that has only the per-trial one: a new instance per
-    trial (as the serial loop makes it), called slot by slot with its :class:`StepState`.
+    trial, called slot by slot with its :class:`StepState`.
 
     Args:
         make: makes a new per-trial instance with the scenario's parameters.

@@ -4,14 +4,50 @@
 from __future__ import annotations
 
 import inspect
+import re
 from typing import Any
 
 from fittsbench.core.errors import PluginError
 
 
 def _summary(cls: type) -> str:
+    """The docstring's first sentence (its first paragraph up to the first full stop)."""
+    doc = (inspect.getdoc(cls) or "").strip()
+    first = " ".join(doc.split("\n\n", 1)[0].split())
+    return _first_sentence(first)
+
+
+def _first_sentence(text: str) -> str:
+    end = re.search(r"\.(\s|$)", text)
+    return text[: end.start() + 1] if end else text
+
+
+_ENTRY = re.compile(r"^    ([a-z_][a-z0-9_]*(?:, [a-z_][a-z0-9_]*)*): (.*)$")
+
+
+def parameter_help(cls: type) -> dict[str, str]:
+    """What each parameter means, from the class docstring's ``Parameters:`` section (its
+    first sentence, the default's aside and reStructuredText quotes left out), by name."""
     doc = inspect.getdoc(cls) or ""
-    return doc.strip().splitlines()[0] if doc.strip() else ""
+    if "\nParameters:\n" not in doc:
+        return {}
+    section = doc.split("\nParameters:\n", 1)[1]
+    entries: list[tuple[list[str], list[str]]] = []
+    for line in section.splitlines():
+        match = _ENTRY.match(line)
+        if match:
+            entries.append((match.group(1).split(", "), [match.group(2)]))
+        elif line.startswith("        ") and entries:
+            entries[-1][1].append(line.strip())
+        elif line.strip():
+            break  # the section ends at the first line that is neither an entry nor its text
+    out: dict[str, str] = {}
+    for names, text in entries:
+        words = " ".join(" ".join(text).replace("``", "").split())
+        words = re.sub(r" \(default[^)]*\)", "", words)
+        for name in names:
+            out[name] = _first_sentence(words)
+    return out
 
 
 def _origin(registry: Any, name: str, cls: type) -> str:
@@ -39,8 +75,13 @@ def arbiter_lines() -> list[str]:
         if _summary(cls):
             lines.append(f"  {_summary(cls)}")
         defaults = getattr(cls, "defaults", {}) or {}
+        meaning = parameter_help(cls)
         if defaults:
-            lines += [f"  {key} = {_value(value)}" for key, value in defaults.items()]
+            width = max(len(f"{k} = {_value(v)}") for k, v in defaults.items())
+            for key, value in defaults.items():
+                shown = f"{key} = {_value(value)}"
+                text = meaning.get(key, "")
+                lines.append(f"  {shown:<{width}}  {text}".rstrip())
         else:
             lines.append("  (no parameters)")
         lines.append("")

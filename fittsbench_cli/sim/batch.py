@@ -1,26 +1,30 @@
-"""Lock-step batches: a queue of trials run together, one control step for all of them at a time.
+"""The trial loop: a queue of trials run in lock step, one control step for all of them at a time.
 
-A :class:`BatchRunner` holds ``n_slots`` trials of one scenario. Every lock step it runs, for
-each slot, the trial's operator, device and autonomous reference through their per-trial
-interfaces (exactly the calls :func:`fittsbench.sim.step.run_steps` makes); the arbiters through
-their batched forms (:mod:`fittsbench.plugin.batch`: one call per arbiter of the scenario for
-all the slots holding its trials; an arbiter with only the per-trial form is called slot by
-slot); then for the whole batch: the IK (:class:`fittsbench.sim.ik_batch.BatchIK`, one compiled update for all slots),
-the IK's checks, the servo feed-forward and the contact guards' bounds (one compiled call), the
-physics (one :class:`mujoco.batch.Batch` step of every slot's simulation), and the view, the
-effort measures and the reach rule (one compiled call).
-A trial that ends (all targets reached, a fault, the time-out) leaves its slot to the next trial
-of the queue.
+A :class:`BatchRunner` holds ``n_slots`` trials of one scenario; a trial alone
+(:func:`fittsbench.sim.trial.run_trial`) is a runner of one slot, so the step is written once,
+here, in the order :mod:`fittsbench.sim.step` states. Every lock step it runs, for each slot,
+the trial's operator through its batched form (:mod:`fittsbench.plugin.batch`: one call for all
+the slots; an operator with only the per-trial form, or one a trial brings of its own, is
+called slot by slot), then for the whole batch: the device, the robot's reference and the
+scenario's conditions (:mod:`fittsbench.sim.conditions`, in their batched forms); the arbiters
+through their batched forms (one call per arbiter for all the slots holding its trials; an
+arbiter with only the per-trial form is called slot by slot); the IK
+(:class:`fittsbench.sim.ik_batch.BatchIK`, one compiled update for all slots), the IK's checks,
+the servo feed-forward and the contact guards' bounds (one compiled call), the physics (one
+:class:`mujoco.batch.Batch` step of every slot's simulation), and the view, the effort measures
+and the reach rule (one compiled call). A trial that ends (all targets reached, a fault, the
+time-out) leaves its slot to the next trial of the queue.
 
 Every trial keeps its own random generator (made by the caller, keyed per trial as the runner
 does), its own operator, arbiter, kinematics and MuJoCo state, so the batch changes nothing a
-trial computes: its reaches, trajectory, status and reason are bit for bit those of
-:func:`fittsbench.sim.trial.run_trial`, at any batch size (``tests/sim/test_batch.py``). What
-differs is ``wall_s``: a trial's share of the batch's time (each lock step's time divided among
-the slots it advanced), so that the trials' wall times still add up to the batch's.
+trial computes: its reaches, trajectory, status and reason are bit for bit the same at any
+batch size (``tests/sim/test_batch.py``, against each trial alone through its plug-ins'
+per-trial forms). What differs is ``wall_s``: a trial's share of the batch's time (each lock
+step's time divided among the slots it advanced), so that the trials' wall times still add up
+to the batch's.
 
-The per-trial set-up (operator, reference, conditions, arbiter, buffers) is the serial loop's
-own (:class:`fittsbench.sim.trial._ArmMix`), given a view of the slot's MuJoCo state.
+A trial's set-up (operator, reference, limits, arbiter context, log) is
+:class:`fittsbench.sim.trial_setup.TrialSetup`'s, on the slot's rows.
 """
 
 from __future__ import annotations
@@ -146,7 +150,7 @@ def _commands(
     ipar: np.ndarray,
 ) -> None:  # pragma: no cover - compiled
     """The human's and the robot's commands in the base frame (``StepState.u_h``, ``u_r``)
-    and the trial time (``StepState.t_s``: steps * dt, the serial loop's arithmetic)."""
+    and the trial time (``StepState.t_s``: steps * dt)."""
     h, v, oh, ov, dt = ipar[_H], ipar[_V], par[_OH], par[_OV], par[_DT]
     for k in range(slots.shape[0]):
         s = slots[k]
@@ -167,7 +171,7 @@ def _near(
     g_slack: np.ndarray,
 ) -> bool:  # pragma: no cover - compiled
     """Slot ``s``'s contact-guard test (:func:`fittsbench.sim.kernels.contact_clear`, the
-    serial loop's): sets its ``_NEAR`` flag, and returns it, where a guarded slot's bound cannot
+    trial's guard): sets its ``_NEAR`` flag, and returns it, where a guarded slot's bound cannot
     prove a clearance at its posture."""
     near = bool(flags[_GUARDED, s]) and not contact_clear(qpos[s], g_qc[s], g_w, g_slack[s])
     flags[_NEAR, s] = 1 if near else 0
@@ -199,7 +203,7 @@ def _to_servo(
     clipped: np.ndarray,
     i1: np.ndarray,
 ) -> tuple[int, int, int]:  # pragma: no cover - compiled
-    """From the IK's solutions to the servo commands, as the serial loop does it.
+    """From the IK's solutions to the servo commands.
 
     ``mode & 1``, for the slots that went through the IK: the checks of its residual (the
     ``_IK_FLAG`` flag: 1 above the scenario's ``fail_error_m``, 2 nan, a fault after the first
@@ -287,7 +291,7 @@ def _after_physics(
     due: np.ndarray,
 ) -> int:  # pragma: no cover - compiled
     """Each slot's TCP in the ring plane, the operator's view, the effort accumulators and the
-    reach rule, as the serial step does them after the physics; then its step count. Flags in
+    reach rule, after the physics; then its step count. Flags in
     ``_EVENTS`` what needs the slot's trial (1: the stability check, 2: a log row, 4: the
     active target reached); the slots with one go to ``due`` (in the order of ``slots``), and
     how many they are is returned."""
@@ -353,8 +357,8 @@ def _step_times(
     t_s: np.ndarray,
 ) -> bool:  # pragma: no cover - compiled
     """Whether every slot of ``slots`` is plain (its operator, device and reference batched)
-    and none is past ``timeout``: then each slot's trial time ``steps[s] * dt`` (the serial
-    loop's ``i * dt``) is written into ``t_s``; otherwise nothing is."""
+    and none is past ``timeout``: then each slot's trial time ``steps[s] * dt`` is written into
+    ``t_s``; otherwise nothing is."""
     for k in range(slots.shape[0]):
         s = slots[k]
         if not plain[s] or steps[s] * dt > timeout:
@@ -442,8 +446,8 @@ def _log_and_check(
 ) -> int:  # pragma: no cover - compiled
     """For the slots with events (:func:`_after_physics`'s flags): the stability check (1:
     ``bad`` 1 for a non-finite state, 2 + w for MuJoCo warning w; such a slot gets no log row)
-    and the log row (2: all its columns but the arbiter's weight), as the serial loop writes
-    them. Returns how many slots are ``bad``."""
+    and the log row (2: all its columns but the arbiter's weight). Returns how many slots are
+    ``bad``."""
     dt, log_every = par[_DT], par[_LOG_EVERY]
     u2 = p2[_U2]
     count = 0
@@ -635,7 +639,7 @@ class BatchRunner:
         # Contacts off under a guard (sim.robot.ContactGuard): each slot its own guard, whose
         # reference posture and slacks are its rows of the batch's (below). The guards share
         # the robot's guard's model, its MjData (a scratch space every distance computation
-        # overwrites, as the serial loop's trials share it) and its weights.
+        # overwrites) and its weights.
         guard = getattr(robot, "guard", None)
         self.guards = [copy.copy(guard) for _ in range(B)] if guard is not None else None
 
@@ -1085,7 +1089,7 @@ class BatchRunner:
             trials: the queue: (spec, generator) pairs, or (spec, generator, plug-ins), taken
                 as slots free up.
             on_error: the failed result of a trial whose plug-in raised an unexpected error
-                (the runner's, which a serial run records for it).
+                (the runner's).
 
         Raises:
             fittsbench.core.interrupt.Interrupt: on Ctrl-C / SIGTERM (checked every lock step);
@@ -1164,10 +1168,9 @@ class BatchRunner:
     # --- one control step of every active slot ------------------------------------------------
 
     def _lock_step(self, active: list[int], act: np.ndarray) -> None:
-        """One control step of the slots ``active`` (``act``, as an int64 array): the serial
-        step's operations in its order (:func:`fittsbench.sim.step.run_steps` and the arm's mix
-        in :mod:`fittsbench.sim.trial`), per trial where a plug-in is called, for the batch at
-        once elsewhere."""
+        """One control step of the slots ``active`` (``act``, as an int64 array): the step's
+        operations in the order of :mod:`fittsbench.sim.step`, per trial where a plug-in is
+        called per trial, for the batch at once elsewhere."""
         slots, ast = self.slots, self.arb_state
         for s in self._fresh:  # a target activated: the sequence fields of the batch's rows
             sl = slots[s]
@@ -1179,7 +1182,7 @@ class BatchRunner:
             # Every slot's operator batched and its reference computed for the batch, none past
             # its time: all in the operator's one call and a few compiled ones.
             live = self._operators(active, act)
-        else:  # i * dt there: the serial loop's float arithmetic
+        else:  # i * dt there, slot by slot
             live = self._operators_per_slot(active, self.steps.tolist())
         if not live:
             return
@@ -1316,7 +1319,7 @@ class BatchRunner:
             ids = np.array(live, dtype=np.int64)
         # The IK's checks and targets, the joint limits, the servo commands with velocity
         # feed-forward and the contact guards' bounds, in one call; then the clipped slots' TCP
-        # commands (their targets' TCP: the serial loop's order, as the servo commands do not
+        # commands (their targets' TCP: after the servo commands, which do not
         # read them).
         mode = 3 if self.limits is None else 7
         n_ik, n_near, n_clipped = _to_servo(ids, mode, *self._servo)
@@ -1347,7 +1350,7 @@ class BatchRunner:
         )
         fresh, self._fresh = self._fresh, []
         activated = self.arb_state.activated
-        for s in fresh:  # the serial loop clears the flag after the step
+        for s in fresh:  # the flag holds for the step a target activated in
             activated[s] = False
             sl = slots[s]
             if sl is not None and s not in gone:
@@ -1487,8 +1490,8 @@ class BatchRunner:
 
     def _physics(self, live: list[int], ids: np.ndarray) -> None:
         """The MuJoCo steps of the slots ``ids`` (``live``). With contacts off under a guard,
-        the posture each MuJoCo step starts from is proved clear of contact first (the serial
-        loop's checks: sim.robot.ContactGuard); :func:`_to_servo` checked the first."""
+        the posture each MuJoCo step starts from is proved clear of contact first
+        (sim.robot.ContactGuard); :func:`_to_servo` checked the first."""
         substeps = self.substeps
         if self.guards is None or substeps == 1:
             self._step(ids, substeps)
@@ -1560,7 +1563,7 @@ class BatchRunner:
                 try:
                     logbuf[s, log_n[s] - 1, _L_ALPHA] = sl.group.weight(s)
                 except Exception as err:
-                    log_n[s] -= 1  # the row is not kept, the step not counted (serial loop)
+                    log_n[s] -= 1  # the row is not kept, the step not counted
                     self.steps[s] -= 1
                     self._end(s, err)
                     continue
@@ -1577,7 +1580,7 @@ class BatchRunner:
         else:
             name = mujoco.mjtWarning(bad - 2).name
             err = TrialFault("unstable", f"MuJoCo warning {name} at t = {t:.3f} s")
-        self.steps[s] = n - 1  # the serial loop counts the step after its log
+        self.steps[s] = n - 1  # a step counts once its checks passed
         self._end(s, err)
 
     def _reached(self, s: int, sl: _Slot) -> None:
@@ -1604,7 +1607,7 @@ class BatchRunner:
             self._end(s, err)
 
     def _on_reach(self, s: int, sl: _Slot, t: float, n: int, point: np.ndarray) -> float:
-        """Record the movement just completed (as the serial loop's ``on_reach``); its reach
+        """Record the movement just completed; its reach
         time [s]."""
         setup, step = sl.setup, sl.step
         assert step is not None

@@ -161,7 +161,7 @@ def _blend_step(
     half_w2: np.ndarray,
     linear_start: np.ndarray,
 ) -> int:  # pragma: no cover - compiled
-    """Steps 1 (the device) to 4 of :func:`fittsbench.sim.step.run_steps` for the slots ``ids``
+    """Steps 1 (the device) to 4 of :mod:`fittsbench.sim.step` for the slots ``ids``
     at time ``t``: the stick clipped and scaled (``dev``: workspace, scale), the reference
     (``ref``: t0, start x, y, delta x, y, duration), the blend into the display, the reach rule
     and the next target. ``k`` is the movement under way; it becomes -1 once the last target

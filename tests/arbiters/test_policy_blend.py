@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 from fittsbench.arbiters import ARBITERS, StepState
-from fittsbench.arbiters.goal_inference import GoalInference, confidence_ramp
+from fittsbench.plugin.goal_inference import GoalInference, confidence_ramp
 
 from .helpers import environment, make, recorded_trial, scenario
 

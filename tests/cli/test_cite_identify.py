@@ -58,6 +58,18 @@ def test_arbiters_and_human_models_are_listed_with_their_parameters() -> None:
     assert result.exit_code == 0, result.output
     assert "linear_blend  (built-in" in result.output
     assert "policy_blend" in result.output and "rationality = 12" in result.output
+    # Every parameter of every shipped arbiter with what it means, numbers with their unit.
+    from fittsbench.arbiters import ARBITERS
+
+    blocks = {b.split()[0]: b.splitlines() for b in result.output.strip().split("\n\n")}
+    for name in ARBITERS.names():
+        for key, value in ARBITERS.get(name).defaults.items():
+            (line,) = [x for x in blocks[name] if x.startswith(f"  {key} = ")]
+            meaning = line.split("  ", 2)[-1]
+            assert len(meaning) > 10 and not meaning.startswith(f"{key} ="), (name, line)
+            literature = name in ("dynamic_arbitration", "hindsight_optimization")
+            if literature and isinstance(value, float):
+                assert meaning.rstrip(".").endswith("]"), (name, line)  # its unit
     result = runner.invoke(app, ["human-models"])
     assert result.exit_code == 0, result.output
     assert "min_jerk  (built-in" in result.output

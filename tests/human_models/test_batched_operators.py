@@ -10,8 +10,9 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from fittsbench.human_models import Intermittent, MinJerk, SpeedAccuracy
-from fittsbench.human_models.intermittent import fold
+from fittsbench.human_models.intermittent import Intermittent, fold
+from fittsbench.human_models.min_jerk import MinJerk
+from fittsbench.human_models.speed_accuracy import SpeedAccuracy
 from fittsbench.plugin import (
     BatchObservation,
     HumanContext,

@@ -15,7 +15,7 @@ from fittsbench.analysis.kinematics import (
     study_raw_kinematics,
     summarize,
 )
-from fittsbench.human_models import Intermittent
+from fittsbench.human_models.intermittent import Intermittent
 from fittsbench.sim.replay import kinematic_log
 from fittsbench.sim.task import build_rings
 

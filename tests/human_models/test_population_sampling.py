@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from fittsbench.human_models import Intermittent, MinJerk
+from fittsbench.human_models.intermittent import Intermittent
+from fittsbench.human_models.min_jerk import MinJerk
 from scipy.special import ndtr
 
 

@@ -10,8 +10,9 @@ import pandas as pd
 import pytest
 from fittsbench.analysis.kinematics import movement_kinematics
 from fittsbench.config.scenario import SHIPPED_DIR, load_scenario
-from fittsbench.human_models import HUMAN_MODELS, Intermittent, SpeedAccuracy
-from fittsbench.human_models.speed_accuracy import _cancel, _min_jerk
+from fittsbench.human_models import HUMAN_MODELS
+from fittsbench.human_models.intermittent import Intermittent
+from fittsbench.human_models.speed_accuracy import SpeedAccuracy, _cancel, _min_jerk
 from fittsbench.plugin import HumanContext, InputDevice, Observation
 from fittsbench.sim.replay import KinematicSetup, ReplayTrial, replay_many
 from fittsbench.sim.task import build_rings

@@ -6,7 +6,7 @@ with every key at its default none of this runs and a trial is exactly the study
 
 * **Goal knowledge** (``autonomy.goal``): ``oracle`` gives the robot's reference the active
   target; ``inferred`` gives it the target most likely under the operator's motion so far,
-  with the inference of ``policy_blend`` (:class:`fittsbench.arbiters.goal_inference.
+  with the inference of ``policy_blend`` (:class:`fittsbench.plugin.goal_inference.
   GoalInference`: the same posterior, the same reference toward the predicted goal), computed
   once by the trial and handed to every arbiter as ``u_r``.
 * **Imperfect autonomy** (``autonomy.errors``): with a given probability per movement the

@@ -17,9 +17,9 @@ import math
 from typing import TYPE_CHECKING
 
 import numpy as np
-from fittsbench.arbiters.goal_inference import GoalInference, posterior_rows, start_rows
 from fittsbench.config.scenario import Scenario
 from fittsbench.plugin import AutonomousReference, RingGeometry, StepState
+from fittsbench.plugin.goal_inference import GoalInference, posterior_rows, start_rows
 from numba import njit
 
 if TYPE_CHECKING:

@@ -1,4 +1,10 @@
-"""Goal inference from the operator's motion, after Dragan & Srinivasa (2013).
+"""Goal inference from the operator's motion, after Dragan & Srinivasa (2013): the shared
+inference of the plug-in API.
+
+The robot's inferred goal of a scenario (``autonomy.goal: inferred``), ``policy_blend``,
+``dynamic_arbitration`` and ``hindsight_optimization`` all use it, and so may a plug-in:
+:class:`GoalInference` per trial, and :func:`start_rows` and :func:`posterior_rows`, its two
+steps compiled for a batched form's rows (the same operations in the same order).
 
 Minimum-cost / maximum-entropy inference with path length as the cost: given the operator's
 trajectory from S (where the movement started) to U (where it is now),
@@ -39,8 +45,19 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from fittsbench.plugin import ArbiterContext, AutonomousReference, StepState
+from fittsbench.plugin.arbiter import ArbiterContext, StepState
+from fittsbench.plugin.geometry import AutonomousReference
 from numba import njit
+
+__all__ = [
+    "GoalInference",
+    "InferenceRows",
+    "confidence_ramp",
+    "operator_point_rows",
+    "posterior_rows",
+    "start_rows",
+    "toward",
+]
 
 
 class GoalInference:
@@ -179,8 +196,8 @@ class GoalInference:
 
 
 # The inference's two steps for row ``s`` of a batch's arrays, compiled: the operations of
-# GoalInference.update in its order, for the batched forms that run it (policy_blend's arbiter,
-# the trial loop's inferred goal in a lock-step batch: fittsbench.sim.conditions.reference).
+# GoalInference.update in its order, for the batched forms that run it (the arbiters' and the
+# trial loop's inferred goal in a lock-step batch: fittsbench.sim.conditions.reference).
 
 
 @njit(cache=True, fastmath=False)
@@ -263,3 +280,72 @@ def confidence_ramp(confidence: float, low: float, high: float) -> float:
 def toward(target: float, current: float, max_step: float) -> float:
     """``target``, or ``current`` moved toward it by at most ``max_step``."""
     return min(max(target, current - max_step), current + max_step)
+
+
+@njit(cache=True, fastmath=False)
+def operator_point_rows(
+    s: int,
+    u_h: np.ndarray,
+    start_u: np.ndarray,
+    previous: np.ndarray,
+    activated: np.ndarray,
+    n: int,
+    start: np.ndarray,
+    uh0: np.ndarray,
+    targets: np.ndarray,
+    cost_start: np.ndarray,
+    mask: np.ndarray,
+) -> tuple[float, float, float]:  # pragma: no cover - compiled
+    """:meth:`GoalInference.update`'s first half for row ``s``: where a target activated, the
+    start S (the blended command then), the operator's command then and the candidates
+    (:func:`start_rows`); returns the operator's point U = S + (u_h - u_h at activation)."""
+    if activated[s]:
+        sx, sy, sz = start_u[s, 0], start_u[s, 1], start_u[s, 2]
+        start[s, 0], start[s, 1], start[s, 2] = sx, sy, sz
+        uh0[s, 0], uh0[s, 1], uh0[s, 2] = u_h[s, 0], u_h[s, 1], u_h[s, 2]
+        start_rows(s, sx, sy, sz, previous[s], n, targets, cost_start, mask)
+    x = start[s, 0] + (u_h[s, 0] - uh0[s, 0])
+    y = start[s, 1] + (u_h[s, 1] - uh0[s, 1])
+    z = start[s, 2] + (u_h[s, 2] - uh0[s, 2])
+    return x, y, z
+
+
+class InferenceRows:
+    """The shared inference's rows for a batched form (one row per slot): each slot's targets,
+    costs from the start, candidates, posterior, start and operator's command at activation.
+    A form's compiled loop calls :func:`operator_point_rows` then :func:`posterior_rows` on
+    them (what :meth:`GoalInference.update` does, bit for bit).
+
+    Args:
+        n_slots: the batch's slots.
+    """
+
+    def __init__(self, n_slots: int) -> None:
+        self.n_slots = n_slots
+        self.n_targets = np.zeros(n_slots, dtype=np.int64)
+        self.start = np.zeros((n_slots, 3))
+        self.uh0 = np.zeros((n_slots, 3))
+        self._rows(0)
+
+    def _rows(self, n: int) -> None:
+        """Room for ``n`` targets a slot (the targets kept, zero-padded)."""
+        B = self.n_slots
+        old = getattr(self, "targets", None)
+        self.targets = np.zeros((B, n, 3))
+        self.cost_start = np.zeros((B, n))
+        self.mask = np.zeros((B, n), dtype=np.int8)
+        self.p = np.zeros((B, n))
+        if old is not None:
+            self.targets[:, : old.shape[1]] = old
+
+    def reset(self, slot: int, targets_world: np.ndarray) -> None:
+        """Slot ``slot`` starts a trial with the candidates ``targets_world`` (n x 3 [m])."""
+        targets = np.asarray(targets_world, dtype=float)
+        n = len(targets)
+        if n > self.targets.shape[1]:
+            self._rows(n)
+        self.targets[slot] = 0.0
+        self.targets[slot, :n] = targets
+        self.cost_start[slot], self.mask[slot], self.p[slot] = 0.0, 0, 0.0
+        self.n_targets[slot] = n
+        self.start[slot] = self.uh0[slot] = 0.0
