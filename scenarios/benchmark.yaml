@@ -1,4 +1,5 @@
-# The standard comparison of the shipped arbiters, on a task where they can differ: the study's four
+# The standard comparison of the shipped arbiters (ours and two from the literature), on a task
+# where they can differ: the study's four
 # (R, W) rings plus two for a wider ID range (2.0 to 5.2 bits), gamma 0 / 0.4 / 0.8, and the open
 # questions of the study's discussion switched on together:
 #   - the robot does not know the goal: it infers it from the operator's command (policy_blend's
@@ -15,7 +16,7 @@
 # design: per-participant differences, t over participants), failed trials counted, tested and
 # penalised; the README gives its verdicts at seeds 2026-2030.
 name: benchmark
-description: Shipped arbiters where they can differ (inferred goal, erring autonomy, 25 ms delays, binding joint speed limits), 6 rings of 2.0-5.2 bits x gamma 0 / 0.4 / 0.8.
+description: Shipped arbiters, ours and the literature's, where they can differ (inferred goal, erring autonomy, 25 ms delays, binding joint speed limits), 6 rings of 2.0-5.2 bits x gamma 0 / 0.4 / 0.8.
 seed: 2026
 task:
   n_targets: 9
@@ -42,6 +43,10 @@ arbiters:
   - name: policy_blend
   - name: qp_arbitration
     params: {shortcut: true}
+  # The literature's (docs/arbiters.md): Dragan & Srinivasa's confidence-based arbitration (its
+  # aggressive preset) and Javdani et al.'s shared autonomy by hindsight optimisation.
+  - name: dynamic_arbitration
+  - name: hindsight_optimization
 human:
   # The study replica's operator, cross-validated on the study (docs/human_models.md): it trades
   # its own accuracy for speed where the display moves less than its hand, as people do, so an
