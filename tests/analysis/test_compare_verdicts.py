@@ -86,6 +86,7 @@ def known_runs(tmp_path_factory) -> dict[str, Path]:
     }
 
 
+@pytest.mark.slow  # the known-answer runs take half a minute (`.ci/run` runs -m slow)
 def test_delayed_arbiter_is_found_slower_by_the_known_constant(known_runs) -> None:
     verdict, _ = verdict_from_folders(
         [known_runs["all"]], VerdictOptions(random_effects="intercept+cell", margin_s=0.01)
@@ -112,6 +113,7 @@ def test_delayed_arbiter_is_found_slower_by_the_known_constant(known_runs) -> No
 
 
 @pytest.mark.parametrize("structure", ["paired", "intercept", "intercept+cell"])
+@pytest.mark.slow  # the known-answer runs take half a minute (`.ci/run` runs -m slow)
 def test_identical_arbiter_is_equivalent_within_a_small_margin(known_runs, structure) -> None:
     _, means = verdict_from_folders([known_runs["all"]], VerdictOptions())
     # the mixed models pool one residual variance over the arbiters compared: without the
@@ -131,6 +133,7 @@ def test_identical_arbiter_is_equivalent_within_a_small_margin(known_runs, struc
         assert mean["p_tost"] < 0.05 and mean["diff_se"] == 0.0
 
 
+@pytest.mark.slow  # the known-answer runs take half a minute (`.ci/run` runs -m slow)
 def test_known_answer_arbiters_get_the_verdicts_their_construction_implies(known_runs) -> None:
     verdict, means = verdict_from_folders([known_runs["all"]], VerdictOptions(margin_s=0.02))
     assert verdict.random_effects == "paired"
@@ -176,6 +179,7 @@ def test_known_answer_arbiters_get_the_verdicts_their_construction_implies(known
         assert ((frame["ci_high"] - frame["ci_low"]) < 100 * spread).all()
 
 
+@pytest.mark.slow  # the known-answer runs take half a minute (`.ci/run` runs -m slow)
 def test_runs_differing_only_in_arbiters_are_compared_paired(known_runs) -> None:
     together, _ = verdict_from_folders([known_runs["all"]], VerdictOptions())
     result = compare_paths([known_runs["reference"], known_runs["delayed"]], fmt="json")
@@ -189,6 +193,7 @@ def test_runs_differing_only_in_arbiters_are_compared_paired(known_runs) -> None
     assert "Differences from the reference" in text and "Precision" in text
 
 
+@pytest.mark.slow  # the known-answer runs take half a minute (`.ci/run` runs -m slow)
 def test_other_differences_and_other_seeds_are_refused(known_runs, tmp_path) -> None:
     changed = tmp_path / "changed"
     shutil.copytree(known_runs["delayed"], changed)

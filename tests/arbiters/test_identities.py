@@ -70,7 +70,11 @@ def test_oracle_policy_blend_at_constant_weight_is_linear_blend_exactly(gamma: f
 
 
 @pytest.mark.parametrize("gamma", [0.0, 0.4, 0.8])
-@pytest.mark.parametrize(("solver", "shortcut"), [("daqp", False), ("osqp", False), ("daqp", True)])
+@pytest.mark.parametrize(
+    ("solver", "shortcut"),
+    # osqp through qpsolvers takes 6-8 s a trial: in `.ci/run`'s -m slow pass
+    [("daqp", False), pytest.param("osqp", False, marks=pytest.mark.slow), ("daqp", True)],
+)
 def test_qp_equals_blend_plus_ik_in_every_step_without_an_active_limit(
     gamma: float, solver: str, shortcut: bool
 ) -> None:

@@ -37,14 +37,23 @@ def _b1(out) -> float:
             "delimiter comma (','), decimal mark '.'",
         ),
         ("semicolon.csv", write_european_csv, "delimiter semicolon (';'), decimal mark ','"),
-        ("tab.tsv", lambda t, p: t.to_csv(p, sep="\t", index=False), "delimiter tab"),
-        (
+        # Each format scores the study's table (5-7 s): the rarer ones in `.ci/run`'s -m slow.
+        pytest.param(
+            "tab.tsv",
+            lambda t, p: t.to_csv(p, sep="\t", index=False),
+            "delimiter tab",
+            marks=pytest.mark.slow,
+        ),
+        pytest.param(
             "bar.txt",
             lambda t, p: t.to_csv(p, sep="|", decimal=",", index=False),
             "decimal mark ','",
+            marks=pytest.mark.slow,
         ),
         ("book.xlsx", lambda t, p: t.to_excel(p, index=False, sheet_name="Daten"), "sheet 'Daten'"),
-        ("table.parquet", lambda t, p: t.to_parquet(p), "parquet"),
+        pytest.param(
+            "table.parquet", lambda t, p: t.to_parquet(p), "parquet", marks=pytest.mark.slow
+        ),
     ],
 )
 def test_every_format_reads_the_same_numbers_and_says_how(lab, tmp_path, name, write, expected):

@@ -153,7 +153,9 @@ QP: dict[str, Any] = {
         # also checked bit for bit in the default suite by the tests below, on shorter runs)
         pytest.param(CONDITIONS, marks=pytest.mark.slow),
         pytest.param(INTERMITTENT, marks=pytest.mark.slow),
-        QP,
+        # the QP's batched form is checked in the default suite by
+        # test_the_qp_arbiter_is_computed_for_the_batch, on shorter runs
+        pytest.param(QP, marks=pytest.mark.slow),
     ],
     ids=["base", "conditions", "speed_accuracy", "qp"],
 )
