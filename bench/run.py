@@ -75,21 +75,21 @@ def bare_step_rate(model: mujoco.MjModel, q0: np.ndarray, steps: int) -> float:
 
 
 def recorded_ctrl(env, spec, sc) -> np.ndarray:  # type: ignore[no-untyped-def]
-    """The servo command of every physics step of a trial (an untimed run of it, ``mj_step``
-    wrapped to copy ``data.ctrl`` before each call)."""
+    """The servo command of every physics step of a trial (an untimed run of it, the one-slot
+    trial loop's command row copied after each control step, once per physics substep)."""
     rows: list[np.ndarray] = []
-    real = mujoco.mj_step
+    times: list[float] = []
+    substeps = max(1, int(round(1.0 / sc.rates.control_hz / sc.robot.timestep_s)))
 
-    def recording_step(model, data, nstep=1):  # type: ignore[no-untyped-def]
-        for _ in range(nstep):
-            rows.append(data.ctrl.copy())
-            real(model, data)
+    def record(t_s: float, _qpos: np.ndarray) -> None:
+        if not times or t_s <= times[-1]:  # the start posture (again, for a trial simulated
+            rows.clear()  # again with contacts on): no step yet
+            times[:] = [t_s]
+            return
+        times.append(t_s)
+        rows.extend([env.one_slot.ctrl[0].copy()] * substeps)
 
-    mujoco.mj_step = recording_step
-    try:
-        run_trial(env, spec, trial_rng(sc, spec))
-    finally:
-        mujoco.mj_step = real
+    run_trial(env, spec, trial_rng(sc, spec), on_step=record)
     return np.array(rows)
 
 
