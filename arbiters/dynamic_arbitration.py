@@ -21,9 +21,11 @@ from fittsbench.plugin import (
 from fittsbench.plugin.goal_inference import (
     InferenceRows,
     confidence_ramp,
+    confidence_ramp_c,
     operator_point_rows,
     posterior_rows,
     toward,
+    toward_c,
 )
 from numba import njit
 
@@ -74,23 +76,10 @@ def _arbitration_rows(
             for c in range(3):
                 robot[s, c] = u_r[s, c]
         else:
-            for c in range(3):  # toward(u_r, robot, step), as Python's min / max pick
-                lo = robot[s, c] - step
-                v = lo if lo > u_r[s, c] else u_r[s, c]
-                hi = robot[s, c] + step
-                robot[s, c] = hi if hi < v else v
-        if confidence <= low:
-            ramp = 0.0
-        elif confidence >= high:
-            ramp = 1.0
-        else:
-            ramp = (confidence - low) / (high - low)
-        target = f[s, _GAMMA] * ramp
-        current, max_step = f[s, _ALPHA], f[s, _MAX_STEP]
-        lo = current - max_step
-        v = lo if lo > target else target
-        hi = current + max_step
-        f[s, _ALPHA] = a = hi if hi < v else v
+            for c in range(3):
+                robot[s, c] = toward_c(u_r[s, c], robot[s, c], step)
+        target = f[s, _GAMMA] * confidence_ramp_c(confidence, low, high)
+        f[s, _ALPHA] = a = toward_c(target, f[s, _ALPHA], f[s, _MAX_STEP])
         b = 1.0 - a
         for c in range(3):
             out[s, c] = a * robot[s, c] + b * u_h[s, c]

@@ -11,9 +11,11 @@ from fittsbench.plugin import Arbiter, ArbiterContext, BatchArbiter, BatchStepSt
 from fittsbench.plugin.goal_inference import (
     GoalInference,
     confidence_ramp,
+    confidence_ramp_c,
     posterior_rows,
     start_rows,
     toward,
+    toward_c,
 )
 from numba import njit
 
@@ -100,19 +102,8 @@ def _policy_rows(
             rz = r2 + frac * (targets[s, arg, 2] - r2)
             confidence = inv
         if not constant:
-            # confidence_ramp and toward, as Python's min / max pick
-            if confidence <= low:
-                ramp = 0.0
-            elif confidence >= high:
-                ramp = 1.0
-            else:
-                ramp = (confidence - low) / (high - low)
-            target = f[s, _GAMMA] * ramp
-            current, step = f[s, _ALPHA], f[s, _MAX_STEP]
-            lo = current - step
-            v = lo if lo > target else target
-            hi = current + step
-            f[s, _ALPHA] = hi if hi < v else v
+            target = f[s, _GAMMA] * confidence_ramp_c(confidence, low, high)
+            f[s, _ALPHA] = toward_c(target, f[s, _ALPHA], f[s, _MAX_STEP])
         a = f[s, _ALPHA]
         b = 1.0 - a
         out[s, 0] = a * rx + b * u_h[s, 0]

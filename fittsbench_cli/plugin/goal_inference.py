@@ -53,10 +53,12 @@ __all__ = [
     "GoalInference",
     "InferenceRows",
     "confidence_ramp",
+    "confidence_ramp_c",
     "operator_point_rows",
     "posterior_rows",
     "start_rows",
     "toward",
+    "toward_c",
 ]
 
 
@@ -280,6 +282,26 @@ def confidence_ramp(confidence: float, low: float, high: float) -> float:
 def toward(target: float, current: float, max_step: float) -> float:
     """``target``, or ``current`` moved toward it by at most ``max_step``."""
     return min(max(target, current - max_step), current + max_step)
+
+
+@njit(cache=True, fastmath=False)
+def confidence_ramp_c(confidence: float, low: float, high: float) -> float:  # pragma: no cover
+    """:func:`confidence_ramp`, compiled for a batched form's loop (the same result)."""
+    if confidence <= low:
+        return 0.0
+    if confidence >= high:
+        return 1.0
+    return (confidence - low) / (high - low)
+
+
+@njit(cache=True, fastmath=False)
+def toward_c(target: float, current: float, max_step: float) -> float:  # pragma: no cover
+    """:func:`toward`, compiled for a batched form's loop: Python's ``max`` and ``min`` pick
+    (the first argument unless the second is strictly greater, or strictly smaller)."""
+    lo = current - max_step
+    v = lo if lo > target else target
+    hi = current + max_step
+    return hi if hi < v else v
 
 
 @njit(cache=True, fastmath=False)

@@ -965,7 +965,7 @@ class BatchRunner:
         if hasattr(reference, "bind_output"):
             reference.bind_output(ur2)  # the reference writes into the batch's row
         sl.obs = step.obs
-        sl.human_step = step._human_step
+        sl.human_step = step.human.step
         sl.batched_human = batched_human
         self.dev[s] = step.device.scale, step.device.workspace_m
         if type(reference) is AutonomousReference:
@@ -984,7 +984,7 @@ class BatchRunner:
         else:
             self._per_slot_refs.discard(s)
         self.plain_flag[s] = sl.batched_human and sl.ref_mode != _PER_SLOT
-        sl.reference_command = step._reference_command
+        sl.reference_command = reference.command
         sl.ur2 = ur2
 
     def _reference_row(self, s: int) -> None:

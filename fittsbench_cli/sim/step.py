@@ -1,9 +1,9 @@
 """One trial step, stated once: operator -> autonomous reference -> mix -> reach rule.
 
-The trial loop (:mod:`fittsbench.sim.batch`, which runs one trial as a batch of one slot) and
-the arm-free replay (:mod:`fittsbench.sim.replay`, where the mix is the linear blend on the
-ring plane, likewise in lock step) make each step in this order, with a trial's
-:class:`TrialStep` (its operator, reference and target sequence):
+The trial loop (:mod:`fittsbench.sim.batch`, which runs one trial as a batch of one slot) makes
+each step in this order with a trial's :class:`TrialStep` (its operator, reference and target
+sequence), and the arm-free replay (:mod:`fittsbench.sim.replay`, where the mix is the linear
+blend on the ring plane) in the same order in its own compiled loop:
 
 1. the operator looks at ``seen_2d`` (what the last step left on the display) and moves the
    stick; the device turns the stick into the human's command ``u_h``;
@@ -122,8 +122,6 @@ class TrialStep:
         self.steps = 0  # control steps completed (set by the trial loop when the trial ends)
         self.reference.activate(0.0, self.start_2d, self.targets_2d[self.previous], self.goal_2d)
         self._see_target()
-        self._human_step: Callable[[Observation], np.ndarray] = human.step
-        self._reference_command = self.reference.command
 
     def _see_target(self) -> None:
         """The operator sees the active target (set at activation: it holds until the next)."""
