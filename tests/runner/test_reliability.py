@@ -340,6 +340,21 @@ def test_fuzzed_damage_to_a_real_reaches_table(finished_run, tmp_path_factory, d
         assert str(err).strip()
 
 
+@pytest.mark.parametrize("column", ["ring_id", "pid", "auto_num", "fitts_id_num", "move_time"])
+def test_a_word_in_a_study_files_number_column_is_named(tmp_path: Path, column: str) -> None:
+    """The study's all_times layout with a word where a number belongs: a DataError naming the
+    column and the cell (it was a ValueError from the conversion; the fuzzed tables found it)."""
+    table = pd.DataFrame(
+        {"pid": [1, 2], "auto_num": [0.0, 0.4], "ring_id": [1, 2], "fitts_id_num": [2.0, 3.0],
+         "move_time": [1.0, 1.1]}
+    )  # fmt: skip
+    table[column] = table[column].astype(object)
+    table.loc[0, column] = "g"
+    table.to_csv(tmp_path / "all_times.csv", index=False)
+    with pytest.raises(DataError, match=f"column '{column}' must hold finite numbers, got 'g'"):
+        score_file(tmp_path / "all_times.csv", tmp_path / "out")
+
+
 @pytest.mark.parametrize(
     ("column", "value", "expected"),
     [

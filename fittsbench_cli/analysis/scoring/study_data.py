@@ -164,7 +164,8 @@ def _numeric_columns(table: pd.DataFrame) -> tuple[str, ...]:
 
 def _study_rings(path: Path, ring_id: pd.Series) -> tuple[np.ndarray, np.ndarray]:
     """Map the study's ``ring_id`` to radius and width arrays, refusing unknown ids."""
-    bad = sorted(set(ring_id.dropna().astype(int)) - set(STUDY_RINGS_M))
+    ring_id = _numeric_column(ring_id, "ring_id", path, required=False)
+    bad = sorted(set(ring_id.dropna()) - set(STUDY_RINGS_M))
     if bad or ring_id.isna().any():
         raise DataError(
             f"{path}: ring_id values {bad or ['<missing>']} are not the study's rings; "
@@ -174,6 +175,13 @@ def _study_rings(path: Path, ring_id: pd.Series) -> tuple[np.ndarray, np.ndarray
     radius = np.array([STUDY_RINGS_M[i][0] for i in ids])
     width = np.array([STUDY_RINGS_M[i][1] for i in ids])
     return radius, width
+
+
+def _study_column(raw: pd.DataFrame, col: str, path: Path) -> pd.Series:
+    """The study file's column ``col`` as floats; a DataError naming the first cell that is
+    not a finite number (:func:`_numeric_column`; a missing cell stays missing, for the checks
+    after the conversion to name)."""
+    return _numeric_column(raw[col], col, path, required=False)
 
 
 def _add_geometry(table: pd.DataFrame, radius: np.ndarray, width: np.ndarray) -> None:
@@ -194,19 +202,19 @@ def from_study_all_data(raw: pd.DataFrame, path: Path) -> pd.DataFrame:
     out["scenario"] = "autonomyfitts-study"
     out["arbiter"] = STUDY_ARBITER
     out["human_model"] = "human"
-    out["participant"] = raw["part_id"].astype(int)
+    out["participant"] = _study_column(raw, "part_id", path).astype(int)
     if "trial_number" in raw.columns:
-        out["order"] = raw["trial_number"].astype(int)
+        out["order"] = _study_column(raw, "trial_number", path).astype(int)
         out["trial"] = (out["participant"] - 1) * 12 + out["order"]
     _add_geometry(out, radius, width)
-    out["id_bits"] = raw["fitts_id_num"].astype(float)
-    out["gamma"] = raw["auto_num"].astype(float)
-    out["mt_s"] = raw["average_mt"].astype(float)
+    out["id_bits"] = _study_column(raw, "fitts_id_num", path)
+    out["gamma"] = _study_column(raw, "auto_num", path)
+    out["mt_s"] = _study_column(raw, "average_mt", path)
     out["movement"] = pd.array([pd.NA] * len(out), dtype="Int64")
     out["excluded"] = False
     for theirs, ours in STUDY_EFFORT_ALIASES.items():
         if theirs in raw.columns and ours not in raw.columns:
-            out[ours] = raw[theirs].astype(float)
+            out[ours] = _study_column(raw, theirs, path)
     return out
 
 
@@ -217,11 +225,11 @@ def from_study_all_times(raw: pd.DataFrame, path: Path) -> pd.DataFrame:
     out["scenario"] = "autonomyfitts-study"
     out["arbiter"] = STUDY_ARBITER
     out["human_model"] = "human"
-    out["participant"] = raw["pid"].astype(int)
+    out["participant"] = _study_column(raw, "pid", path).astype(int)
     _add_geometry(out, radius, width)
-    out["id_bits"] = raw["fitts_id_num"].astype(float)
-    out["gamma"] = raw["auto_num"].astype(float)
-    out["mt_s"] = raw["move_time"].astype(float)
+    out["id_bits"] = _study_column(raw, "fitts_id_num", path)
+    out["gamma"] = _study_column(raw, "auto_num", path)
+    out["mt_s"] = _study_column(raw, "move_time", path)
     out["move_time"] = out["mt_s"]
     # The files keep the 7 scored movements in order; the dropped first one was movement 1.
     out["movement"] = out.groupby(["participant", "gamma", "ring"]).cumcount() + 2
