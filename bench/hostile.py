@@ -400,7 +400,7 @@ HOSTILE_NAMES = [
     "tests.plugins.faulty:FarAway",
     "no_such_module:Thing",
     "x" * 3000 + ":Y",
-    "fittsbench.arbiters.linear_blend:Nope",
+    "fittsbench_arbiters.linear_blend:Nope",
     "numpy:ndarray",
     "../../etc/passwd:X",
     "linear_blnd",

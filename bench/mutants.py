@@ -20,7 +20,7 @@ Run it from the project's environment (``pip install -e '.[test]'`` or ``pip ins
 '.[test]'``); nothing is installed. The copy holds the working tree's files that git tracks or
 would track (``git ls-files --cached --others --exclude-standard``), or the tree of ``--ref``.
 It is made importable without an install: ``pyproject.toml``'s ``[tool.setuptools.package-dir]``
-maps the folders under one package (``fittsbench`` -> ``fittsbench_cli``, ``fittsbench.arbiters``
+maps the folders under one package (``fittsbench`` -> ``fittsbench_cli``, ``fittsbench_arbiters``
 -> ``arbiters``, ...), so the script builds that installed layout inside the copy as a folder
 ``fittsbench/`` of symbolic links into the copy's own folders, and runs ``python -m pytest`` in
 the copy with ``PYTHONPATH`` set to it. ``PYTHONPATH`` comes before site-packages and before the
@@ -53,8 +53,8 @@ REPO = Path(__file__).resolve().parents[1]
 PACKAGE = "fittsbench"
 PROBE_MODULES = (
     "fittsbench",
-    "fittsbench.arbiters",
-    "fittsbench.human_models",
+    "fittsbench_arbiters",
+    "fittsbench_human_models",
     "fittsbench.scenarios",
     "fittsbench.analysis.compare",
 )
@@ -87,13 +87,13 @@ class Mutant:
         return text.replace(self.old, self.new)
 
 
-ANOVA = "fittsbench_cli/analysis/scoring/anova.py"
-COMPARE = "fittsbench_cli/analysis/compare.py"
-EXECUTOR = "fittsbench_cli/runner/executor.py"
-SESSION = "fittsbench_cli/runner/session.py"
-RESULTS = "fittsbench_cli/runner/results.py"
-ADAPTED = "fittsbench_cli/analysis/scoring/adapted_fitts.py"
-SCHEMA = "fittsbench_cli/core/schema.py"
+ANOVA = "fittsbench_cli/fittsbench/analysis/scoring/anova.py"
+COMPARE = "fittsbench_cli/fittsbench/analysis/compare.py"
+EXECUTOR = "fittsbench_cli/fittsbench/runner/executor.py"
+SESSION = "fittsbench_cli/fittsbench/runner/session.py"
+RESULTS = "fittsbench_cli/fittsbench/runner/results.py"
+ADAPTED = "fittsbench_cli/fittsbench/analysis/scoring/adapted_fitts.py"
+SCHEMA = "fittsbench_cli/fittsbench/core/schema.py"
 
 MUTANTS: tuple[Mutant, ...] = (
     Mutant(

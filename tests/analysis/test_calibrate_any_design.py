@@ -21,8 +21,8 @@ from fittsbench.analysis.calibration import (
 from fittsbench.cli import app
 from fittsbench.config.scenario import Ring
 from fittsbench.core.errors import DataError
-from fittsbench.human_models import HUMAN_MODELS
 from fittsbench.sim.task import build_ring
+from fittsbench_human_models import HUMAN_MODELS
 from typer.testing import CliRunner
 
 runner = CliRunner()

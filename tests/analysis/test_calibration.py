@@ -22,9 +22,9 @@ from fittsbench.analysis.calibration import (
 )
 from fittsbench.cli import app
 from fittsbench.core.errors import DataError
-from fittsbench.human_models import HUMAN_MODELS
 from fittsbench.pipelines import validate
 from fittsbench.sim.task import build_rings
+from fittsbench_human_models import HUMAN_MODELS
 from typer.testing import CliRunner
 
 runner = CliRunner()
@@ -169,7 +169,11 @@ def test_shipped_population_is_rewritten_by_its_recorded_command(
     study_data: Path, tmp_path: Path
 ) -> None:
     shipped = (
-        Path(__file__).resolve().parents[2] / "human_models" / "populations" / "intermittent.yaml"
+        Path(__file__).resolve().parents[2]
+        / "human_models"
+        / "fittsbench_human_models"
+        / "populations"
+        / "intermittent.yaml"
     )
     recorded = yaml.safe_load(shipped.read_text())["calibration"]
     assert recorded["data_sha256"] == data_sha256(study_data / "all_times")

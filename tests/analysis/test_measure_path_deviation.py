@@ -1,4 +1,4 @@
-"""The example measure added in one file (fittsbench_cli/analysis/measures/path_deviation.py):
+"""The example measure added in one file (fittsbench_cli/fittsbench/analysis/measures/path_deviation.py):
 its values on paths with known answers, and its place in a real run's outputs."""
 
 from __future__ import annotations

@@ -178,7 +178,11 @@ def test_shipped_speed_accuracy_population_is_rewritten_by_its_recorded_command(
     study_data: Path, tmp_path: Path
 ) -> None:
     shipped = (
-        Path(__file__).resolve().parents[2] / "human_models" / "populations" / "speed_accuracy.yaml"
+        Path(__file__).resolve().parents[2]
+        / "human_models"
+        / "fittsbench_human_models"
+        / "populations"
+        / "speed_accuracy.yaml"
     )
     text = shipped.read_text()
     options = yaml.safe_load(text)["calibration"]["options"]

@@ -6,10 +6,10 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-from fittsbench.arbiters import ARBITERS, Arbiter, ArbiterContext, StepState
 from fittsbench.config.scenario import Scenario, parse_scenario
 from fittsbench.runner.executor import expand_trials, preflight, trial_rng
 from fittsbench.sim.trial import TrialEnvironment, TrialResult, run_trial
+from fittsbench_arbiters import ARBITERS, Arbiter, ArbiterContext, StepState
 
 from ..conftest import small_scenario_dict
 

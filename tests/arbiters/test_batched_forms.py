@@ -12,8 +12,6 @@ from typing import Any
 
 import numpy as np
 import pytest
-from fittsbench.arbiters.linear_blend import LinearBlend, LinearBlendBatch
-from fittsbench.arbiters.policy_blend import PolicyBlend, PolicyBlendBatch
 from fittsbench.config.scenario import parse_scenario
 from fittsbench.plugin import (
     Arbiter,
@@ -25,6 +23,8 @@ from fittsbench.plugin import (
     StepState,
     batch_form,
 )
+from fittsbench_arbiters.linear_blend import LinearBlend, LinearBlendBatch
+from fittsbench_arbiters.policy_blend import PolicyBlend, PolicyBlendBatch
 
 from ..conftest import small_scenario_dict
 from .helpers import Recorder, make, recorded_trial
@@ -237,8 +237,8 @@ def test_a_subclass_that_changes_the_per_trial_form_is_called_per_trial(
 def test_an_operator_subclass_that_changes_step_is_stepped_per_trial(
     monkeypatch: pytest.MonkeyPatch,
 ) -> None:
-    from fittsbench.human_models.min_jerk import MinJerk, MinJerkBatch
     from fittsbench.plugin import BatchObservation, human_batch_form
+    from fittsbench_human_models.min_jerk import MinJerk, MinJerkBatch
 
     class Shaky(MinJerk):
         def step(self, obs: Observation) -> np.ndarray:

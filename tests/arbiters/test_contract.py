@@ -8,11 +8,11 @@ from typing import Any
 
 import numpy as np
 import pytest
-from fittsbench.arbiters import ARBITERS
-from fittsbench.arbiters.linear_blend import LinearBlend, LinearBlendBatch
 from fittsbench.core.errors import PluginError
 from fittsbench.plugin import Arbiter, ArbiterContext, StepState
 from fittsbench.plugin.checks import check_arbiter
+from fittsbench_arbiters import ARBITERS
+from fittsbench_arbiters.linear_blend import LinearBlend, LinearBlendBatch
 
 NAMES = ARBITERS.names()
 CHECKS = [

@@ -8,10 +8,10 @@ from typing import Any
 
 import numpy as np
 import pytest
-from fittsbench.arbiters.dynamic_arbitration import PRESETS
 from fittsbench.config.scenario import parse_scenario
 from fittsbench.runner.executor import _error_result, expand_trials, preflight, trial_rng
 from fittsbench.sim.batch import run_batched
+from fittsbench_arbiters.dynamic_arbitration import PRESETS
 
 from ..conftest import small_scenario_dict
 from .helpers import make

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from fittsbench.arbiters import Arbiter
 from fittsbench.sim.ik import DampedLeastSquaresIK
+from fittsbench_arbiters import Arbiter
 from hypothesis import given, settings
 from hypothesis import strategies as st
 

@@ -13,18 +13,18 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from fittsbench.arbiters import ARBITERS
 from fittsbench.core.errors import PluginError, ScenarioError
-from fittsbench.human_models import HUMAN_MODELS
 from fittsbench.runner.executor import expand_trials, preflight, trial_rng
 from fittsbench.sim.trial import run_trial
+from fittsbench_arbiters import ARBITERS
+from fittsbench_human_models import HUMAN_MODELS
 
 from .helpers import scenario
 
 DOC = Path(__file__).resolve().parents[2] / "docs" / "arbiters.md"
 
 HUMAN_PLUGIN = '''
-from fittsbench.human_models.min_jerk import MinJerk
+from fittsbench_human_models.min_jerk import MinJerk
 
 
 class SteadyMinJerk(MinJerk):
@@ -114,7 +114,7 @@ def test_a_typo_suggests_the_nearest_name() -> None:
     ("path", "match"),
     [
         ("no_such_pkg.mod:Cls", "cannot import module 'no_such_pkg.mod'"),
-        ("fittsbench.arbiters.linear_blend:Nope", "has no 'Nope'"),
+        ("fittsbench_arbiters.linear_blend:Nope", "has no 'Nope'"),
         ("numpy:ndarray", "is not a subclass of Arbiter"),
     ],
 )

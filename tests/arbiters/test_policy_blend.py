@@ -6,8 +6,8 @@ import math
 
 import numpy as np
 import pytest
-from fittsbench.arbiters import ARBITERS, StepState
 from fittsbench.plugin.goal_inference import GoalInference, confidence_ramp
+from fittsbench_arbiters import ARBITERS, StepState
 
 from .helpers import environment, make, recorded_trial, scenario
 

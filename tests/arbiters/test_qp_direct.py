@@ -88,7 +88,7 @@ def test_the_compiled_call_of_daqps_c_function_equals_daqp_solve(plane: bool) ->
     from ctypes import c_int
 
     import daqp
-    from fittsbench.arbiters import daqp_native
+    from fittsbench_arbiters import daqp_native
 
     fn = daqp_native.entry()
     assert fn is not None, "the installed DAQP has no checked C entry point"
@@ -137,8 +137,8 @@ def test_daqps_c_function_is_called_only_for_checked_versions(
 ) -> None:
     from types import SimpleNamespace
 
-    from fittsbench.arbiters import daqp_native
-    from fittsbench.arbiters.qp_arbitration import QPArbitrationBatch
+    from fittsbench_arbiters import daqp_native
+    from fittsbench_arbiters.qp_arbitration import QPArbitrationBatch
 
     def native_of_a_batch() -> object:
         state: Any = SimpleNamespace(n_slots=2)  # the form's rows need only the batch's size

@@ -67,7 +67,7 @@ def test_arbiters_and_human_models_are_listed_with_their_parameters() -> None:
     assert "linear_blend  (built-in" in result.output
     assert "policy_blend" in result.output and "rationality = 12" in result.output
     # Every parameter of every shipped arbiter with what it means, numbers with their unit.
-    from fittsbench.arbiters import ARBITERS
+    from fittsbench_arbiters import ARBITERS
 
     blocks = {b.split()[0]: b.splitlines() for b in result.output.strip().split("\n\n")}
     for name in ARBITERS.names():
@@ -96,10 +96,16 @@ def test_square_brackets_survive_in_help_and_messages(tmp_path) -> None:
 
 
 def test_install_hints_name_the_extra_from_a_clone() -> None:
-    for path in ("fittsbench_cli/report/render.py", "fittsbench_cli/runner/executor.py"):
+    for path in (
+        "fittsbench_cli/fittsbench/report/render.py",
+        "fittsbench_cli/fittsbench/runner/executor.py",
+    ):
         source = (REPO / path).read_text()
         assert "fittsbench[" not in source
-    assert "pip install '.[render]'" in (REPO / "fittsbench_cli/report/render.py").read_text()
+    assert (
+        "pip install '.[render]'"
+        in (REPO / "fittsbench_cli/fittsbench/report/render.py").read_text()
+    )
 
 
 def test_shell_completion_is_offered() -> None:

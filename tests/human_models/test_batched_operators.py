@@ -10,9 +10,6 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from fittsbench.human_models.intermittent import Intermittent, fold
-from fittsbench.human_models.min_jerk import MinJerk
-from fittsbench.human_models.speed_accuracy import SpeedAccuracy
 from fittsbench.plugin import (
     BatchObservation,
     HumanContext,
@@ -21,6 +18,9 @@ from fittsbench.plugin import (
     Observation,
     human_batch_form,
 )
+from fittsbench_human_models.intermittent import Intermittent, fold
+from fittsbench_human_models.min_jerk import MinJerk
+from fittsbench_human_models.speed_accuracy import SpeedAccuracy
 
 DT = 0.002
 WIDTH = 0.02

@@ -9,10 +9,10 @@ from typing import Any, ClassVar
 import numpy as np
 import pytest
 from fittsbench.core.errors import PluginError
-from fittsbench.human_models import HUMAN_MODELS
-from fittsbench.human_models.min_jerk import MinJerk, MinJerkBatch
 from fittsbench.plugin import HumanContext, HumanModel, Observation
 from fittsbench.plugin.checks import check_human_model
+from fittsbench_human_models import HUMAN_MODELS
+from fittsbench_human_models.min_jerk import MinJerk, MinJerkBatch
 
 NAMES = HUMAN_MODELS.names()
 CHECKS = [

@@ -15,9 +15,9 @@ from fittsbench.analysis.kinematics import (
     study_raw_kinematics,
     summarize,
 )
-from fittsbench.human_models.intermittent import Intermittent
 from fittsbench.sim.replay import kinematic_log
 from fittsbench.sim.task import build_rings
+from fittsbench_human_models.intermittent import Intermittent
 
 
 def _min_jerk(t: np.ndarray, t0: float, duration: float) -> np.ndarray:
@@ -103,7 +103,7 @@ def test_intermittent_operator_is_never_told_gamma() -> None:
     import ast
     import inspect
 
-    from fittsbench.human_models import intermittent
+    from fittsbench_human_models import intermittent
 
     tree = ast.parse(inspect.getsource(intermittent))
     names = {n.id for n in ast.walk(tree) if isinstance(n, ast.Name)}

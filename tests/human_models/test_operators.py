@@ -8,15 +8,17 @@ import numpy as np
 import pytest
 from fittsbench.analysis.calibration import KinematicSetup, kinematic_trial
 from fittsbench.config.scenario import SHIPPED_DIR, load_scenario, parse_scenario
-from fittsbench.human_models import HUMAN_MODELS
 from fittsbench.runner.executor import population, population_path, preflight, trial_rng
 from fittsbench.sim.task import build_rings
 from fittsbench.sim.trial import TrialSpec, run_trial
+from fittsbench_human_models import HUMAN_MODELS
 
 from ..conftest import small_scenario_dict
 
 MODELS = ["min_jerk", "visual_feedback"]
-POPULATIONS = Path(__file__).resolve().parents[2] / "human_models" / "populations"
+POPULATIONS = (
+    Path(__file__).resolve().parents[2] / "human_models" / "fittsbench_human_models" / "populations"
+)
 STUDY_RINGS = [
     {"radius_m": 0.06, "width_m": 0.02, "reference_duration_s": 0.8},
     {"radius_m": 0.06, "width_m": 0.01, "reference_duration_s": 0.8},

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from fittsbench.human_models.intermittent import Intermittent
-from fittsbench.human_models.min_jerk import MinJerk
+from fittsbench_human_models.intermittent import Intermittent
+from fittsbench_human_models.min_jerk import MinJerk
 from scipy.special import ndtr
 
 

@@ -10,12 +10,12 @@ import pandas as pd
 import pytest
 from fittsbench.analysis.kinematics import movement_kinematics
 from fittsbench.config.scenario import SHIPPED_DIR, load_scenario
-from fittsbench.human_models import HUMAN_MODELS
-from fittsbench.human_models.intermittent import Intermittent
-from fittsbench.human_models.speed_accuracy import SpeedAccuracy, _cancel, _min_jerk
 from fittsbench.plugin import HumanContext, InputDevice, Observation
 from fittsbench.sim.replay import KinematicSetup, ReplayTrial, replay_many
 from fittsbench.sim.task import build_rings
+from fittsbench_human_models import HUMAN_MODELS
+from fittsbench_human_models.intermittent import Intermittent
+from fittsbench_human_models.speed_accuracy import SpeedAccuracy, _cancel, _min_jerk
 
 DT = 0.002
 
@@ -72,8 +72,8 @@ def test_the_operator_learns_the_display_gain() -> None:
 
 
 def test_a_stroke_is_faster_and_noisier_by_the_learnt_gain_to_the_precision_exponent() -> None:
-    from fittsbench.human_models.intermittent import _StrokeConstants
-    from fittsbench.human_models.speed_accuracy import _stroke
+    from fittsbench_human_models.intermittent import _StrokeConstants
+    from fittsbench_human_models.speed_accuracy import _stroke
 
     c = _StrokeConstants.of(_params(), 3.0)
 

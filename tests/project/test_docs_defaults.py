@@ -11,8 +11,8 @@ from typing import Any
 
 import pytest
 from fittsbench import cli
-from fittsbench.arbiters import ARBITERS
 from fittsbench.runner.executor import ExecutorOptions, default_jobs
+from fittsbench_arbiters import ARBITERS
 
 REPO = Path(__file__).resolve().parents[2]
 ARBITERS_DOC = REPO / "docs" / "arbiters.md"

@@ -15,18 +15,18 @@ LIMIT = 80
 
 #: path:qualified name -> its length in lines when the rule was written (2026-12-24).
 KNOWN: dict[str, int] = {
-    "arbiters/policy_blend.py:_policy_rows": 92,
-    "arbiters/qp_kernels.py:qp_pass_native": 82,
-    "fittsbench_cli/analysis/calibration.py:calibrate": 82,
-    "fittsbench_cli/analysis/compare.py:compare_paths": 99,
-    "fittsbench_cli/analysis/scoring/means.py:condition_means": 85,
-    "fittsbench_cli/cli.py:compare": 105,
-    "fittsbench_cli/cli.py:live": 82,
-    "fittsbench_cli/cli.py:power": 110,
-    "fittsbench_cli/cli.py:run": 109,
-    "fittsbench_cli/cli.py:validate": 134,
-    "fittsbench_cli/live/server.py:run_live": 95,
-    "fittsbench_cli/pipelines.py:score_tables": 227,
+    "arbiters/fittsbench_arbiters/policy_blend.py:_policy_rows": 92,
+    "arbiters/fittsbench_arbiters/qp_kernels.py:qp_pass_native": 82,
+    "fittsbench_cli/fittsbench/analysis/calibration.py:calibrate": 82,
+    "fittsbench_cli/fittsbench/analysis/compare.py:compare_paths": 99,
+    "fittsbench_cli/fittsbench/analysis/scoring/means.py:condition_means": 85,
+    "fittsbench_cli/fittsbench/cli.py:compare": 105,
+    "fittsbench_cli/fittsbench/cli.py:live": 82,
+    "fittsbench_cli/fittsbench/cli.py:power": 110,
+    "fittsbench_cli/fittsbench/cli.py:run": 109,
+    "fittsbench_cli/fittsbench/cli.py:validate": 134,
+    "fittsbench_cli/fittsbench/live/server.py:run_live": 95,
+    "fittsbench_cli/fittsbench/pipelines.py:score_tables": 227,
 }
 
 
@@ -79,4 +79,4 @@ def test_the_ratchet_sees_a_long_new_function(tmp_path: Path) -> None:
     pkg.mkdir()
     body = "\n".join(f"        x{i} = {i}" for i in range(LIMIT))
     (pkg / "long.py").write_text(f"class A:\n    def f(self):\n{body}\n", encoding="utf-8")
-    assert function_lengths(tmp_path) == {"arbiters/long.py:A.f": LIMIT + 1}
+    assert function_lengths(tmp_path) == {"arbiters/fittsbench_arbiters/long.py:A.f": LIMIT + 1}

@@ -53,8 +53,8 @@ CHECKS = "fittsbench.plugin.checks"
 #: Source folder -> the package name it is installed as.
 ROOTS = {
     "fittsbench_cli": "fittsbench",
-    "arbiters": "fittsbench.arbiters",
-    "human_models": "fittsbench.human_models",
+    "arbiters": "fittsbench_arbiters",
+    "human_models": "fittsbench_human_models",
     "scenarios": "fittsbench.scenarios",
 }
 
@@ -188,6 +188,6 @@ def test_the_checker_sees_an_upward_import(tmp_path: Path) -> None:
     """The test above would fail on a plug-in importing the simulation."""
     bad = tmp_path / "bad.py"
     bad.write_text("from fittsbench.sim.trial import run_trial\nfrom . import base\n")
-    found = imports_of("fittsbench.arbiters.bad", bad)
-    assert "fittsbench.sim.trial" in found and "fittsbench.arbiters.base" in found
-    assert LAYERS[layer_of("fittsbench.sim.trial")] > LAYERS[layer_of("fittsbench.arbiters.bad")]
+    found = imports_of("fittsbench_arbiters.bad", bad)
+    assert "fittsbench.sim.trial" in found and "fittsbench_arbiters.base" in found
+    assert LAYERS[layer_of("fittsbench.sim.trial")] > LAYERS[layer_of("fittsbench_arbiters.bad")]

@@ -287,7 +287,7 @@ def _only_the_batched_form(
 def test_the_linear_blend_is_computed_for_the_batch(monkeypatch: pytest.MonkeyPatch) -> None:
     """The plain linear blend goes through its batched form, one call a lock step for both
     slots (its per-trial command is not called), with the serial loop's numbers."""
-    from fittsbench.arbiters.linear_blend import LinearBlend, LinearBlendBatch
+    from fittsbench_arbiters.linear_blend import LinearBlend, LinearBlendBatch
 
     sc = parse_scenario(small_scenario_dict(**{**BASE, "arbiters": [{"name": "linear_blend"}]}))
     env = preflight(sc)
@@ -311,9 +311,9 @@ def test_the_qp_arbiter_is_computed_for_the_batch(
     function cannot be called); the closed-form shortcut goes through the compiled form too
     (the bit-for-bit runs with it: ``BASE``), and is called per trial where the C function
     cannot be called."""
-    from fittsbench.arbiters import daqp_native
-    from fittsbench.arbiters.qp_arbitration import QPArbitration, QPArbitrationBatch
     from fittsbench.plugin import PerTrialArbiters
+    from fittsbench_arbiters import daqp_native
+    from fittsbench_arbiters.qp_arbitration import QPArbitration, QPArbitrationBatch
 
     if call == "python":
         monkeypatch.setattr(daqp_native, "entry", lambda: None)
@@ -353,7 +353,7 @@ def test_a_failing_qp_fails_its_trial_as_in_the_serial_loop(
     and reason in the batched form too: through ``daqp.solve`` (``python``) and through the
     compiled call of DAQP's C function (``compiled``, which cannot raise)."""
     import daqp
-    from fittsbench.arbiters import daqp_native
+    from fittsbench_arbiters import daqp_native
 
     if call == "python":
         solve = daqp.solve

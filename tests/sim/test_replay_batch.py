@@ -6,7 +6,6 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from fittsbench.config.scenario import SHIPPED_DIR, load_scenario
-from fittsbench.human_models import HUMAN_MODELS
 from fittsbench.sim.replay import (
     KinematicSetup,
     ReplayTrial,
@@ -15,6 +14,7 @@ from fittsbench.sim.replay import (
     replay_many,
 )
 from fittsbench.sim.task import build_rings
+from fittsbench_human_models import HUMAN_MODELS
 
 
 @pytest.fixture(scope="module")

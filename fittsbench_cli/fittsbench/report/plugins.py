@@ -1,0 +1,118 @@
+"""What is installed: the arbiters and human models a scenario can name, with their parameters
+(``fittsbench arbiters``, ``fittsbench human-models``)."""
+
+from __future__ import annotations
+
+import inspect
+import re
+from typing import Any
+
+from fittsbench.core.errors import PluginError
+
+
+def _summary(cls: type) -> str:
+    """The docstring's first sentence (its first paragraph up to the first full stop)."""
+    doc = (inspect.getdoc(cls) or "").strip()
+    first = " ".join(doc.split("\n\n", 1)[0].split())
+    return _first_sentence(first)
+
+
+def _first_sentence(text: str) -> str:
+    end = re.search(r"\.(\s|$)", text)
+    return text[: end.start() + 1] if end else text
+
+
+_ENTRY = re.compile(r"^    ([a-z_][a-z0-9_]*(?:, [a-z_][a-z0-9_]*)*): (.*)$")
+
+
+def parameter_help(cls: type) -> dict[str, str]:
+    """What each parameter means, from the class docstring's ``Parameters:`` section (its
+    first sentence, the default's aside and reStructuredText quotes left out), by name."""
+    doc = inspect.getdoc(cls) or ""
+    if "\nParameters:\n" not in doc:
+        return {}
+    section = doc.split("\nParameters:\n", 1)[1]
+    entries: list[tuple[list[str], list[str]]] = []
+    for line in section.splitlines():
+        match = _ENTRY.match(line)
+        if match:
+            entries.append((match.group(1).split(", "), [match.group(2)]))
+        elif line.startswith("        ") and entries:
+            entries[-1][1].append(line.strip())
+        elif line.strip():
+            break  # the section ends at the first line that is neither an entry nor its text
+    out: dict[str, str] = {}
+    for names, text in entries:
+        words = " ".join(" ".join(text).replace("``", "").split())
+        words = re.sub(r" \(default[^)]*\)", "", words)
+        for name in names:
+            out[name] = _first_sentence(words)
+    return out
+
+
+def _origin(registry: Any, name: str, cls: type) -> str:
+    built_in = name in getattr(registry, "_classes", {})
+    where = f"{cls.__module__}:{cls.__qualname__}"
+    return f"built-in, {where}" if built_in else f"plug-in (entry point), {where}"
+
+
+def _value(value: Any) -> str:
+    return f"{value:g}" if isinstance(value, float) else repr(value)
+
+
+def arbiter_lines() -> list[str]:
+    """One block per registered arbiter: name, origin, summary, parameters with defaults."""
+    from fittsbench_arbiters import ARBITERS
+
+    lines: list[str] = []
+    for name in ARBITERS.names():
+        try:
+            cls = ARBITERS.get(name)
+        except PluginError as err:
+            lines += [f"{name}  (cannot be loaded: {err})", ""]
+            continue
+        lines.append(f"{name}  ({_origin(ARBITERS, name, cls)}; output: {cls.output})")
+        if _summary(cls):
+            lines.append(f"  {_summary(cls)}")
+        defaults = getattr(cls, "defaults", {}) or {}
+        meaning = parameter_help(cls)
+        if defaults:
+            width = max(len(f"{k} = {_value(v)}") for k, v in defaults.items())
+            for key, value in defaults.items():
+                shown = f"{key} = {_value(value)}"
+                text = meaning.get(key, "")
+                lines.append(f"  {shown:<{width}}  {text}".rstrip())
+        else:
+            lines.append("  (no parameters)")
+        lines.append("")
+    return lines
+
+
+def human_model_lines() -> list[str]:
+    """One block per registered human model: name, origin, summary, population parameters
+    (mean, SD, bounds) and the two that calibration fits."""
+    from fittsbench_human_models import HUMAN_MODELS
+
+    lines: list[str] = []
+    for name in HUMAN_MODELS.names():
+        try:
+            cls = HUMAN_MODELS.get(name)
+        except PluginError as err:
+            lines += [f"{name}  (cannot be loaded: {err})", ""]
+            continue
+        lines.append(f"{name}  ({_origin(HUMAN_MODELS, name, cls)})")
+        if _summary(cls):
+            lines.append(f"  {_summary(cls)}")
+        population = getattr(cls, "population_defaults", {}) or {}
+        for key, (mean, sd, low, high) in population.items():
+            lines.append(
+                f"  {key}: mean {_value(float(mean))}, SD {_value(float(sd))}, "
+                f"bounds {_value(float(low))} to {_value(float(high))}"
+            )
+        if not population:
+            lines.append("  (no population parameters)")
+        calibrated = getattr(cls, "calibration_parameters", None)
+        if calibrated:
+            lines.append(f"  calibrated by `fittsbench calibrate`: {', '.join(calibrated)}")
+        lines.append("")
+    return lines
