@@ -1,4 +1,5 @@
-"""The installed distribution exposes one import name, ``fittsbench``, and imports cheaply."""
+"""The installed distribution exposes its three import names (``fittsbench``, the shipped plug-ins
+``fittsbench_arbiters`` and ``fittsbench_human_models``) and imports cheaply."""
 
 from __future__ import annotations
 
@@ -42,10 +43,14 @@ def _installed(code: str, tmp_path: Path) -> str:
     return done.stdout
 
 
-def test_only_fittsbench_is_installed_at_the_top_level(tmp_path: Path) -> None:
+#: The packages the distribution installs at the top level, each from its source root.
+TOP_LEVEL = ["fittsbench", "fittsbench_arbiters", "fittsbench_human_models"]
+
+
+def test_only_the_three_packages_are_installed_at_the_top_level(tmp_path: Path) -> None:
     found = json.loads(_installed(_TOP_LEVEL, tmp_path))
-    assert found["names"] == ["fittsbench"], found
-    assert set(found["top_level"]) <= {"fittsbench"}, found
+    assert found["names"] == TOP_LEVEL, found
+    assert set(found["top_level"]) <= set(TOP_LEVEL), found
 
 
 def test_import_fittsbench_is_cheap(tmp_path: Path) -> None:

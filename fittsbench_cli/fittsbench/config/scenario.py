@@ -28,8 +28,9 @@ from fittsbench.core.names import (
 from fittsbench.core.yamlsafe import MAX_BYTES, load_yaml
 from fittsbench.plugin.kinematics import IKSettings
 
-#: The shipped scenarios (the package ``fittsbench.scenarios``, a folder of YAML files).
-SHIPPED_DIR = Path(str(resources.files("fittsbench.scenarios")))
+#: The shipped scenarios: YAML files in the package's ``scenarios`` folder (in the source tree a
+#: link to the repository's top-level ``scenarios/``, in a wheel a copy of its files).
+SHIPPED_DIR = Path(str(resources.files("fittsbench"))) / "scenarios"
 
 
 class _Strict(BaseModel):
