@@ -28,6 +28,7 @@ from typing import Any
 
 import mujoco
 import numpy as np
+
 from fittsbench.config.scenario import parse_scenario
 from fittsbench.core.schema import TrialResult
 from fittsbench.runner.executor import _error_result, expand_trials, preflight, trial_rng

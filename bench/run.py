@@ -52,6 +52,7 @@ from pathlib import Path
 
 import mujoco
 import numpy as np
+
 from fittsbench.config.scenario import parse_scenario
 from fittsbench.runner.executor import _error_result, expand_trials, preflight, trial_rng
 from fittsbench.sim.batch import BatchRunner

@@ -27,6 +27,7 @@ import time
 from pathlib import Path
 
 import yaml
+
 from fittsbench.analysis.verdict_calibration import calibration_scenario, null_comparisons
 from fittsbench.analysis.verdicts import run_means
 from fittsbench.config.scenario import parse_scenario
@@ -107,6 +108,7 @@ def main(argv: list[str] | None = None) -> int:
 def _tables_whole(out: Path, scenario) -> bool:
     """Every trial's row is in the assembled tables (a run stopped after them is reusable)."""
     import pyarrow.parquet as pq
+
     from fittsbench.runner.executor import expand_trials
 
     path = out / "trials.parquet"

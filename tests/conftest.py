@@ -8,6 +8,7 @@ from typing import Any
 
 import pytest
 import yaml
+
 from fittsbench.config.scenario import Scenario, parse_scenario
 
 REPO = Path(__file__).resolve().parents[1]

@@ -10,6 +10,8 @@ from collections.abc import Mapping
 from typing import Any, ClassVar
 
 import numpy as np
+from numba import njit
+
 from fittsbench.plugin import (
     Arbiter,
     ArbiterContext,
@@ -27,7 +29,6 @@ from fittsbench.plugin.goal_inference import (
     toward,
     toward_c,
 )
-from numba import njit
 
 #: The arbitration functions' ramps, (confidence_low, confidence_high): the robot takes a share
 #: from ``low`` on and its full share gamma from ``high`` on. Aggressive trusts a prediction

@@ -12,6 +12,8 @@ from collections.abc import Mapping
 from typing import Any, ClassVar
 
 import numpy as np
+from numba import njit
+
 from fittsbench.plugin import (
     Arbiter,
     ArbiterContext,
@@ -25,7 +27,6 @@ from fittsbench.plugin.goal_inference import (
     operator_point_rows,
     posterior_rows,
 )
-from numba import njit
 
 # Columns of the batched form's per-slot floats, its (2, B, 3) points and its parameters.
 _BETA, _GDT, _ALPHA, _STARTED = range(4)

@@ -6,8 +6,9 @@ from collections.abc import Mapping
 from typing import Any, ClassVar
 
 import numpy as np
-from fittsbench.plugin import Arbiter, ArbiterContext, BatchArbiter, BatchStepState, StepState
 from numba import njit
+
+from fittsbench.plugin import Arbiter, ArbiterContext, BatchArbiter, BatchStepState, StepState
 
 
 @njit(cache=True, fastmath=False)

@@ -7,6 +7,8 @@ from collections.abc import Mapping
 from typing import Any, ClassVar
 
 import numpy as np
+from numba import njit
+
 from fittsbench.plugin import Arbiter, ArbiterContext, BatchArbiter, BatchStepState, StepState
 from fittsbench.plugin.goal_inference import (
     GoalInference,
@@ -17,7 +19,6 @@ from fittsbench.plugin.goal_inference import (
     toward,
     toward_c,
 )
-from numba import njit
 
 # Columns of the batched form's per-slot floats ...
 _BETA, _T0, _LAST_T, _CONF, _DURATION, _ALPHA, _GAMMA, _MAX_STEP = range(8)

@@ -10,6 +10,7 @@ import daqp
 import numpy as np
 import qpsolvers
 import scipy.sparse as spa
+
 from fittsbench.plugin import (
     Arbiter,
     ArbiterContext,
@@ -21,7 +22,6 @@ from fittsbench.plugin import (
 )
 from fittsbench.plugin.goal_inference import GoalInference, confidence_ramp, toward
 from fittsbench.plugin.placement import Placements, poses_into
-
 from fittsbench_arbiters import daqp_native
 from fittsbench_arbiters.qp_kernels import (
     apply_rows,

@@ -8,9 +8,9 @@ import math
 from typing import Any
 
 import numpy as np
-from fittsbench.plugin.linalg import cholesky, orientation_error
 from numba import njit
 
+from fittsbench.plugin.linalg import cholesky, orientation_error
 from fittsbench_arbiters.daqp_native import solve_slot
 from fittsbench_arbiters.linear_blend import blend_rows
 

@@ -65,6 +65,8 @@ from collections.abc import Mapping
 from typing import NamedTuple
 
 import numpy as np
+from numba import njit
+
 from fittsbench.plugin import (
     BatchHumanModel,
     BatchObservation,
@@ -72,7 +74,6 @@ from fittsbench.plugin import (
     HumanModel,
     Observation,
 )
-from numba import njit
 
 #: Reference command distance of ``primary_time_s`` [m].
 REFERENCE_DISTANCE_M = 0.1

@@ -60,6 +60,8 @@ import math
 from collections.abc import Mapping
 
 import numpy as np
+from numba import njit
+
 from fittsbench.plugin import (
     BatchHumanModel,
     BatchObservation,
@@ -67,7 +69,6 @@ from fittsbench.plugin import (
     HumanModel,
     Observation,
 )
-from numba import njit
 
 # Columns of the batched form's per-slot floats, its flags and its (4, B, 2) points.
 (_A, _B, _REACTION, _CORR_DELAY, _K_NOISE, _MIN_D, _ETA, _T0, _DURATION, _PLAN_AT, _SCALE,

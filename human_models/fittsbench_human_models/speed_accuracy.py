@@ -58,8 +58,8 @@ from collections.abc import Mapping
 from typing import NamedTuple
 
 import numpy as np
-from fittsbench.plugin import HumanContext, HumanModel, Observation
 
+from fittsbench.plugin import HumanContext, HumanModel, Observation
 from fittsbench_human_models.intermittent import (
     REFERENCE_DISTANCE_M,
     Intermittent,

@@ -65,6 +65,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+
 from fittsbench.plugin import HumanContext, HumanModel, Observation
 
 

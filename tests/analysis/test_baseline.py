@@ -7,13 +7,14 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from typer.testing import CliRunner
+
 from fittsbench.analysis.compare import check_baseline
 from fittsbench.cli import app
 from fittsbench.config.scenario import load_scenario
 from fittsbench.runner.executor import ExecutorOptions
 from fittsbench.scored_run import run_scenario
 from fittsbench_arbiters.linear_blend import LinearBlend
-from typer.testing import CliRunner
 
 from ..conftest import REPO
 

@@ -11,6 +11,8 @@ import numpy as np
 import pandas as pd
 import pytest
 import yaml
+from typer.testing import CliRunner
+
 from fittsbench.analysis.calibration import (
     KinematicSetup,
     base_parameters,
@@ -23,7 +25,6 @@ from fittsbench.config.scenario import Ring
 from fittsbench.core.errors import DataError
 from fittsbench.sim.task import build_ring
 from fittsbench_human_models import HUMAN_MODELS
-from typer.testing import CliRunner
 
 runner = CliRunner()
 

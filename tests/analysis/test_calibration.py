@@ -8,6 +8,8 @@ import numpy as np
 import pandas as pd
 import pytest
 import yaml
+from typer.testing import CliRunner
+
 from fittsbench.analysis.calibration import (
     CalibrationOptions,
     KinematicSetup,
@@ -25,7 +27,6 @@ from fittsbench.core.errors import DataError
 from fittsbench.pipelines import validate
 from fittsbench.sim.task import build_rings
 from fittsbench_human_models import HUMAN_MODELS
-from typer.testing import CliRunner
 
 runner = CliRunner()
 

@@ -8,6 +8,7 @@ import json
 from pathlib import Path
 
 import pytest
+
 from fittsbench.analysis.compare import (
     CompareResult,
     Tolerance,

@@ -10,6 +10,8 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import pytest
+from typer.testing import CliRunner
+
 from fittsbench.analysis.compare import compare_paths
 from fittsbench.analysis.verdicts import VerdictOptions, fit_verdict, verdict_from_folders
 from fittsbench.cli import app
@@ -19,7 +21,6 @@ from fittsbench.core.registry import set_plugin_paths
 from fittsbench.pipelines import score_file
 from fittsbench.runner.executor import ExecutorOptions
 from fittsbench.scored_run import run_scenario
-from typer.testing import CliRunner
 
 from ..conftest import small_scenario_dict
 

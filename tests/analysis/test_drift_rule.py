@@ -12,6 +12,7 @@ import math
 from pathlib import Path
 
 import pytest
+
 from fittsbench.analysis.compare import ResultFolder, Tolerance, baseline_drifts
 
 #: A standard error small enough that the interval clause always says "drift".

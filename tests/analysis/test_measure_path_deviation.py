@@ -8,6 +8,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+
 from fittsbench.analysis import compare
 from fittsbench.analysis.measures import MEASURES
 from fittsbench.analysis.measures.path_deviation import path_deviation

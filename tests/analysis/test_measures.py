@@ -11,6 +11,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import pytest
+
 from fittsbench.analysis import compare
 from fittsbench.analysis.measures import LEVELS, MEASURES, Measure, Movement, movement_measures
 from fittsbench.analysis.measures.shared_control import path_efficiency

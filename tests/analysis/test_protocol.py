@@ -10,6 +10,8 @@ import numpy as np
 import pandas as pd
 import pytest
 import yaml
+from typer.testing import CliRunner
+
 from fittsbench.analysis.protocol import (
     FitOptions,
     Fold,
@@ -21,7 +23,6 @@ from fittsbench.analysis.protocol import (
 )
 from fittsbench.cli import app
 from fittsbench.config.scenario import SHIPPED_DIR, load_scenario
-from typer.testing import CliRunner
 
 runner = CliRunner()
 PEOPLE = list(range(1, 25))

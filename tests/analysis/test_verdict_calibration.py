@@ -7,6 +7,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+
 from fittsbench.analysis.verdict_calibration import calibration_scenario, null_comparisons
 from fittsbench.analysis.verdicts import run_means
 from fittsbench.config.scenario import parse_scenario

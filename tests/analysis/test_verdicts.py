@@ -10,6 +10,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import pytest
+
 from fittsbench.analysis.scoring.means import condition_means
 from fittsbench.analysis.verdicts import (
     MDD_FACTOR,
@@ -191,8 +192,9 @@ def test_combine_means_dedupes_identical_and_labels_conflicts(three_arbiters) ->
 
 
 def test_power_by_simulation_finds_the_participants_needed(three_arbiters) -> None:
-    from fittsbench.analysis.power import power_from_means
     from scipy import stats
+
+    from fittsbench.analysis.power import power_from_means
 
     result = power_from_means(
         three_arbiters,
@@ -240,8 +242,9 @@ def test_broken_mixed_fits_are_refused_and_the_fallback_recorded(three_arbiters)
 def test_fit_checks_name_what_is_wrong(three_arbiters) -> None:
     from types import SimpleNamespace
 
-    from fittsbench.analysis.verdict_mixed import fit_problem
     from statsmodels.regression.mixed_linear_model import MixedLM
+
+    from fittsbench.analysis.verdict_mixed import fit_problem
 
     data = three_arbiters[three_arbiters["arbiter"] == "linear_blend"]
     x = np.column_stack([np.ones(len(data)), data["id_bits"], data["gamma"]])

@@ -5,10 +5,10 @@ from __future__ import annotations
 import re
 from pathlib import Path
 
-import fittsbench
 import pytest
-from fittsbench.core.errors import ResultsError
 
+import fittsbench
+from fittsbench.core.errors import ResultsError
 from tests.conftest import small_scenario_dict
 
 DOC = Path(__file__).resolve().parents[2] / "docs" / "api.md"

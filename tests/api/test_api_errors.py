@@ -7,12 +7,12 @@ from __future__ import annotations
 import inspect
 from pathlib import Path
 
-import fittsbench
 import numpy as np
 import pandas as pd
 import pytest
-from fittsbench.core.guard import project_errors
 
+import fittsbench
+from fittsbench.core.guard import project_errors
 from tests.conftest import small_scenario_dict
 from tests.result_folder import make_result_folder
 

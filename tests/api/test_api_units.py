@@ -5,10 +5,10 @@ from __future__ import annotations
 
 import json
 
-import fittsbench
 import pytest
-from fittsbench.core.errors import DataError
 
+import fittsbench
+from fittsbench.core.errors import DataError
 from tests.scoring.lab_tables import LAB_COLUMNS, PUBLISHED, lab_conditions
 
 

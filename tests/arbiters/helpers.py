@@ -6,6 +6,7 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
+
 from fittsbench.config.scenario import Scenario, parse_scenario
 from fittsbench.runner.executor import expand_trials, preflight, trial_rng
 from fittsbench.sim.trial import TrialEnvironment, TrialResult, run_trial

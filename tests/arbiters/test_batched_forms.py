@@ -12,6 +12,7 @@ from typing import Any
 
 import numpy as np
 import pytest
+
 from fittsbench.config.scenario import parse_scenario
 from fittsbench.plugin import (
     Arbiter,

@@ -8,6 +8,7 @@ from typing import Any
 
 import numpy as np
 import pytest
+
 from fittsbench.core.errors import PluginError
 from fittsbench.plugin import Arbiter, ArbiterContext, StepState
 from fittsbench.plugin.checks import check_arbiter

@@ -8,6 +8,7 @@ from typing import Any
 
 import numpy as np
 import pytest
+
 from fittsbench.config.scenario import parse_scenario
 from fittsbench.runner.executor import _error_result, expand_trials, preflight, trial_rng
 from fittsbench.sim.batch import run_batched

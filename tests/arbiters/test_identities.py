@@ -4,10 +4,11 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from fittsbench.sim.ik import DampedLeastSquaresIK
-from fittsbench_arbiters import Arbiter
 from hypothesis import given, settings
 from hypothesis import strategies as st
+
+from fittsbench.sim.ik import DampedLeastSquaresIK
+from fittsbench_arbiters import Arbiter
 
 from .helpers import make, recorded_trial, scenario
 

@@ -13,6 +13,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+
 from fittsbench.core.errors import PluginError, ScenarioError
 from fittsbench.runner.executor import expand_trials, preflight, trial_rng
 from fittsbench.sim.trial import run_trial
@@ -125,8 +126,9 @@ def test_bad_plugin_paths_are_plugin_errors(path: str, match: str) -> None:
 
 def test_the_example_equals_linear_blend_once_ramped(installed_plugin: Path) -> None:
     """A tiny ramp makes the example the linear blend after the first step of each movement."""
-    from fittsbench.plugin import StepState
     from my_arbiters.ramp_blend import RampBlend  # type: ignore[import-not-found]
+
+    from fittsbench.plugin import StepState
 
     arb = RampBlend(ramp_s=0.001)
     sc = scenario(0.4)
@@ -229,8 +231,9 @@ def test_python_itself_and_odd_names_are_not_plugins(name, match) -> None:
 
 def test_the_command_line_reports_a_plugin_error_with_exit_2(plugin_folder, tmp_path) -> None:
     import yaml
-    from fittsbench.cli import app
     from typer.testing import CliRunner
+
+    from fittsbench.cli import app
 
     from ..conftest import small_scenario_dict
 
@@ -258,8 +261,9 @@ def test_the_documented_example_passes_the_shipped_checks_from_the_command_line(
 ) -> None:
     """`fittsbench check` as a plug-in author runs it: every check passes (exit 0); a broken
     parameter is reported as a failed check (exit 1)."""
-    from fittsbench.cli import app
     from typer.testing import CliRunner
+
+    from fittsbench.cli import app
 
     name = "my_arbiters.ramp_blend:RampBlend"
     args = ["check", name, "--plugin-path", str(installed_plugin), "--params"]

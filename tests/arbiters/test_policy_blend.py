@@ -6,6 +6,7 @@ import math
 
 import numpy as np
 import pytest
+
 from fittsbench.plugin.goal_inference import GoalInference, confidence_ramp
 from fittsbench_arbiters import ARBITERS, StepState
 

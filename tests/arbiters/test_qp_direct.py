@@ -88,6 +88,7 @@ def test_the_compiled_call_of_daqps_c_function_equals_daqp_solve(plane: bool) ->
     from ctypes import c_int
 
     import daqp
+
     from fittsbench_arbiters import daqp_native
 
     fn = daqp_native.entry()

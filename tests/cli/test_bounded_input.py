@@ -9,11 +9,12 @@ from pathlib import Path
 
 import pytest
 import yaml
+from typer.testing import CliRunner
+
 from fittsbench.cli import app
 from fittsbench.config.scenario import load_scenario, shipped_scenarios
 from fittsbench.core.yamlsafe import MAX_DEPTH, load_yaml
 from fittsbench.runner.limits import MAX_CONDITIONS, check_costs
-from typer.testing import CliRunner
 
 from ..conftest import small_scenario_dict
 

@@ -6,9 +6,10 @@ from __future__ import annotations
 import re
 
 import yaml
+from typer.testing import CliRunner
+
 from fittsbench import __version__
 from fittsbench.cli import app
-from typer.testing import CliRunner
 
 from ..conftest import REPO
 

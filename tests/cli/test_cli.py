@@ -5,8 +5,9 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from fittsbench.cli import app
 from typer.testing import CliRunner
+
+from fittsbench.cli import app
 
 from ..conftest import small_scenario_dict
 

@@ -12,11 +12,12 @@ import sys
 from pathlib import Path
 
 import pytest
+from typer.testing import CliRunner
+
 from fittsbench import cli
 from fittsbench.cli import app, classify
 from fittsbench.core.errors import EnvironmentProblem, ResultsError, ScenarioError, os_problem
 from fittsbench.core.interrupt import Interrupt
-from typer.testing import CliRunner
 
 from ..conftest import REPO
 

@@ -7,10 +7,11 @@ import os
 import time
 from pathlib import Path
 
-import fittsbench
 import pytest
-from fittsbench.cli import app
 from typer.testing import CliRunner
+
+import fittsbench
+from fittsbench.cli import app
 
 runner = CliRunner()
 

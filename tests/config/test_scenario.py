@@ -4,11 +4,12 @@ from __future__ import annotations
 
 import pytest
 import yaml
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
 from fittsbench.config.scenario import load_scenario, parse_scenario, shipped_scenarios
 from fittsbench.core.errors import ScenarioError
 from fittsbench.runner.executor import preflight
-from hypothesis import HealthCheck, given, settings
-from hypothesis import strategies as st
 
 from ..conftest import small_scenario_dict
 

@@ -4,6 +4,7 @@ rate the physics step cannot serve, names that are paths, labels a CSV file woul
 from __future__ import annotations
 
 import pytest
+
 from fittsbench.config.scenario import parse_scenario
 from fittsbench.core.errors import ScenarioError
 

@@ -8,6 +8,7 @@ import stat
 
 import pandas as pd
 import pytest
+
 from fittsbench.core.io import current_umask, write_csv_atomic, write_text_atomic
 
 

@@ -17,6 +17,7 @@ import pandas as pd
 import pyarrow as pa
 import pyarrow.parquet as pq
 import pytest
+
 from fittsbench import load
 from fittsbench.analysis.scoring.means import condition_means
 from fittsbench.analysis.scoring.study_data import load_table
@@ -148,9 +149,10 @@ def test_reach_columns_problem_names_what_differs() -> None:
 
 
 def test_a_renamed_column_is_refused_where_a_folder_is_scored(run_dir: Path, tmp_path) -> None:
+    from typer.testing import CliRunner
+
     from fittsbench.cli import app
     from fittsbench.core.errors import DataError
-    from typer.testing import CliRunner
 
     out = tmp_path / "run"
     shutil.copytree(run_dir, out)

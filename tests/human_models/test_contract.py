@@ -8,6 +8,7 @@ from typing import Any, ClassVar
 
 import numpy as np
 import pytest
+
 from fittsbench.core.errors import PluginError
 from fittsbench.plugin import HumanContext, HumanModel, Observation
 from fittsbench.plugin.checks import check_human_model

@@ -8,6 +8,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import pytest
+
 from fittsbench.analysis.calibration import calibration_scenario
 from fittsbench.analysis.kinematics import (
     KinematicsOptions,

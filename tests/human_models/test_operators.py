@@ -6,6 +6,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+
 from fittsbench.analysis.calibration import KinematicSetup, kinematic_trial
 from fittsbench.config.scenario import SHIPPED_DIR, load_scenario, parse_scenario
 from fittsbench.runner.executor import population, population_path, preflight, trial_rng

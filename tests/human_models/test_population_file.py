@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import pytest
 import yaml
+
 from fittsbench.config.scenario import parse_scenario
 from fittsbench.core.errors import ScenarioError
 from fittsbench.runner.executor import SHIPPED_POPULATIONS, population

@@ -4,9 +4,10 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from scipy.special import ndtr
+
 from fittsbench_human_models.intermittent import Intermittent
 from fittsbench_human_models.min_jerk import MinJerk
-from scipy.special import ndtr
 
 
 def _speeds(method: str, seed: int, n: int = 24) -> np.ndarray:

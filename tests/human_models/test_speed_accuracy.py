@@ -8,6 +8,7 @@ import math
 import numpy as np
 import pandas as pd
 import pytest
+
 from fittsbench.analysis.kinematics import movement_kinematics
 from fittsbench.config.scenario import SHIPPED_DIR, load_scenario
 from fittsbench.plugin import HumanContext, InputDevice, Observation

@@ -330,6 +330,7 @@ def socket_participant(
     import json
 
     import websockets
+
     from fittsbench.live.questionnaires import ITEMS
 
     ws_url = url.replace("http://", "ws://").replace("/?token=", "/ws?token=")

@@ -16,11 +16,12 @@ from pathlib import Path
 
 import pandas as pd
 import pytest
+from typer.testing import CliRunner
+
 from fittsbench.cli import app
 from fittsbench.config.scenario import load_scenario
 from fittsbench.runner.executor import ExecutorOptions
 from fittsbench.scored_run import run_scenario
-from typer.testing import CliRunner
 
 from ..conftest import REPO
 from .helpers import (

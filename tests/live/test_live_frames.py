@@ -7,6 +7,7 @@ import json
 import time
 
 import pytest
+
 from fittsbench.live import frames as frames_module
 from fittsbench.live.frames import IN_FLIGHT, FrameFlow, LatencyWatch
 

@@ -8,6 +8,7 @@ import json
 from pathlib import Path
 
 import pytest
+
 from fittsbench.live.messages import (
     INVALID,
     MAX_CHARS,

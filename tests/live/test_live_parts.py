@@ -15,6 +15,8 @@ from typing import Any
 import numpy as np
 import pandas as pd
 import pytest
+from typer.testing import CliRunner
+
 from fittsbench.analysis.scoring.conditions import merge_condition_columns
 from fittsbench.cli import app
 from fittsbench.config.scenario import parse_scenario
@@ -36,7 +38,6 @@ from fittsbench.live.timing import Bound, StepLog, summarize
 from fittsbench.plugin import HumanModel, Observation
 from fittsbench.runner.executor import expand_trials, preflight, trial_rng, williams_square
 from fittsbench.sim.trial import run_trial
-from typer.testing import CliRunner
 
 from .helpers import MachineProbe, tiny_scenario, write_yaml
 

@@ -11,8 +11,9 @@ from pathlib import Path
 
 import pandas as pd
 import pytest
-from fittsbench.cli import app
 from typer.testing import CliRunner
+
+from fittsbench.cli import app
 
 from .helpers import LiveServer, socket_participant, tiny_scenario, write_yaml
 

@@ -13,6 +13,7 @@ from __future__ import annotations
 from typing import Any, ClassVar
 
 import numpy as np
+
 from fittsbench.plugin import Arbiter, ArbiterContext, StepState
 
 

@@ -6,6 +6,7 @@ import re
 from pathlib import Path
 
 import pytest
+
 from fittsbench.config.scenario import Scenario
 from fittsbench.report import docgen
 

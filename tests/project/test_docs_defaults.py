@@ -10,6 +10,7 @@ from pathlib import Path
 from typing import Any
 
 import pytest
+
 from fittsbench import cli
 from fittsbench.runner.executor import ExecutorOptions, default_jobs
 from fittsbench_arbiters import ARBITERS

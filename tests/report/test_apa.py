@@ -7,6 +7,7 @@ import math
 from types import SimpleNamespace
 
 import pytest
+
 from fittsbench.pipelines import score_file
 from fittsbench.report.apa import (
     _tex,

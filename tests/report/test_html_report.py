@@ -11,6 +11,7 @@ from pathlib import Path
 
 import pandas as pd
 import pytest
+
 from fittsbench.core.errors import ResultsError
 from fittsbench.report.html_report import write_html_report
 

@@ -4,8 +4,9 @@ from __future__ import annotations
 
 import re
 
-from fittsbench.report.figures import save_figure_atomic
 from matplotlib.figure import Figure
+
+from fittsbench.report.figures import save_figure_atomic
 
 
 def test_pdf_figures_embed_truetype_fonts(tmp_path) -> None:

@@ -10,10 +10,11 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import pytest
+from typer.testing import CliRunner
+
 from fittsbench.cli import app
 from fittsbench.report.render import COLORS, frame_state, frame_times, replay_trial
 from fittsbench.report.trajectory_plots import planar_speed
-from typer.testing import CliRunner
 
 from ..result_folder import make_result_folder
 

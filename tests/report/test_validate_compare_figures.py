@@ -9,10 +9,10 @@ from types import SimpleNamespace
 import numpy as np
 import pandas as pd
 import pytest
-from fittsbench.cli import app
-from fittsbench.report import comparison, validation_report
 from typer.testing import CliRunner
 
+from fittsbench.cli import app
+from fittsbench.report import comparison, validation_report
 from tests.scoring.lab_tables import RINGS_M
 
 runner = CliRunner()

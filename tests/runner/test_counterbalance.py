@@ -13,6 +13,7 @@ from collections import Counter
 from itertools import pairwise, permutations
 
 import pytest
+
 from fittsbench.config.scenario import parse_scenario
 from fittsbench.runner.executor import expand_trials, williams_square
 

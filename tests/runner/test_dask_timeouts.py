@@ -13,9 +13,10 @@ import time
 
 import pytest
 import yaml
+from typer.testing import CliRunner
+
 from fittsbench.cli import app
 from fittsbench.runner import executor
-from typer.testing import CliRunner
 
 from ..conftest import small_scenario_dict
 

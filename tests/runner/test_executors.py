@@ -5,6 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import pytest
+
 from fittsbench.config.scenario import parse_scenario
 from fittsbench.runner.executor import ExecutorOptions, batch_chunks, expand_trials
 from fittsbench.scored_run import run_scenario

@@ -7,9 +7,10 @@ import shutil
 from pathlib import Path
 
 import pytest
+from typer.testing import CliRunner
+
 from fittsbench.cli import app
 from fittsbench.core.outputs import BASELINE, RUN, SCORE, folder_kind, move_aside
-from typer.testing import CliRunner
 
 from ..conftest import REPO, small_scenario_dict
 

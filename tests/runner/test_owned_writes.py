@@ -9,14 +9,15 @@ import os
 import shutil
 from pathlib import Path
 
-import fittsbench
 import pandas as pd
 import pytest
+from typer.testing import CliRunner
+
+import fittsbench
 from fittsbench.cli import app
 from fittsbench.core.errors import ResultsError
 from fittsbench.core.locks import LOCK_NAME, folder_lock
 from fittsbench.core.outputs import SCORE, claim_folder, move_aside
-from typer.testing import CliRunner
 
 from ..conftest import small_scenario_dict
 

@@ -11,8 +11,9 @@ from pathlib import Path
 import pandas as pd
 import pytest
 import yaml
-from fittsbench.cli import app
 from typer.testing import CliRunner
+
+from fittsbench.cli import app
 
 from ..conftest import small_scenario_dict
 

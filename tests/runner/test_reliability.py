@@ -14,6 +14,10 @@ from pathlib import Path
 import mujoco
 import pandas as pd
 import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+from typer.testing import CliRunner
+
 from fittsbench.cli import app
 from fittsbench.config.scenario import parse_scenario
 from fittsbench.core.errors import DataError, ResultsError
@@ -21,9 +25,6 @@ from fittsbench.pipelines import score_file
 from fittsbench.runner.executor import ExecutorOptions
 from fittsbench.runner.results import read_manifest
 from fittsbench.scored_run import run_scenario
-from hypothesis import HealthCheck, given, settings
-from hypothesis import strategies as st
-from typer.testing import CliRunner
 
 from ..conftest import REPO, small_scenario_dict, stiff_fr3_model
 

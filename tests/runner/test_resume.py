@@ -8,13 +8,14 @@ import shutil
 from pathlib import Path
 
 import pytest
+from typer.testing import CliRunner
+
 from fittsbench.cli import app
 from fittsbench.config.scenario import parse_scenario
 from fittsbench.core.errors import ResultsError
 from fittsbench.runner import results
 from fittsbench.runner.executor import ExecutorOptions
 from fittsbench.runner.session import run_scenario
-from typer.testing import CliRunner
 
 from ..conftest import small_scenario_dict
 

@@ -11,13 +11,14 @@ from pathlib import Path
 
 import pytest
 import yaml
+from typer.testing import CliRunner
+
 from fittsbench.cli import app
 from fittsbench.config.scenario import parse_scenario
 from fittsbench.core.errors import ScenarioError
 from fittsbench.runner.executor import SHIPPED_POPULATIONS
 from fittsbench.runner.inputs import input_pins, robot_files
 from fittsbench.runner.session import check_round_trip
-from typer.testing import CliRunner
 
 from ..conftest import small_scenario_dict
 

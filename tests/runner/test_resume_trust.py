@@ -12,10 +12,11 @@ from pathlib import Path
 
 import pytest
 import yaml
+from typer.testing import CliRunner
+
 from fittsbench.cli import app
 from fittsbench.config.scenario import parse_scenario
 from fittsbench.runner import inputs
-from typer.testing import CliRunner
 
 from ..conftest import small_scenario_dict
 

@@ -7,6 +7,7 @@ from pathlib import Path
 
 import pandas as pd
 import pytest
+
 from fittsbench.config.scenario import parse_scenario
 from fittsbench.runner.executor import ExecutorOptions, expand_trials, williams_square
 from fittsbench.runner.results import REACH_COLUMNS, SCHEMA_VERSION

@@ -10,6 +10,7 @@ import time
 from pathlib import Path
 
 import pytest
+
 from fittsbench.config.scenario import parse_scenario
 from fittsbench.runner import results
 from fittsbench.runner.executor import ExecutorOptions

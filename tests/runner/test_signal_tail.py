@@ -8,6 +8,7 @@ import signal
 import time
 
 import pytest
+
 from fittsbench.core import interrupt
 from fittsbench.runner.executor import ExecutorOptions
 from fittsbench.runner.session import run_scenario

@@ -12,12 +12,13 @@ import time
 from pathlib import Path
 
 import pytest
+from typer.testing import CliRunner
+
 from fittsbench.cli import app
 from fittsbench.core import interrupt
 from fittsbench.runner.executor import expand_trials, preflight, trial_rng
 from fittsbench.runner.results import read_manifest
 from fittsbench.sim.trial import run_trial
-from typer.testing import CliRunner
 
 from ..conftest import REPO, small_scenario_dict
 

@@ -11,12 +11,13 @@ from pathlib import Path
 import matplotlib
 import pandas as pd
 import pytest
+from matplotlib.figure import Figure
+
 from fittsbench.config.scenario import parse_scenario
 from fittsbench.pipelines import score_tables
 from fittsbench.report.figures import render_figures, save_figure_atomic, write_rendered
 from fittsbench.runner.executor import ExecutorOptions, worker_pool
 from fittsbench.scored_run import run_scenario
-from matplotlib.figure import Figure
 
 from ..conftest import small_scenario_dict
 from ..scoring.synthetic import make_reaches

@@ -8,6 +8,7 @@ from pathlib import Path
 
 import pandas as pd
 import pytest
+
 from fittsbench.config.scenario import parse_scenario
 from fittsbench.runner import executor, results
 from fittsbench.runner.executor import ExecutorOptions

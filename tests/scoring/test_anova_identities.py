@@ -10,8 +10,9 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 import pytest
-from fittsbench.analysis.scoring.anova import rm_anova_ring_gamma
 from scipy import stats
+
+from fittsbench.analysis.scoring.anova import rm_anova_ring_gamma
 
 
 def _reaction_means(

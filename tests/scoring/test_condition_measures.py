@@ -7,10 +7,10 @@ from __future__ import annotations
 
 import numpy as np
 import pandas as pd
+from tests.scoring.synthetic import make_reaches
+
 from fittsbench.analysis.scoring.conditions import merge_condition_columns
 from fittsbench.pipelines import score_tables
-
-from tests.scoring.synthetic import make_reaches
 
 RINGS = ((0.06, 0.02), (0.12, 0.01))
 

@@ -8,9 +8,10 @@ import json
 
 import pytest
 import yaml
-from fittsbench.cli import app
 from lab_tables import LAB_COLUMNS, PUBLISHED, lab_conditions, write_european_csv
 from typer.testing import CliRunner
+
+from fittsbench.cli import app
 
 runner = CliRunner()
 

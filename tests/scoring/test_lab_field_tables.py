@@ -11,11 +11,12 @@ import numpy as np
 import pandas as pd
 import pingouin as pg
 import pytest
+from statsmodels.regression.mixed_linear_model import MixedLM
+
 from fittsbench.analysis.scoring.adapted_fitts import fit_adapted_fitts
 from fittsbench.analysis.scoring.anova import rm_anova_ring_gamma
 from fittsbench.analysis.scoring.satterthwaite import _Model
 from fittsbench.pipelines import score_file
-from statsmodels.regression.mixed_linear_model import MixedLM
 
 #: Our anova.csv column -> pingouin rm_anova's (detailed=True).
 PINGOUIN = {

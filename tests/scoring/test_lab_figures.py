@@ -5,13 +5,14 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from lab_tables import LAB_COLUMNS, lab_column_options, lab_conditions
+from matplotlib.colors import to_rgba
+from typer.testing import CliRunner
+
 from fittsbench.cli import app
 from fittsbench.pipelines import score_file
 from fittsbench.report import markdown
 from fittsbench.report.figures import gamma_color, measure_label
-from lab_tables import LAB_COLUMNS, lab_column_options, lab_conditions
-from matplotlib.colors import to_rgba
-from typer.testing import CliRunner
 
 runner = CliRunner()
 

@@ -6,10 +6,11 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 import pytest
-from fittsbench.cli import app
-from fittsbench.pipelines import score_file
 from lab_tables import LAB_COLUMNS, lab_column_options, lab_conditions
 from typer.testing import CliRunner
+
+from fittsbench.cli import app
+from fittsbench.pipelines import score_file
 
 runner = CliRunner()
 

@@ -8,13 +8,14 @@ import json
 
 import pandas as pd
 import pytest
+from lab_tables import LAB_COLUMNS, PUBLISHED, lab_conditions, write_european_csv
+from typer.testing import CliRunner
+
 from fittsbench.analysis.scoring.readers import sniff_csv
 from fittsbench.analysis.scoring.study_data import load_table
 from fittsbench.cli import app
 from fittsbench.core.errors import DataError
 from fittsbench.pipelines import score_file
-from lab_tables import LAB_COLUMNS, PUBLISHED, lab_conditions, write_european_csv
-from typer.testing import CliRunner
 
 runner = CliRunner()
 

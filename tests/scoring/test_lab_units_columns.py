@@ -9,15 +9,16 @@ from pathlib import Path
 import pandas as pd
 import pytest
 import yaml
+from lab_tables import LAB_COLUMNS, PUBLISHED, lab_column_options, lab_conditions, lab_movements
+from synthetic import make_reaches
+from typer.testing import CliRunner
+
 from fittsbench.analysis.calibration import load_gamma0_cells
 from fittsbench.analysis.scoring.study_data import load_table, read_mapping_file
 from fittsbench.analysis.scoring.units import parse_units
 from fittsbench.cli import app
 from fittsbench.core.errors import DataError
 from fittsbench.pipelines import score_file, score_tables
-from lab_tables import LAB_COLUMNS, PUBLISHED, lab_column_options, lab_conditions, lab_movements
-from synthetic import make_reaches
-from typer.testing import CliRunner
 
 runner = CliRunner()
 

@@ -7,6 +7,9 @@ import math
 import numpy as np
 import pandas as pd
 import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
 from fittsbench.analysis.scoring.adapted_fitts import fit_adapted_fitts
 from fittsbench.analysis.scoring.anova import posthoc_tests, rm_anova_ring_gamma
 from fittsbench.analysis.scoring.fitts_line import effective_id, fit_line
@@ -14,8 +17,6 @@ from fittsbench.analysis.scoring.iso import effective_id as iso_id
 from fittsbench.analysis.scoring.means import condition_means
 from fittsbench.analysis.scoring.study_data import amplitude_m
 from fittsbench.core.io import to_jsonable
-from hypothesis import HealthCheck, given, settings
-from hypothesis import strategies as st
 
 FAST = settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 

@@ -13,8 +13,9 @@ import warnings
 import numpy as np
 import pandas as pd
 import pytest
-from fittsbench.analysis.scoring.adapted_fitts import fit_adapted_fitts
 from statsmodels.regression.mixed_linear_model import MixedLM
+
+from fittsbench.analysis.scoring.adapted_fitts import fit_adapted_fitts
 
 IDS_BITS = (1.9, 2.6, 3.2, 3.9)
 SD = {"intercept": 0.03, "id": 0.2, "gamma": 0.6}

@@ -12,6 +12,7 @@ import numpy as np
 import pandas as pd
 import pingouin as pg
 import pytest
+
 from fittsbench.analysis.scoring.adapted_fitts import fit_adapted_fitts
 from fittsbench.analysis.scoring.anova import rm_anova_ring_gamma
 from fittsbench.analysis.scoring.iso import (

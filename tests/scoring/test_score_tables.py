@@ -7,10 +7,11 @@ import json
 import numpy as np
 import pandas as pd
 import pytest
+from synthetic import ANOVA_COLUMNS, make_reaches
+
 from fittsbench.core.errors import DataError, ResultsError
 from fittsbench.pipelines import ScoreSummary, score_file, score_tables
 from fittsbench.report.markdown import append_section
-from synthetic import ANOVA_COLUMNS, make_reaches
 
 
 def _coefficients(out) -> dict:

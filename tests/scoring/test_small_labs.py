@@ -9,8 +9,9 @@ import json
 
 import pandas as pd
 import pytest
-from fittsbench.cli import app
 from typer.testing import CliRunner
+
+from fittsbench.cli import app
 
 runner = CliRunner()
 

@@ -11,11 +11,12 @@ import json
 import numpy as np
 import pandas as pd
 import pytest
+from statsmodels.stats.anova import AnovaRM
+from synthetic import ANOVA_COLUMNS
+
 from fittsbench.analysis.scoring.study_data import STUDY_ARBITER, load_table
 from fittsbench.core.errors import DataError
 from fittsbench.pipelines import score_file
-from statsmodels.stats.anova import AnovaRM
-from synthetic import ANOVA_COLUMNS
 
 
 def test_all_data_is_recognised(study_data) -> None:

@@ -19,6 +19,7 @@ from typing import Any, ClassVar
 
 import numpy as np
 import pytest
+
 from fittsbench.config.scenario import parse_scenario
 from fittsbench.core.errors import TrialFault
 from fittsbench.core.schema import TrialResult
@@ -353,6 +354,7 @@ def test_a_failing_qp_fails_its_trial_as_in_the_serial_loop(
     and reason in the batched form too: through ``daqp.solve`` (``python``) and through the
     compiled call of DAQP's C function (``compiled``, which cannot raise)."""
     import daqp
+
     from fittsbench_arbiters import daqp_native
 
     if call == "python":

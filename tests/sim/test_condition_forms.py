@@ -12,6 +12,7 @@ from typing import Any
 
 import numpy as np
 import pytest
+
 from fittsbench.config.scenario import parse_scenario
 from fittsbench.runner.executor import expand_trials, preflight, trial_rng
 from fittsbench.sim.conditions import (

@@ -7,6 +7,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+
 from fittsbench.config.scenario import load_scenario, parse_scenario
 from fittsbench.core.errors import ScenarioError
 from fittsbench.plugin import HumanContext, HumanModel, Observation

@@ -8,6 +8,7 @@ from pathlib import Path
 import mujoco
 import numpy as np
 import pytest
+
 from fittsbench.config.scenario import RobotSpec, Scenario, parse_scenario
 from fittsbench.runner.executor import expand_trials, trial_rng
 from fittsbench.sim.kernels import contact_clear
@@ -19,7 +20,6 @@ from fittsbench.sim.robot import (
     only_self_contacts,
 )
 from fittsbench.sim.trial import TrialEnvironment, TrialResult, run_trial
-
 from tests.conftest import small_scenario_dict
 
 CONTACT_OFF = int(mujoco.mjtDisableBit.mjDSBL_CONTACT)

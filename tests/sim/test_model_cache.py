@@ -8,11 +8,11 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+
 from fittsbench.config.scenario import RobotSpec, parse_scenario
 from fittsbench.runner.executor import expand_trials, trial_rng
 from fittsbench.sim.robot import build_robot, model_cache_dir, model_files
 from fittsbench.sim.trial import TrialEnvironment, run_trial
-
 from tests.conftest import small_scenario_dict
 
 ARM = """<mujoco model="two-link">

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+
 from fittsbench.config.scenario import SHIPPED_DIR, load_scenario
 from fittsbench.sim.replay import (
     KinematicSetup,

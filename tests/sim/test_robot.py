@@ -6,6 +6,7 @@ import mujoco
 import numpy as np
 import pinocchio as pin
 import pytest
+
 from fittsbench.config.scenario import IKSpec, RobotSpec
 from fittsbench.plugin import hand_down_rotation
 from fittsbench.sim.ik import DampedLeastSquaresIK, Kinematics, solve_start

@@ -6,6 +6,9 @@ import math
 
 import numpy as np
 import pytest
+from hypothesis import given
+from hypothesis import strategies as st
+
 from fittsbench.config.scenario import RingPlacement, TaskSpec, load_scenario
 from fittsbench.core.fitts import shannon_id
 from fittsbench.sim.task import (
@@ -13,8 +16,6 @@ from fittsbench.sim.task import (
     build_rings,
     chord_amplitude,
 )
-from hypothesis import given
-from hypothesis import strategies as st
 
 
 def test_study_rings_give_the_papers_amplitudes_and_ids() -> None:

@@ -6,6 +6,7 @@ import math
 
 import numpy as np
 import pytest
+
 from fittsbench.config.scenario import parse_scenario
 from fittsbench.runner.executor import expand_trials, preflight, trial_rng
 from fittsbench.sim.trial import run_trial

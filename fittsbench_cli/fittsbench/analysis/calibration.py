@@ -38,7 +38,6 @@ from typing import Any
 import numpy as np
 import pandas as pd
 import yaml
-from fittsbench_human_models import HUMAN_MODELS
 
 from fittsbench.analysis.moments import MomentFit, fit_moments
 from fittsbench.analysis.scoring.readers import data_sha256
@@ -52,6 +51,7 @@ from fittsbench.sim.replay import (
     kinematic_trial,
 )
 from fittsbench.sim.task import build_ring, build_rings
+from fittsbench_human_models import HUMAN_MODELS
 
 __all__ = [
     "CalibrationResult",

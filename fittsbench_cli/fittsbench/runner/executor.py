@@ -26,7 +26,6 @@ from typing import Any
 
 import numpy as np
 import yaml
-from fittsbench_human_models import HUMAN_MODELS
 
 from fittsbench.config.population import parse_population
 from fittsbench.config.scenario import Scenario
@@ -53,6 +52,7 @@ from fittsbench.sim.trial import (
     make_human,
     run_trial,
 )
+from fittsbench_human_models import HUMAN_MODELS
 
 
 def williams_square(n: int) -> list[list[int]]:

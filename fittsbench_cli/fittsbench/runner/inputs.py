@@ -182,10 +182,9 @@ def input_pins(scenario: Scenario) -> dict[str, Any]:
 
     Call after :func:`fittsbench.runner.executor.preflight` (the plug-ins resolve then).
     """
+    from fittsbench.runner.executor import population_path
     from fittsbench_arbiters import ARBITERS
     from fittsbench_human_models import HUMAN_MODELS
-
-    from fittsbench.runner.executor import population_path
 
     pins: dict[str, Any] = {"scenario": scenario.sha256()}
     if scenario.human.population:

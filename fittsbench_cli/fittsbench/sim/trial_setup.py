@@ -12,8 +12,6 @@ from typing import Any
 
 import mujoco
 import numpy as np
-from fittsbench_arbiters import ARBITERS
-from fittsbench_human_models import HUMAN_MODELS
 
 from fittsbench.config.scenario import Scenario
 from fittsbench.core.schema import ReachRecord, TrialSpec
@@ -29,6 +27,8 @@ from fittsbench.sim.ik import DampedLeastSquaresIK, Kinematics, check_reachable
 from fittsbench.sim.robot import Robot, cached_robot
 from fittsbench.sim.step import TrialStep
 from fittsbench.sim.task import build_rings
+from fittsbench_arbiters import ARBITERS
+from fittsbench_human_models import HUMAN_MODELS
 
 __all__ = [
     "TRAJECTORY_COLUMNS",
