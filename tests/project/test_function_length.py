@@ -9,8 +9,11 @@ from __future__ import annotations
 import ast
 from pathlib import Path
 
+from tests.project.test_layers import source_roots
+
 REPO = Path(__file__).resolve().parents[2]
-ROOTS = ("fittsbench_cli", "arbiters", "human_models")
+#: pyproject's source roots (fittsbench_cli, arbiters, human_models), each holding a package.
+ROOTS = tuple(root.name for root in source_roots(REPO))
 LIMIT = 80
 
 #: path:qualified name -> its length in lines when the rule was written (2026-12-24).
@@ -25,7 +28,7 @@ KNOWN: dict[str, int] = {
     "fittsbench_cli/fittsbench/cli.py:power": 110,
     "fittsbench_cli/fittsbench/cli.py:run": 109,
     "fittsbench_cli/fittsbench/cli.py:validate": 134,
-    "fittsbench_cli/fittsbench/live/server.py:run_live": 95,
+    "fittsbench_cli/fittsbench/live/server.py:run_live": 94,
     "fittsbench_cli/fittsbench/pipelines.py:score_tables": 227,
 }
 
@@ -75,8 +78,8 @@ def test_the_list_holds_only_functions_still_over_the_limit() -> None:
 
 
 def test_the_ratchet_sees_a_long_new_function(tmp_path: Path) -> None:
-    pkg = tmp_path / "arbiters"
-    pkg.mkdir()
+    pkg = tmp_path / "arbiters" / "fittsbench_arbiters"
+    pkg.mkdir(parents=True)
     body = "\n".join(f"        x{i} = {i}" for i in range(LIMIT))
     (pkg / "long.py").write_text(f"class A:\n    def f(self):\n{body}\n", encoding="utf-8")
     assert function_lengths(tmp_path) == {"arbiters/fittsbench_arbiters/long.py:A.f": LIMIT + 1}

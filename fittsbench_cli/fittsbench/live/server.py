@@ -39,7 +39,7 @@ from urllib.parse import urlsplit
 
 import numpy as np
 
-from fittsbench.config.scenario import Scenario
+from fittsbench.config.scenario import SHIPPED_DIR, Scenario, load_scenario
 from fittsbench.core.errors import FittsbenchError
 from fittsbench.core.schema import TrialResult, TrialStatus
 from fittsbench.live.arm_view import ArmView
@@ -732,8 +732,6 @@ def run_live(
             cannot run; KeyboardInterrupt after saving the finished trials.
     """
     import uvicorn
-
-    from fittsbench.config.scenario import SHIPPED_DIR, load_scenario
 
     _check_options(options)
     folder_scenario = Study.scenario_of(out_dir)
