@@ -1,10 +1,20 @@
-"""The import graph, drawn from the code: imports go only downward and no subpackages cycle.
+"""The import graph, drawn from the source tree by grimp: imports go only downward, the shipped
+plug-ins are reached only through their registries, and no layers cycle.
 
-Layers, lowest first (a module may import its own subpackage and any lower layer):
+The packages are the ones in pyproject's source roots (``[tool.setuptools.packages.find]``
+``where``): ``fittsbench_cli/fittsbench``, ``arbiters/fittsbench_arbiters`` and
+``human_models/fittsbench_human_models``. grimp reads them where they are, in the source tree
+(it runs with the roots first on its import path, so an installed copy is not what it reads).
+
+Layers, lowest first (a module may import its own layer and any lower layer):
 
     core          errors, registry, atomic I/O, Fitts facts, the result schema
     plugin        the plug-in API (core and NumPy only)
-    arbiters, human_models   the shipped plug-ins: fittsbench.plugin only, like a third party
+    fittsbench_arbiters, fittsbench_human_models
+                  the shipped plug-ins: packages of their own that use the published plug-in
+                  API (fittsbench.plugin) and nothing else of fittsbench, as a lab's would; the
+                  layers above reach them only through their registries (``ARBITERS``,
+                  ``HUMAN_MODELS`` in the package itself), never a module of theirs
     config        the scenario schema
     sim           robot, IK, task, the trial step, the MuJoCo loop, the arm-free replay
     runner        trial expansion, executors, the run session, result folders, manifest
@@ -17,24 +27,29 @@ Layers, lowest first (a module may import its own subpackage and any lower layer
     cli           the command line
     (package)     fittsbench/__init__.py
 
-``fittsbench.scenarios`` is data (YAML files): any layer may read it.
+The shipped scenarios (``fittsbench/scenarios``, YAML files) hold no module.
 """
 
 from __future__ import annotations
 
-import ast
+import json
+import os
+import re
+import subprocess
+import sys
+from functools import cache
 from pathlib import Path
 
 import pytest
 
 REPO = Path(__file__).resolve().parents[2]
-#: Subpackage (or top module) -> rank; equal ranks may not import each other.
+#: Layer -> rank; equal ranks may not import each other. A layer is a subpackage (or top
+#: module) of fittsbench, or a shipped plug-in package.
 LAYERS: dict[str, int] = {
     "core": 0,
-    "scenarios": 0,
     "plugin": 1,
-    "arbiters": 2,
-    "human_models": 2,
+    "fittsbench_arbiters": 2,
+    "fittsbench_human_models": 2,
     "config": 3,
     "sim": 4,
     "runner": 5,
@@ -48,126 +63,155 @@ LAYERS: dict[str, int] = {
     "cli": 11,
     "": 12,  # fittsbench/__init__.py
 }
+#: The application; the other packages of the source roots are its shipped plug-ins.
+APP = "fittsbench"
 #: The plug-in checks: shipped beside the plug-in API, but they run the simulator.
 CHECKS = "fittsbench.plugin.checks"
-#: Source folder -> the package name it is installed as.
-ROOTS = {
-    "fittsbench_cli": "fittsbench",
-    "arbiters": "fittsbench_arbiters",
-    "human_models": "fittsbench_human_models",
-    "scenarios": "fittsbench.scenarios",
-}
+#: What the simulator is made of; plug-ins reach the robot only through ``Kinematics``.
+SIMULATOR_LIBRARIES = ("pinocchio", "mujoco")
+
+#: Run by grimp in a child process whose import path starts with the source roots.
+_GRAPH = r"""
+import json, sys
+import grimp
+packages = sys.argv[1:]
+g = grimp.build_graph(*packages, include_external_packages=True, cache_dir=None)
+internal = sorted(m for m in g.modules if m.split(".")[0] in packages)
+print(json.dumps({m: sorted(g.find_modules_directly_imported_by(m)) for m in internal}))
+"""
 
 
-def modules() -> dict[str, Path]:
-    """Every module of the package: dotted name -> file."""
-    out: dict[str, Path] = {}
-    for folder, package in ROOTS.items():
-        for path in sorted((REPO / folder).rglob("*.py")):
-            rel = path.relative_to(REPO / folder).with_suffix("")
-            parts = [p for p in rel.parts if p != "__init__"]
-            out[".".join([package, *parts])] = path
-    return out
+def source_roots(repo: Path = REPO) -> list[Path]:
+    """pyproject's ``[tool.setuptools.packages.find]`` ``where``: the folders holding packages."""
+    text = (repo / "pyproject.toml").read_text(encoding="utf-8")
+    section = text.split("[tool.setuptools.packages.find]", 1)[1].split("\n[", 1)[0]
+    where = re.search(r"^where\s*=\s*\[([^\]]*)\]", section, flags=re.M)
+    assert where, "pyproject.toml: [tool.setuptools.packages.find] has no where"
+    return [repo / name for name in re.findall(r'"([^"]+)"', where.group(1))]
 
 
-def imports_of(name: str, path: Path) -> set[str]:
-    """Every fittsbench module ``name`` imports (lazy imports in functions included)."""
-    tree = ast.parse(path.read_text(encoding="utf-8"))
-    is_package = path.name == "__init__.py"
-    found: set[str] = set()
-    for node in ast.walk(tree):
-        if isinstance(node, ast.Import):
-            found.update(a.name for a in node.names)
-        elif isinstance(node, ast.ImportFrom):
-            if node.level:
-                base = name.split(".")
-                base = base if is_package else base[:-1]
-                base = base[: len(base) - (node.level - 1)]
-                module = ".".join(base + ([node.module] if node.module else []))
-            else:
-                module = node.module or ""
-            found.add(module)
-            found.update(f"{module}.{a.name}" for a in node.names)
-    return {m for m in found if m == "fittsbench" or m.startswith("fittsbench.")}
+def packages_in(roots: list[Path]) -> list[str]:
+    """The top-level packages of the source roots."""
+    return sorted(p.parent.name for root in roots for p in root.glob("*/__init__.py"))
 
 
-def layer_of(module: str) -> str:
-    """The layer a dotted fittsbench name belongs to."""
+def import_graph(repo: Path = REPO) -> dict[str, list[str]]:
+    """Module -> the modules it imports (lazy imports in functions included; an imported
+    package outside the source roots appears as its top-level name)."""
+    roots = source_roots(repo)
+    env = dict(os.environ)
+    env["PYTHONPATH"] = os.pathsep.join([*map(str, roots), *filter(None, [env.get("PYTHONPATH")])])
+    env["PYTHONDONTWRITEBYTECODE"] = "1"
+    done = subprocess.run(
+        [sys.executable, "-c", _GRAPH, *packages_in(roots)],
+        cwd=repo,
+        env=env,
+        capture_output=True,
+        text=True,
+        check=False,
+    )
+    assert done.returncode == 0, done.stderr
+    return json.loads(done.stdout)
+
+
+@cache
+def tree_graph() -> dict[str, list[str]]:
+    return import_graph(REPO)
+
+
+def layer_of(module: str) -> str | None:
+    """The layer of a module of the source roots (``None`` for anything else)."""
     if module == CHECKS or module.startswith(CHECKS + "."):
         return "checks"
-    parts = module.split(".")
-    return parts[1] if len(parts) > 1 else ""
+    top, *rest = module.split(".")
+    if top == APP:
+        return rest[0] if rest else ""
+    return top if top in LAYERS else None
 
 
-def graph() -> dict[str, set[str]]:
-    """Layer -> the layers it imports (itself excluded)."""
-    known = modules()
-    edges: dict[str, set[str]] = {}
-    for name, path in known.items():
+def upward_imports(graph: dict[str, list[str]]) -> list[str]:
+    """Every import of a module of a layer that is not below the importer's."""
+    found = []
+    for name, targets in graph.items():
         src = layer_of(name)
-        for target in imports_of(name, path):
-            if target not in known:  # ``from pkg import name`` where name is not a module
-                continue
+        for target in targets:
             dst = layer_of(target)
-            if dst != src:
-                edges.setdefault(src, set()).add(dst)
-    return edges
+            if dst is None or dst == src or src is None:
+                continue
+            if LAYERS[dst] >= LAYERS[src]:
+                found.append(f"{name} imports {target}: layer {dst!r} is not below {src!r}")
+    return found
 
 
 def test_every_module_has_a_layer() -> None:
-    for name in modules():
-        assert layer_of(name) in LAYERS, f"{name}: add its subpackage to LAYERS"
+    graph = tree_graph()
+    assert {APP, "fittsbench_arbiters", "fittsbench_human_models"} <= set(graph)
+    missing = [name for name in graph if layer_of(name) not in LAYERS]
+    assert not missing, f"add their layer to LAYERS: {missing}"
 
 
-@pytest.mark.parametrize("name", sorted(modules()))
-def test_imports_go_only_downward(name: str) -> None:
-    known = modules()
-    src = layer_of(name)
-    for target in sorted(imports_of(name, known[name])):
-        if target not in known:
+def test_imports_go_only_downward() -> None:
+    assert not upward_imports(tree_graph())
+
+
+def plugin_packages(graph: dict[str, list[str]]) -> list[str]:
+    """The shipped plug-in packages: the packages of the source roots besides fittsbench."""
+    return sorted({name.split(".")[0] for name in graph} - {APP})
+
+
+def plugin_api_bypasses(graph: dict[str, list[str]]) -> list[str]:
+    """Imports by a shipped plug-in of anything of fittsbench but the plug-in API, or of the
+    simulator's own libraries."""
+    found = []
+    for name, targets in graph.items():
+        top = name.split(".")[0]
+        if top == APP:
             continue
-        dst = layer_of(target)
-        if dst == src:
-            continue
-        assert LAYERS[dst] < LAYERS[src], (
-            f"{name} imports {target}: layer {dst!r} is not below {src!r}"
-        )
+        for target in targets:
+            if target.split(".")[0] in SIMULATOR_LIBRARIES:
+                found.append(
+                    f"{name} imports {target}: a plug-in reaches the robot only through "
+                    "fittsbench.plugin.Kinematics"
+                )
+            elif target.split(".")[0] != top and layer_of(target) not in (None, "plugin"):
+                found.append(f"{name} imports {target}: plug-ins may import only fittsbench.plugin")
+    return found
 
 
-@pytest.mark.parametrize("package", ["arbiters", "human_models"])
-def test_plugins_use_only_the_plugin_api(package: str) -> None:
-    for name, path in modules().items():
-        if layer_of(name) != package:
-            continue
-        for target in imports_of(name, path):
-            assert layer_of(target) in (package, "plugin"), (
-                f"{name} imports {target}: plug-ins may import only fittsbench.plugin"
-            )
+def test_the_shipped_plugins_use_only_the_plugin_api() -> None:
+    graph = tree_graph()
+    assert plugin_packages(graph) == ["fittsbench_arbiters", "fittsbench_human_models"]
+    assert not plugin_api_bypasses(graph)
 
 
-@pytest.mark.parametrize("package", ["arbiters", "human_models"])
-def test_plugins_reach_the_robot_only_through_the_published_protocols(package: str) -> None:
-    """No shipped plug-in imports the simulator's own libraries: the kinematics come through
-    ``fittsbench.plugin.Kinematics`` (its Jacobian call bound by ``jacobian_at``)."""
-    for name, path in modules().items():
-        if layer_of(name) != package:
-            continue
-        tree = ast.parse(path.read_text(encoding="utf-8"))
-        for node in ast.walk(tree):
-            names = (
-                [a.name for a in node.names]
-                if isinstance(node, ast.Import)
-                else [node.module or ""]
-                if isinstance(node, ast.ImportFrom) and not node.level
-                else []
-            )
-            for module in names:
-                top = module.split(".")[0]
-                assert top not in ("pinocchio", "mujoco"), f"{name} imports {module}"
+def registry_bypasses(graph: dict[str, list[str]]) -> list[str]:
+    """Imports of a shipped plug-in's module (not its package, which holds the registry) by
+    fittsbench or by another plug-in package."""
+    packages = plugin_packages(graph)
+    found = []
+    for name, targets in graph.items():
+        for target in targets:
+            top = target.split(".")[0]
+            if top in packages and top != name.split(".")[0] and target != top:
+                found.append(f"{name} imports {target}: use the registry in {top}")
+    return found
 
 
-def test_no_cycle_between_subpackages() -> None:
-    edges = graph()
+def test_the_core_layers_reach_the_shipped_plugins_only_through_the_registries() -> None:
+    graph = tree_graph()
+    assert not registry_bypasses(graph)
+    users = {n for n, targets in graph.items() if "fittsbench_arbiters" in targets}
+    assert "fittsbench.sim.trial_setup" in users  # the checks above see the registries' users
+
+
+def test_no_cycle_between_layers() -> None:
+    edges: dict[str, set[str]] = {}
+    for name, targets in tree_graph().items():
+        src = layer_of(name)
+        for target in targets:
+            dst = layer_of(target)
+            if dst is not None and src is not None and dst != src:
+                edges.setdefault(src, set()).add(dst)
     state: dict[str, int] = {}  # 1: on the current path, 2: done
 
     def visit(node: str, path: list[str]) -> None:
@@ -184,10 +228,58 @@ def test_no_cycle_between_subpackages() -> None:
             visit(node, [])
 
 
-def test_the_checker_sees_an_upward_import(tmp_path: Path) -> None:
-    """The test above would fail on a plug-in importing the simulation."""
-    bad = tmp_path / "bad.py"
-    bad.write_text("from fittsbench.sim.trial import run_trial\nfrom . import base\n")
-    found = imports_of("fittsbench_arbiters.bad", bad)
-    assert "fittsbench.sim.trial" in found and "fittsbench_arbiters.base" in found
-    assert LAYERS[layer_of("fittsbench.sim.trial")] > LAYERS[layer_of("fittsbench_arbiters.bad")]
+def _copy_tree(tmp_path: Path) -> Path:
+    """The source roots and pyproject.toml, copied (the scenarios link not followed)."""
+    import shutil
+
+    copy = tmp_path / "repo"
+    copy.mkdir()
+    shutil.copy2(REPO / "pyproject.toml", copy / "pyproject.toml")
+    for root in source_roots(REPO):
+        shutil.copytree(
+            root,
+            copy / root.name,
+            symlinks=True,
+            ignore=shutil.ignore_patterns("__pycache__"),
+        )
+    return copy
+
+
+@pytest.mark.parametrize(
+    ("module", "line", "caught_by"),
+    [
+        # a lower layer importing a higher one
+        ("fittsbench_cli/fittsbench/core/io.py", "import fittsbench.sim.trial", upward_imports),
+        # a shipped plug-in importing the simulation
+        (
+            "arbiters/fittsbench_arbiters/linear_blend.py",
+            "from fittsbench.sim.trial import run_trial",
+            upward_imports,
+        ),
+        # a shipped plug-in importing fittsbench beyond the plug-in API (a lower layer)
+        (
+            "human_models/fittsbench_human_models/min_jerk.py",
+            "from fittsbench.core.io import atomic_write",
+            plugin_api_bypasses,
+        ),
+        # a shipped plug-in importing the simulator's library
+        ("arbiters/fittsbench_arbiters/policy_blend.py", "import pinocchio", plugin_api_bypasses),
+        # the simulation importing a plug-in's module instead of its registry
+        (
+            "fittsbench_cli/fittsbench/sim/batch.py",
+            "from fittsbench_arbiters.linear_blend import LinearBlend",
+            registry_bypasses,
+        ),
+    ],
+)
+def test_the_checks_see_a_bad_import_in_the_source_tree(
+    tmp_path: Path, module: str, line: str, caught_by
+) -> None:
+    """The tests above fail on a copy of the source tree with one bad import added."""
+    copy = _copy_tree(tmp_path)
+    path = copy / module
+    path.write_text(path.read_text(encoding="utf-8") + f"\n\ndef _bad():\n    {line}\n")
+    bad = caught_by(import_graph(copy))
+    name = module.split("/", 1)[1].removesuffix(".py").replace("/", ".")
+    assert bad and all(b.startswith(name + " imports ") for b in bad), bad
+    assert not caught_by(tree_graph())
