@@ -19,13 +19,13 @@ Usage::
 Run it from the project's environment (``pip install -e '.[test]'`` or ``pip install
 '.[test]'``); nothing is installed. The copy holds the working tree's files that git tracks or
 would track (``git ls-files --cached --others --exclude-standard``), or the tree of ``--ref``.
-It is made importable without an install: ``pyproject.toml``'s ``[tool.setuptools.package-dir]``
-maps the folders under one package (``fittsbench`` -> ``fittsbench_cli``, ``fittsbench_arbiters``
--> ``arbiters``, ...), so the script builds that installed layout inside the copy as a folder
-``fittsbench/`` of symbolic links into the copy's own folders, and runs ``python -m pytest`` in
-the copy with ``PYTHONPATH`` set to it. ``PYTHONPATH`` comes before site-packages and before the
-meta-path finder of an editable install, so the copy is what the tests import (the script checks
-this before the first mutant). ``PYTHONDONTWRITEBYTECODE=1`` keeps a stale ``.pyc`` from hiding
+It is importable without an install: each of pyproject's source roots
+(``[tool.setuptools.packages.find]`` ``where``: ``fittsbench_cli``, ``arbiters``,
+``human_models``) holds a package at the path of its import name, so the script runs ``python -m
+pytest`` in the copy with ``PYTHONPATH`` set to the copy's source roots. ``PYTHONPATH`` comes
+before site-packages and before the meta-path finder of an editable install, so the copy is
+what the tests import (the script checks this before the first mutant).
+``PYTHONDONTWRITEBYTECODE=1`` keeps a stale ``.pyc`` from hiding
 a mutation of equal length.
 
 ``tests/project/test_mutation_script.py`` (in the default suite) checks that every mutant below still
@@ -49,13 +49,11 @@ from pathlib import Path
 
 REPO = Path(__file__).resolve().parents[1]
 
-#: The package the copy must import, and the modules checked to come from the copy.
-PACKAGE = "fittsbench"
+#: The modules checked to come from the copy (and the shipped scenarios' folder with them).
 PROBE_MODULES = (
     "fittsbench",
     "fittsbench_arbiters",
     "fittsbench_human_models",
-    "fittsbench.scenarios",
     "fittsbench.analysis.compare",
 )
 
@@ -238,46 +236,34 @@ def copy_repository(dest: Path, ref: str | None) -> None:
     assert isinstance(listing, str)
     for rel in filter(None, listing.split("\0")):
         src = REPO / rel
+        target = dest / rel
+        if src.is_symlink():  # fittsbench/scenarios: a link to the top-level scenarios/
+            target.parent.mkdir(parents=True, exist_ok=True)
+            target.symlink_to(os.readlink(src))
+            continue
         if not src.is_file():  # deleted in the working tree
             continue
-        target = dest / rel
         target.parent.mkdir(parents=True, exist_ok=True)
         shutil.copy2(src, target)
 
 
-def package_dirs(pyproject: Path) -> dict[str, str]:
-    """``[tool.setuptools.package-dir]`` of ``pyproject.toml``: package -> folder."""
+def source_roots(pyproject: Path) -> list[str]:
+    """``[tool.setuptools.packages.find]`` ``where`` of ``pyproject.toml``: the folders that hold
+    the packages."""
     text = pyproject.read_text(encoding="utf-8")
     try:
         import tomllib
-    except ModuleNotFoundError:  # Python 3.10: read the one flat table by hand
-        section = text.split("[tool.setuptools.package-dir]", 1)[1].split("\n[", 1)[0]
-        pairs = re.findall(r'^\s*"?([\w.]+)"?\s*=\s*"([^"]+)"', section, flags=re.M)
-        return dict(pairs)
-    return dict(tomllib.loads(text)["tool"]["setuptools"]["package-dir"])
-
-
-def build_import_layout(copy: Path) -> None:
-    """Make ``copy/fittsbench`` the installed layout, as symbolic links into the copy."""
-    mapping = package_dirs(copy / "pyproject.toml")
-    root = copy / PACKAGE
-    if root.exists():
-        raise RuntimeError(f"{root} exists in the copy; the import layout needs that name")
-    root.mkdir()
-    for entry in (copy / mapping[PACKAGE]).iterdir():
-        (root / entry.name).symlink_to(Path("..") / mapping[PACKAGE] / entry.name)
-    for package, folder in sorted(mapping.items()):
-        if package == PACKAGE:
-            continue
-        parts = package.split(".")
-        if parts[0] != PACKAGE or len(parts) != 2:
-            raise RuntimeError(f"package-dir entry {package!r} is not a direct subpackage")
-        (root / parts[1]).symlink_to(Path("..") / folder)
+    except ModuleNotFoundError:  # Python 3.10: read the one list by hand
+        section = text.split("[tool.setuptools.packages.find]", 1)[1].split("\n[", 1)[0]
+        where = re.search(r"^where\s*=\s*\[([^\]]*)\]", section, flags=re.M)
+        return re.findall(r'"([^"]+)"', where.group(1)) if where else []
+    return list(tomllib.loads(text)["tool"]["setuptools"]["packages"]["find"]["where"])
 
 
 def _env(copy: Path) -> dict[str, str]:
     env = dict(os.environ)
-    env["PYTHONPATH"] = os.pathsep.join([str(copy), *filter(None, [env.get("PYTHONPATH")])])
+    roots = [str(copy / root) for root in source_roots(copy / "pyproject.toml")]
+    env["PYTHONPATH"] = os.pathsep.join([*roots, *filter(None, [env.get("PYTHONPATH")])])
     env["PYTHONDONTWRITEBYTECODE"] = "1"
     return env
 
@@ -288,6 +274,8 @@ def check_imports(copy: Path) -> str:
         "import importlib, sys\n"
         f"for name in {PROBE_MODULES!r}:\n"
         "    print(importlib.import_module(name).__file__)\n"
+        "from fittsbench.config.scenario import SHIPPED_DIR\n"
+        "print(SHIPPED_DIR.resolve())\n"
     )
     out = subprocess.run(
         [sys.executable, "-c", code], cwd=copy, env=_env(copy), capture_output=True, text=True
@@ -352,7 +340,6 @@ def main(argv: list[str] | None = None) -> int:
     copy = tmp / "repo"
     try:
         copy_repository(copy, args.ref)
-        build_import_layout(copy)
         problem = check_imports(copy)
         if problem:
             print(f"cannot start: the copy's package is not the one imported: {problem}")
