@@ -208,3 +208,18 @@ def test_a_manifest_value_of_the_wrong_kind_is_refused(complete, tmp_path, key, 
         result = runner.invoke(app, command)
         assert result.exit_code == 2, result.output
         assert f"'{key}' is" in result.output and "damaged" in result.output
+
+
+def test_a_plugins_hash_covers_the_plugin_api_however_fittsbench_is_installed() -> None:
+    """A shipped plug-in (a package of its own, fittsbench_arbiters) is hashed with the parts
+    of fittsbench it imports whether fittsbench is an editable install (its sources in the
+    tree) or a regular one (in site-packages, here: the folder holding it taken as installed)."""
+    import numpy
+
+    import fittsbench
+    from fittsbench.runner.inputs import _followed
+
+    installed = tuple(Path(m.__file__).resolve().parents[1] for m in (fittsbench, numpy))
+    assert _followed("fittsbench.plugin.arbiter", "fittsbench_arbiters", installed)
+    assert _followed("fittsbench_arbiters.qp_kernels", "fittsbench_arbiters", installed)
+    assert not _followed("numpy.linalg", "fittsbench_arbiters", installed)

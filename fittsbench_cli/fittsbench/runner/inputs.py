@@ -18,8 +18,10 @@ from fittsbench.config.scenario import Scenario
 
 #: Packages whose sources make every trial's numbers (hashed together as ``engine``): core, the
 #: plug-in API and the simulator. Plug-ins are hashed one by one (their module and every module
-#: it imports, transitively, that is not the standard library or an installed package of
-#: another name: helper modules beside it, in its package or on a ``--plugin-path``).
+#: it imports, transitively, of its own package, of fittsbench (the plug-in API), or that is
+#: not the standard library or an installed package of another name: helper modules beside it,
+#: on a ``--plugin-path``). The shipped ones (``fittsbench_arbiters``,
+#: ``fittsbench_human_models``) are hashed as any plug-in is.
 ENGINE_PACKAGES = ("fittsbench.core", "fittsbench.plugin", "fittsbench.sim")
 #: Modules of the runner that make numbers too (the trials' expansion and seeding, the parts).
 ENGINE_MODULES = ("fittsbench.runner.executor", "fittsbench.runner.results")
@@ -88,10 +90,11 @@ def _imports(name: str, path: Path) -> list[str]:
 
 
 def _followed(name: str, top: str, installed: tuple[Path, ...]) -> bool:
-    """Whether a plug-in's hash covers module ``name``: its own package's modules, and any
-    module that is not the standard library or another installed package (whose versions
-    the manifest records)."""
-    if name.split(".")[0] == top:
+    """Whether a plug-in's hash covers module ``name``: its own package's modules, fittsbench's
+    (the plug-in API and what it imports, installed or not, so that a plug-in's hash does not
+    depend on how fittsbench was installed), and any module that is not the standard library or
+    another installed package (whose versions the manifest records)."""
+    if name.split(".")[0] in (top, "fittsbench"):
         return True
     path = _module_file(name)
     if path is None:
