@@ -66,6 +66,28 @@ def test_missing_file_lists_shipped_scenarios(tmp_path) -> None:
         load_scenario(tmp_path / "nope.yaml")
 
 
+def test_the_documented_scenario_paths_find_the_shipped_ones_from_any_folder(
+    tmp_path, monkeypatch
+) -> None:
+    """``fittsbench run scenarios/quick.yaml`` (as the docs write it) runs the shipped scenario
+    from a folder without a scenarios/ of its own; a file of that name there comes first."""
+    from fittsbench.config.scenario import SHIPPED_DIR
+
+    monkeypatch.chdir(tmp_path)
+    assert load_scenario("scenarios/quick.yaml").sha256() == (
+        load_scenario(SHIPPED_DIR / "quick.yaml").sha256()
+    )
+    with pytest.raises(ScenarioError, match="scenarios/nope.yaml.*pan2025"):
+        load_scenario("scenarios/nope.yaml")
+    with pytest.raises(ScenarioError, match="other/quick.yaml"):
+        load_scenario("other/quick.yaml")
+    own = tmp_path / "scenarios"
+    own.mkdir()
+    text = (SHIPPED_DIR / "quick.yaml").read_text(encoding="utf-8")
+    (own / "quick.yaml").write_text(text.replace("seed: 7", "seed: 8"), encoding="utf-8")
+    assert load_scenario("scenarios/quick.yaml").seed == 8
+
+
 @pytest.mark.parametrize(
     ("field", "spec", "expected"),
     [

@@ -588,7 +588,9 @@ def parse_scenario(data: Any, source: str = "<scenario>", base_dir: str | Path =
 
 
 def load_scenario(path: str | Path) -> Scenario:
-    """Read and validate a scenario file; a bare name finds a shipped scenario.
+    """Read and validate a scenario file; a bare name finds a shipped scenario, and so does
+    ``scenarios/NAME.yaml`` (the repository's folder of them, as the docs write it) where the
+    current folder has no such file.
 
     Raises:
         ScenarioError: for a missing file, malformed YAML (with line and column) or bad values.
@@ -596,6 +598,8 @@ def load_scenario(path: str | Path) -> Scenario:
     p = Path(path)
     if not p.exists() and (SHIPPED_DIR / f"{p.name}.yaml").exists() and p.suffix == "":
         p = SHIPPED_DIR / f"{p.name}.yaml"
+    elif not p.exists() and p.parent == Path("scenarios") and (SHIPPED_DIR / p.name).is_file():
+        p = SHIPPED_DIR / p.name
     if not p.is_file():
         shipped = ", ".join(sorted(s.stem for s in SHIPPED_DIR.glob("*.yaml")))
         raise ScenarioError(f"scenario file not found: {path} (shipped scenarios: {shipped})")
