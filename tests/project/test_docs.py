@@ -15,6 +15,10 @@ DOCS = Path(__file__).resolve().parents[2] / "docs"
 OTHER_OWNERS = {"arbiters.md"}
 
 
+def test_the_generator_writes_the_committed_reference() -> None:
+    assert docgen.DOC_PATH == DOCS / "scenario.md"
+
+
 def test_scenario_reference_is_up_to_date() -> None:
     committed = (DOCS / "scenario.md").read_text(encoding="utf-8")
     assert committed == docgen.render_markdown(), (

@@ -26,7 +26,8 @@ from pydantic_core import PydanticUndefined
 
 from fittsbench.config.scenario import Scenario
 
-DOC_PATH = Path(__file__).resolve().parents[2] / "docs" / "scenario.md"
+#: The repository's docs/scenario.md (this file is fittsbench_cli/fittsbench/report/docgen.py).
+DOC_PATH = Path(__file__).resolve().parents[3] / "docs" / "scenario.md"
 
 #: Rules enforced by model validators (not visible in the field metadata), by key path.
 VALIDATOR_RULES: dict[str, str] = {
