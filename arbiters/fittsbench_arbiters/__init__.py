@@ -12,7 +12,13 @@ import pkgutil
 
 from fittsbench.plugin import Arbiter, ArbiterContext, Registry, StepState
 
-ARBITERS: Registry[Arbiter] = Registry("arbiter", "fittsbench.arbiters", Arbiter)  # type: ignore[type-abstract]
+#: The shipped ones by module name; an installed package publishes its own under the
+#: entry-point group fittsbench.arbiters (a group name, not this package's import name).
+ARBITERS: Registry[Arbiter] = Registry(
+    "arbiter",
+    group="fittsbench.arbiters",
+    base=Arbiter,  # type: ignore[type-abstract]
+)
 
 for _module in sorted(pkgutil.iter_modules(__path__), key=lambda m: m.name):
     _arbiter = getattr(importlib.import_module(f"{__name__}.{_module.name}"), "ARBITER", None)

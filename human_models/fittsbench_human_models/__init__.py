@@ -11,7 +11,13 @@ import pkgutil
 
 from fittsbench.plugin import HumanContext, HumanModel, InputDevice, Observation, Registry
 
-HUMAN_MODELS: Registry[HumanModel] = Registry("human model", "fittsbench.human_models", HumanModel)  # type: ignore[type-abstract]
+#: The shipped ones by module name; an installed package publishes its own under the
+#: entry-point group fittsbench.human_models (a group name, not this package's import name).
+HUMAN_MODELS: Registry[HumanModel] = Registry(
+    "human model",
+    group="fittsbench.human_models",
+    base=HumanModel,  # type: ignore[type-abstract]
+)
 
 for _module in sorted(pkgutil.iter_modules(__path__), key=lambda m: m.name):
     _model = getattr(importlib.import_module(f"{__name__}.{_module.name}"), "HUMAN_MODEL", None)
