@@ -15,6 +15,9 @@ Usage::
                                          # the standard comparison's conditions and operator
                                          # (scenarios/benchmark.yaml), beside the replica's;
                                          # its whole run timed with --jobs 2; medians of 3
+    python bench/run.py --scenario benchmark --wall --arbiters linear_blend,policy_blend,qp_arbitration
+                                         # the same with only these arbiters (the timed run
+                                         # on a copy of the scenario holding only them)
 
 ``--scenario`` takes ``replica`` (the default: ``scenarios/pan2025.yaml``'s task and operator
 with ``scenarios/arbiters.yaml``'s arbiters, and ``--wall`` times ``arbiters.yaml``),
@@ -312,8 +315,11 @@ def sweep_memory(participants: list[int]) -> list[dict]:
     return rows
 
 
-def _scenario_base(name: str, human: str | None) -> tuple[dict, list[dict], Path]:
-    """The scenario data the step rates run on, its arbiters and the scenario ``--wall`` times."""
+def _scenario_base(
+    name: str, human: str | None, only: tuple[str, ...] = ()
+) -> tuple[dict, list[dict], Path]:
+    """The scenario data the step rates run on, its arbiters and the scenario ``--wall`` times;
+    with ``only``, just those arbiters (the timed scenario a copy holding only them)."""
     import yaml
 
     if name == "benchmark":
@@ -329,6 +335,18 @@ def _scenario_base(name: str, human: str | None) -> tuple[dict, list[dict], Path
             wall = ARBITERS_SCENARIO
     if human:
         base["human"] = {**base["human"], "name": human, "population": human}
+    if only:
+        unknown = sorted(set(only) - {a["name"] for a in arbiters})
+        if unknown:
+            raise SystemExit(
+                f"--arbiters: {', '.join(unknown)} not in the {name} scenario; it has "
+                f"{', '.join(a['name'] for a in arbiters)}"
+            )
+        arbiters = [a for a in arbiters if a["name"] in only]
+        cut = yaml.safe_load(wall.read_text())
+        cut["arbiters"] = [a for a in cut["arbiters"] if a["name"] in only]
+        wall = Path(tempfile.mkdtemp(prefix="fittsbench-bench-")) / wall.name
+        wall.write_text(yaml.safe_dump(cut, sort_keys=False))
     return base, arbiters, wall
 
 
@@ -348,7 +366,7 @@ def _median_rows(runs: list[list[dict]]) -> list[dict]:
 
 def measure_scenario(name: str, args: argparse.Namespace, sizes: tuple[int, ...]) -> dict:
     """Every figure of one scenario (``replica`` or ``benchmark``), printed as it comes."""
-    base, arbiters, wall_scenario = _scenario_base(name, args.human)
+    base, arbiters, wall_scenario = _scenario_base(name, args.human, args.arbiters)
     if name == "replica":
         for arb in list(arbiters):  # the QP arbiter's other paths, measured beside it
             if arb["name"] == "qp_arbitration":
@@ -361,7 +379,11 @@ def measure_scenario(name: str, args: argparse.Namespace, sizes: tuple[int, ...]
                 ):
                     params = {**arb.get("params", {}), **extra}
                     arbiters.append({**arb, "label": label, "params": params})
-    out: dict = {"human": base["human"]["name"], "arbiters": {}}
+    out: dict = {
+        "human": base["human"]["name"],
+        "arbiters": {},
+        "arbiters_run": [a.get("label") or a["name"] for a in arbiters],
+    }
     print(f"\n== {name} ({base['human']['name']} operator)")
     if args.trials > 0:
         print(
@@ -469,6 +491,14 @@ def main() -> None:
         type=int,
         default=1,
         help="runs of each lock-step and wall measurement; the medians are reported",
+    )
+    parser.add_argument(
+        "--arbiters",
+        type=lambda text: tuple(x.strip() for x in text.split(",") if x.strip()),
+        default=(),
+        help="only these of the scenario's arbiters (comma-separated), in the step rates and "
+        "in the timed run (a copy of the scenario holding only them); e.g. the benchmark's "
+        "three original arbiters: linear_blend,policy_blend,qp_arbitration",
     )
     args = parser.parse_args()
     figures: dict = {
