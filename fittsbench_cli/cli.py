@@ -383,6 +383,20 @@ def _moved_aside(old: Path, new: Path | None) -> None:
         err_console.print(f"--force: the old {old} was moved to {new}", highlight=False)
 
 
+def _room_for(out: Path, suffixes: tuple[str, ...], force: bool) -> Callable[[], None]:
+    """An image command's ``--out``, checked before any work (refused as ``prepare_file``
+    refuses it); returns what makes room for the new image once it is written: the old one,
+    with ``--force``, moved aside then and not before (a command that fails leaves it)."""
+    from fittsbench.core.outputs import prepare_file
+
+    prepare_file(out, suffixes, force=force, same_kind=False, move=False)
+
+    def make_room() -> None:
+        _moved_aside(out, prepare_file(out, suffixes, force=force, same_kind=False))
+
+    return make_room
+
+
 PluginPathOption = Annotated[
     list[Path] | None,
     typer.Option(
@@ -1184,12 +1198,19 @@ def render(
     """Render a trial: the arm from the front, the ring of targets, the human's, robot's and
     blended commands (needs offscreen OpenGL, e.g. MUJOCO_GL=egl)."""
     try:
-        from fittsbench.core.outputs import prepare_file
         from fittsbench.report.render import render_trial
 
-        _moved_aside(out, prepare_file(out, (".gif", ".mp4", ".png"), force=force, same_kind=False))
+        make_room = _room_for(out, (".gif", ".mp4", ".png"), force)
         summary = render_trial(
-            result_dir, trial, out, frame=frame, time_s=time_s, fps=fps, width=width, height=height
+            result_dir,
+            trial,
+            out,
+            frame=frame,
+            time_s=time_s,
+            fps=fps,
+            width=width,
+            height=height,
+            make_room=make_room,
         )
     except FittsbenchError as err:
         _fail(err)
@@ -1214,10 +1235,7 @@ def plot_trial(
     from fittsbench.report.trajectory_plots import plot_trial as write_plot
 
     try:
-        from fittsbench.core.outputs import prepare_file
-
-        _moved_aside(out, prepare_file(out, (".png",), force=force, same_kind=False))
-        path = write_plot(result_dir, trial, out)
+        path = write_plot(result_dir, trial, out, make_room=_room_for(out, (".png",), force))
     except FittsbenchError as err:
         _fail(err)
     out_console.print(f"trial {trial} -> {path}", highlight=False)

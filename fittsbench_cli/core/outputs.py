@@ -195,13 +195,14 @@ def prepare_file(
     force: bool = False,
     same_kind: bool = True,
     option: str = "--out",
+    move: bool = True,
 ) -> Path | None:
     """Check that a command writing one file (an image, a population) may write ``path``.
 
     A new file is fine; an existing file is replaced only when it is of the same kind
     (``same_kind``, e.g. a population file for ``calibrate``) and does not belong to a result
     folder (a run's own plots and tables are never replaced). Otherwise it is refused, or with
-    ``force`` moved aside.
+    ``force`` moved aside (``move=False``: only checked, nothing moved).
 
     Raises:
         ResultsError: a refused path (exit 2).
@@ -228,7 +229,7 @@ def prepare_file(
             f"{option}: {path} exists and {why}; choose another name, or give --force to move it "
             "aside (it is renamed, never deleted)"
         )
-    return move_aside(path)
+    return move_aside(path) if move else None
 
 
 def is_population_file(path: Path) -> bool:

@@ -541,6 +541,7 @@ def render_trial(
     width: int = 640,
     height: int = 480,
     progress: Callable[[int, int], None] | None = None,
+    make_room: Callable[[], None] | None = None,
 ) -> RenderSummary:
     """Render ``trial`` of a result folder to a GIF, an MP4 or a PNG still.
 
@@ -553,6 +554,9 @@ def render_trial(
         fps: frames per second of the animation [Hz].
         width, height: image size [px].
         progress: called with (frames done, frames in all) while rendering.
+        make_room: called once the new image is written beside ``out``, just before it takes
+            ``out``'s name (``render --force`` moves an old image aside there, so a render that
+            fails leaves the old image where it was).
 
     Raises:
         RenderError: no OpenGL, a missing optional package, or a bad request.
@@ -589,11 +593,17 @@ def render_trial(
             frames.append(renderer.render(frame_state(replay, float(t))))
             if progress is not None:
                 progress(i + 1, len(times))
-    _write(out, suffix, frames, fps)
+    _write(out, suffix, frames, fps, make_room)
     return RenderSummary(out, len(frames), fps, replay.duration_s, replay.tcp_deviation_m, warning)
 
 
-def _write(out: Path, suffix: str, frames: list[np.ndarray], fps: float) -> None:
+def _write(
+    out: Path,
+    suffix: str,
+    frames: list[np.ndarray],
+    fps: float,
+    make_room: Callable[[], None] | None = None,
+) -> None:
     from PIL import Image
 
     tmp = out.with_name(f".{out.name}.tmp{suffix}")
@@ -633,6 +643,8 @@ def _write(out: Path, suffix: str, frames: list[np.ndarray], fps: float) -> None
             ) as writer:
                 for f in frames + hold:
                     writer.append_data(f)  # type: ignore[attr-defined]
+        if make_room is not None:
+            make_room()
         os.replace(tmp, out)
     except OSError as err:
         raise RenderError(f"--out: cannot write {out}: {err}") from None

@@ -8,6 +8,8 @@ the ring plane [m/s] with the moments a target was reached.
 
 from __future__ import annotations
 
+import os
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -99,8 +101,17 @@ def planar_speed(t_s: np.ndarray, xy: np.ndarray) -> np.ndarray:
     return np.hypot(vx, vy)
 
 
-def plot_trial(folder: Path, trial: int, out: Path, *, dpi: int = 120) -> Path:
-    """Write the trajectory figure of ``trial`` to ``out`` (PNG).
+def plot_trial(
+    folder: Path,
+    trial: int,
+    out: Path,
+    *,
+    dpi: int = 120,
+    make_room: Callable[[], None] | None = None,
+) -> Path:
+    """Write the trajectory figure of ``trial`` to ``out`` (PNG), through a file beside it that
+    takes ``out``'s name once written; ``make_room`` is called just before (``plot-trial
+    --force`` moves an old image aside there, so a plot that fails leaves it where it was).
 
     Raises:
         ResultsError: a folder or trial that cannot be read, or an ``out`` that is not a PNG.
@@ -111,12 +122,18 @@ def plot_trial(folder: Path, trial: int, out: Path, *, dpi: int = 120) -> Path:
         raise ResultsError(f"--out: folder {out.parent} does not exist")
     tr = load_trajectory(folder, trial)
     fig = trajectory_figure(tr)
+    tmp = out.with_name(f".{out.name}.tmp.png")
     try:
-        fig.savefig(out, dpi=dpi)
+        fig.savefig(tmp, dpi=dpi, format="png")
+        if make_room is not None:
+            make_room()
+        os.replace(tmp, out)
     except OSError as err:
         raise os_problem(err, f"--out: cannot write {out}") from None
     finally:
         plt.close(fig)
+        if tmp.exists():
+            tmp.unlink()
     return out
 
 

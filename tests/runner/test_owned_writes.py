@@ -77,6 +77,26 @@ def test_plot_trial_force_moves_the_users_image_aside(run_a, tmp_path) -> None:
     assert image.read_bytes()[:4] == b"\x89PNG" and image.stat().st_size > 1000
 
 
+@pytest.mark.parametrize(
+    ("command", "extra"),
+    [
+        ("plot-trial", ["--trial", "999"]),  # no such trial
+        ("render", ["--trial", "999"]),
+        ("render", ["--trial", "0", "--frame", "100000"]),  # the trial has no such frame
+    ],
+)
+def test_a_forced_image_command_that_fails_leaves_the_old_image(
+    run_a, tmp_path, command, extra
+) -> None:
+    image = tmp_path / "holiday.png"
+    image.write_bytes(b"\x89PNG my photo")
+    argv = [command, str(run_a), *extra, "--out", str(image), "--force"]
+    result = runner.invoke(app, argv)
+    assert result.exit_code == 2, result.output
+    assert image.read_bytes() == b"\x89PNG my photo"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["holiday.png"]
+
+
 def test_a_second_writer_of_a_folder_is_refused(run_a, tmp_path) -> None:
     out = tmp_path / "scored"
     with folder_lock(out):
