@@ -10,6 +10,7 @@ from pathlib import Path
 import numpy as np
 import pyarrow as pa
 import pyarrow.parquet as pq
+
 from fittsbench.core.schema import ReachRecord
 from fittsbench.runner.results import PARTS, _frame_table, reaches_table
 
