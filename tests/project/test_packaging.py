@@ -4,9 +4,14 @@
 from __future__ import annotations
 
 import json
+import os
+import shutil
 import subprocess
 import sys
+import zipfile
 from pathlib import Path
+
+import pytest
 
 #: Run outside the repository, so the installed distribution is found, not the source tree.
 _TOP_LEVEL = r"""
@@ -77,3 +82,51 @@ def test_shipped_data_is_installed() -> None:
 
     assert (SHIPPED_DIR / "pan2025.yaml").is_file()
     assert (SHIPPED_POPULATIONS / "min_jerk.yaml").is_file()
+
+
+@pytest.mark.slow
+def test_the_wheel_ships_every_module_and_data_file(tmp_path: Path) -> None:
+    """A wheel built from the tree holds every module of the three source roots, the live
+    page's static files, the populations and the scenarios (which reach the package through
+    the link fittsbench/scenarios -> ../../scenarios)."""
+    repo = Path(__file__).resolve().parents[2]
+    src = tmp_path / "src"  # the files git tracks, copied: no build/ folder of an earlier build
+    listing = subprocess.run(
+        ["git", "-C", str(repo), "ls-files", "-z", "--cached", "--others", "--exclude-standard"],
+        capture_output=True,
+        text=True,
+        check=True,
+    ).stdout
+    for rel in filter(None, listing.split("\0")):
+        path, target = repo / rel, src / rel
+        target.parent.mkdir(parents=True, exist_ok=True)
+        if path.is_symlink():
+            target.symlink_to(os.readlink(path))
+        elif path.is_file():
+            shutil.copy2(path, target)
+    done = subprocess.run(
+        [sys.executable, "-m", "pip", "wheel", str(src), "--no-deps", "-q", "-w", str(tmp_path)],
+        capture_output=True,
+        text=True,
+        check=False,
+    )
+    assert done.returncode == 0, done.stderr
+    (wheel,) = tmp_path.glob("fittsbench-*.whl")
+    names = set(zipfile.ZipFile(wheel).namelist())
+    want = {"fittsbench/scenarios/" + p.name for p in (repo / "scenarios").glob("*.yaml")}
+    for root in ("fittsbench_cli", "arbiters", "human_models"):
+        for path in (repo / root).rglob("*"):
+            rel = path.relative_to(repo / root)
+            if (
+                path.is_file()
+                and "__pycache__" not in rel.parts
+                and rel.parts[:2]
+                != (
+                    "fittsbench",
+                    "scenarios",
+                )
+            ):
+                want.add(rel.as_posix())
+    assert len(want) > 140 and "fittsbench/live/static/live.js" in want
+    assert "fittsbench_human_models/populations/min_jerk.yaml" in want
+    assert not sorted(want - names)
