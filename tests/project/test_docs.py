@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import re
+import sys
 from pathlib import Path
 
 import pytest
@@ -15,8 +16,17 @@ DOCS = Path(__file__).resolve().parents[2] / "docs"
 OTHER_OWNERS = {"arbiters.md"}
 
 
-def test_the_generator_writes_the_committed_reference() -> None:
-    assert docgen.DOC_PATH == DOCS / "scenario.md"
+def test_the_generator_writes_the_committed_reference(monkeypatch) -> None:
+    """The source tree's docgen (whichever copy is installed) writes docs/scenario.md."""
+    import importlib.util
+
+    source = DOCS.parent / "fittsbench_cli" / "fittsbench" / "report" / "docgen.py"
+    spec = importlib.util.spec_from_file_location("fittsbench_docgen_of_the_tree", source)
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    monkeypatch.setitem(sys.modules, spec.name, module)  # dataclasses look their module up there
+    spec.loader.exec_module(module)
+    assert module.DOC_PATH == DOCS / "scenario.md"
 
 
 def test_scenario_reference_is_up_to_date() -> None:
