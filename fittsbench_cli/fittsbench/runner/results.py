@@ -186,7 +186,7 @@ def reaches_table(rows: list[ReachRecord]) -> pa.Table:
         if kind is str:
             arrays.append(pa.array([_text(v) for v in values], type=field.type))
         else:
-            data = np.asarray(values, dtype=_NUMPY[kind])
+            data: np.ndarray = np.asarray(values, dtype=_NUMPY[kind])
             arrays.append(pa.array(data, type=field.type, from_pandas=True))
     return pa.Table.from_arrays(arrays, schema=_REACH_SCHEMA)
 
