@@ -446,6 +446,15 @@ class Scenario(_Strict):
     teleoperation: TeleoperationSpec = Field(default_factory=TeleoperationSpec)
     limits: LimitsSpec = Field(default_factory=LimitsSpec)
     live: LiveSpec = Field(default_factory=LiveSpec)
+    conditions: dict[str, dict[str, Any] | None] = Field(
+        default_factory=dict,
+        exclude_if=lambda v: not v,
+        description="Trial conditions that change what the operator sees or sends, under "
+        "every arbiter: name -> parameters (a mapping; empty or null for the defaults), the "
+        "shipped ones and your own in [conditions.md](conditions.md). They run in the order "
+        "of their names. Empty (the default): none, and the key is left out of the scenario's "
+        "data and hash.",
+    )
     counterbalance: Literal["latin_square", "none"] = Field(
         "latin_square",
         description="Order of the conditions per participant: a balanced Latin square "
@@ -466,6 +475,13 @@ class Scenario(_Strict):
                 "output folder runs/NAME-TIME)"
             )
         return v
+
+    @field_validator("conditions")
+    @classmethod
+    def _known_conditions(
+        cls, v: dict[str, dict[str, Any] | None]
+    ) -> dict[str, dict[str, Any] | None]:
+        return dict(_check_conditions(v)) if v else v
 
     @model_validator(mode="after")
     def _unique_labels(self) -> Scenario:
@@ -506,7 +522,8 @@ class Scenario(_Strict):
     def canonical(self) -> dict[str, Any]:
         """The scenario as plain data, without loader-only fields. The conditions where
         arbiters can differ (goal knowledge, autonomy errors, delays, limits) appear only when
-        set off their defaults, so the scenarios of earlier versions keep their hash."""
+        set off their defaults, and ``conditions`` only when it names one (its field's
+        ``exclude_if``), so the scenarios of earlier versions keep their hash."""
         data = self.model_dump(mode="json")
         autonomy = data["autonomy"]
         for key, default in _CONDITION_DEFAULTS["autonomy"].items():
@@ -547,6 +564,51 @@ _CONDITION_DEFAULTS: dict[str, dict[str, Any]] = {
 }
 
 
+class ConditionProblems(ValueError):
+    """The problems of a scenario's ``conditions:``, each with its path under it, the bad value
+    and what is valid (:func:`format_validation_error` lists them one a line)."""
+
+    def __init__(self, problems: list[tuple[tuple[Any, ...], str, Any]]) -> None:
+        super().__init__("; ".join(f"{_format_loc(loc)}: {msg}" for loc, msg, _ in problems))
+        self.problems = problems
+
+
+def _check_conditions(conditions: dict[str, dict[str, Any] | None]) -> dict[str, dict[str, Any]]:
+    """Each condition's name resolved (:data:`fittsbench.conditions.CONDITIONS`) and its
+    parameters validated by its ``Params``; returns them with their defaults filled in, in the
+    order of their names (the order the trial loop runs them in).
+
+    Raises:
+        ConditionProblems: an unknown name (with the valid ones), a bad parameter (its path,
+            value and range), an unknown parameter (with the valid ones).
+    """
+    from fittsbench.conditions import CONDITIONS
+    from fittsbench.core.errors import PluginError
+
+    out: dict[str, dict[str, Any]] = {}
+    problems: list[tuple[tuple[Any, ...], str, Any]] = []
+    for name in sorted(conditions):
+        params = conditions[name] or {}
+        try:
+            cls = CONDITIONS.get(name)
+        except PluginError as err:
+            problems.append(((name,), str(err), name))
+            continue
+        fields = ", ".join(cls.Params.model_fields) or "none (it takes no parameters)"
+        try:
+            out[name] = cls.Params.model_validate(params).model_dump(mode="json")
+        except ValidationError as err:
+            for e in err.errors():
+                unknown = e["type"] == "extra_forbidden"
+                msg = f"unknown parameter; valid: {fields}" if unknown else e["msg"]
+                problems.append(((name, *e["loc"]), msg, e.get("input")))
+        except Exception as err:  # noqa: BLE001 - a plug-in's own validator may raise anything
+            problems.append(((name,), f"its parameters raised {type(err).__name__}: {err}", None))
+    if problems:
+        raise ConditionProblems(problems)
+    return out
+
+
 def _format_loc(loc: tuple[Any, ...]) -> str:
     out = ""
     for part in loc:
@@ -554,10 +616,24 @@ def _format_loc(loc: tuple[Any, ...]) -> str:
     return out
 
 
+def _expanded(errors: list[Any]) -> list[Any]:
+    """Pydantic's errors, a :class:`ConditionProblems` one replaced by each of its problems
+    (its path under the condition's: ``conditions.NAME.PARAM``)."""
+    out: list[Any] = []
+    for e in errors:
+        problem = (e.get("ctx") or {}).get("error")
+        if not isinstance(problem, ConditionProblems):
+            out.append(e)
+            continue
+        for loc, msg, value in problem.problems:
+            out.append({"loc": (*e["loc"], *loc), "msg": msg, "type": "condition", "input": value})
+    return out
+
+
 def format_validation_error(err: ValidationError, source: str) -> str:
     """One readable message per problem: field path, bad value, what is valid."""
     lines = [f"{shorten(source, 300)}: invalid scenario"]
-    errors = err.errors()
+    errors = _expanded(err.errors())
     for e in errors[:20]:
         loc = shorten(_format_loc(tuple(e["loc"])), 200)
         msg = shorten(e["msg"], 300)

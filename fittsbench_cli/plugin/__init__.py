@@ -1,8 +1,10 @@
-"""The plug-in API: everything an arbiter or a synthetic operator may import from fittsbench.
+"""The plug-in API: everything an arbiter, a synthetic operator or a condition may import from
+fittsbench.
 
-Depends only on :mod:`fittsbench.core` and NumPy (and numba for :mod:`.linalg`). The shipped
-arbiters (``fittsbench.arbiters``) and operators (``fittsbench.human_models``) import nothing
-else from fittsbench, exactly like a third-party package.
+Depends only on :mod:`fittsbench.core` and NumPy (and numba for :mod:`.linalg`; pydantic for a
+condition's parameters, :mod:`.condition`). The shipped arbiters (``fittsbench.arbiters``),
+operators (``fittsbench.human_models``) and conditions (``fittsbench.conditions``) import
+nothing else from fittsbench, exactly like a third-party package.
 """
 
 from __future__ import annotations
@@ -19,6 +21,12 @@ from fittsbench.plugin.batch import (
     batch_form,
     human_batch_form,
 )
+from fittsbench.plugin.condition import (
+    Condition,
+    ConditionContext,
+    ConditionParams,
+    ConditionState,
+)
 from fittsbench.plugin.geometry import AutonomousReference, RingGeometry
 from fittsbench.plugin.goal_inference import GoalInference
 from fittsbench.plugin.human import HumanContext, HumanModel, InputDevice, Observation
@@ -32,6 +40,10 @@ __all__ = [
     "BatchHumanModel",
     "BatchObservation",
     "BatchStepState",
+    "Condition",
+    "ConditionContext",
+    "ConditionParams",
+    "ConditionState",
     "GoalInference",
     "HumanContext",
     "HumanModel",

@@ -36,6 +36,7 @@ VALIDATOR_RULES: dict[str, str] = {
     "autonomy.levels": "each in [0, 1], no repeats",
     "rates.log_hz": "≤ `control_hz`",
     "arbiters": "labels (or names) distinct",
+    "conditions": "registered names or `package.module:Class`, each with its own parameters",
 }
 
 _UNITS = (

@@ -173,6 +173,7 @@ def _validate_plugins(scenario: Scenario) -> None:
             raise ScenarioError(f"arbiters[{i}].params ({a.name}): {err}") from None
         except (Exception, SystemExit) as err:  # a plug-in's own failure
             raise PluginError(f"arbiters[{i}] ({a.name}): {_plugin_failure(err)}") from None
+    _validate_conditions(scenario)
     try:
         make_human(scenario)
     except PluginError as err:
@@ -181,6 +182,23 @@ def _validate_plugins(scenario: Scenario) -> None:
         raise ScenarioError(f"human.params ({scenario.human.name}): {err}") from None
     except (Exception, SystemExit) as err:
         raise PluginError(f"human ({scenario.human.name}): {_plugin_failure(err)}") from None
+
+
+def _validate_conditions(scenario: Scenario) -> None:
+    """Each of the scenario's conditions made once for a batch of one slot (their names and
+    parameters were checked when the scenario was loaded)."""
+    if not scenario.conditions:
+        return
+    from fittsbench.sim.conditions.plugged import make_conditions, zero_state
+
+    for name in scenario.conditions:
+        one = scenario.model_copy(update={"conditions": {name: scenario.conditions[name]}})
+        try:
+            make_conditions(one, zero_state(1), 1.0 / scenario.rates.control_hz)
+        except (PluginError, TypeError, ValueError) as err:
+            raise ScenarioError(f"conditions.{name}: {err}") from None
+        except (Exception, SystemExit) as err:  # a plug-in's own failure
+            raise PluginError(f"conditions.{name}: {_plugin_failure(err)}") from None
 
 
 def _plugin_failure(err: BaseException) -> str:

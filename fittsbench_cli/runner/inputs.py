@@ -205,6 +205,15 @@ def input_pins(scenario: Scenario) -> dict[str, Any]:
             "class": f"{cls.__module__}:{cls.__qualname__}",
             "sha256": code_sha256(cls),
         }
+    if scenario.conditions:  # a scenario without conditions keeps an earlier version's pins
+        from fittsbench.conditions import CONDITIONS
+
+        for name in scenario.conditions:
+            cls = CONDITIONS.get(name)
+            pins[f"conditions.{name}"] = {
+                "class": f"{cls.__module__}:{cls.__qualname__}",
+                "sha256": code_sha256(cls),
+            }
     human = HUMAN_MODELS.get(scenario.human.name)
     pins["human"] = {
         "class": f"{human.__module__}:{human.__qualname__}",
@@ -239,7 +248,9 @@ def pin_differences(before: dict[str, Any], now: dict[str, Any]) -> list[str]:
                 "engine": "fittsbench's simulator code",
                 "human": "the human model's code",
                 "plugin_paths": "the --plugin-path folders",
-            }.get(key, f"the code of {key}" if key.startswith("arbiters[") else key)
+            }.get(
+                key, f"the code of {key}" if key.startswith(("arbiters[", "conditions.")) else key
+            )
             out.append(
                 f"{what}: {_short(a) if a is not None else 'absent'} then, "
                 f"{_short(b) if b is not None else 'absent'} now"

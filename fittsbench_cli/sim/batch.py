@@ -13,7 +13,9 @@ arbiter with only the per-trial form is called slot by slot); the IK
 the servo feed-forward and the contact guards' bounds (one compiled call), the physics (one
 :class:`mujoco.batch.Batch` step of every slot's simulation), and the view, the effort measures
 and the reach rule (one compiled call). A trial that ends (all targets reached, a fault, the
-time-out) leaves its slot to the next trial of the queue.
+time-out) leaves its slot to the next trial of the queue. A scenario's condition plug-ins
+(``conditions:``, :mod:`fittsbench.sim.conditions.plugged`) are called for the batch too: what
+the operators are shown, before they act, and their commands, after the device.
 
 Every trial keeps its own random generator (made by the caller, keyed per trial as the runner
 does), its own operator, arbiter, kinematics and MuJoCo state, so the batch changes nothing a
@@ -49,6 +51,7 @@ from fittsbench.plugin import (
     BatchHumanModel,
     BatchObservation,
     BatchStepState,
+    ConditionState,
     HumanContext,
     HumanModel,
     Observation,
@@ -81,12 +84,15 @@ from fittsbench.sim.trial_setup import (
 from numba import njit
 
 if TYPE_CHECKING:
+    from fittsbench.sim.conditions.plugged import PluggedConditions
     from fittsbench.sim.robot import ContactGuard
 
 __all__ = ["BatchRunner", "TrialPlugins", "run_batched"]
 
 #: A callable making a failed result for a trial whose plug-in raised (the runner's own).
 ErrorResult = Callable[[TrialSpec, Exception], TrialResult]
+#: A step of the view or the command for some slots (a list and an array): the slots going on.
+ViewStep = Callable[[list[int], np.ndarray], tuple[list[int], np.ndarray]]
 
 
 @dataclass(frozen=True)
@@ -610,6 +616,7 @@ class BatchRunner:
         self._log_rows(env.robot.nq)
         self._guard_rows(env.robot.nq)
         self._views(env.robot.model)
+        self._plug(env)
 
     def _simulation(self, robot: Any, sc: Any) -> None:
         """MuJoCo's batch of the slots' simulations, its rows, the slots' kinematics, IK and
@@ -841,6 +848,59 @@ class BatchRunner:
         except ValueError:
             return None
 
+    def _plug(self, env: TrialEnvironment) -> None:
+        """The scenario's own conditions (``conditions:``, :mod:`fittsbench.sim.conditions.
+        plugged`), for a scenario that names one: their hooks take the place of the view's
+        step (``_view_step``, None without a view delay or an observing condition) and follow
+        the device (``_command_step``), so a scenario without them pays nothing per step."""
+        self.plugged: PluggedConditions | None = None
+        self._view_step: ViewStep | None = self._view_delayed if self.view_delay else None
+        self._command_step: ViewStep | None = None
+        sc = env.scenario
+        if not sc.conditions:
+            return
+        from fittsbench.sim.conditions.plugged import PluggedConditions
+
+        state = ConditionState(
+            t_s=self.human_obs.t_s,
+            seen_2d=self.shown,
+            u_h_2d=self.uh,
+            target_2d=self.goal,
+            active=self.arb_state.active,
+            activated=self.arb_state.activated,
+        )
+        self.plugged = plugged = PluggedConditions(sc, state, self.dt)
+        if plugged.observers:
+            if self.shown is self.seen2:  # what the operator is shown gets rows of its own
+                self.shown = np.zeros((self.n_slots, 2))
+                self.human_obs.seen_2d = state.seen_2d = self.shown
+            self._view_step = self._view_conditioned
+        if plugged.commanders:
+            self._command_step = self._command_conditioned
+
+    def _view_delayed(self, live: list[int], ids: np.ndarray) -> tuple[list[int], np.ndarray]:
+        """What the operators of ``live`` (``ids``) are shown: the view's delay line."""
+        delay_rows(ids, self.seen2, self.view_line, self.view_at, self.shown)
+        return live, ids
+
+    def _view_conditioned(self, live: list[int], ids: np.ndarray) -> tuple[list[int], np.ndarray]:
+        """What the operators of ``live`` (``ids``) are shown: the display (behind the view's
+        delay line), then the conditions' ``observe`` hooks. Returns the slots that go on."""
+        if self.view_delay:
+            delay_rows(ids, self.seen2, self.view_line, self.view_at, self.shown)
+        else:
+            self.shown[ids] = self.seen2[ids]
+        assert self.plugged is not None
+        return self.plugged.observe(live, ids, self._end)
+
+    def _command_conditioned(
+        self, live: list[int], ids: np.ndarray
+    ) -> tuple[list[int], np.ndarray]:
+        """The commands of the operators of ``live`` (``ids``) on their way to the arbiters:
+        the conditions' ``command`` hooks. Returns the slots that go on."""
+        assert self.plugged is not None
+        return self.plugged.command(live, ids, self._end)
+
     # --- slots ---------------------------------------------------------------------------------
 
     def _start(
@@ -894,6 +954,8 @@ class BatchRunner:
         step = setup.make_step(human, self.seen2[s], self.uh[s])
         sl.step = step
         self._start_delays(s, step)
+        if self.plugged is not None:
+            self.plugged.start(s, spec, setup.gamma, setup.ring, step.start_2d)
         self.clipped_steps[s] = 0
         # The arbiter: the slot's trial in its batched form (plugin.batch).
         self._start_arbiter(s, sl)
@@ -924,12 +986,14 @@ class BatchRunner:
 
     def _start_delays(self, s: int, step: TrialStep) -> None:
         """Slot ``s``'s delay lines: the start shown, and the stick's start command sent, until
-        the delay has passed (the rows of :func:`~fittsbench.sim.conditions.delay_rows`)."""
+        the delay has passed (the rows of :func:`~fittsbench.sim.conditions.delay_rows`); the
+        start shown in the operator's rows where they are not the display's."""
+        if self.shown is not self.seen2:
+            self.shown[s] = step.start_2d
+            step.obs.seen_2d = self.shown[s]
         if self.view_delay:
             self.view_line[s] = step.start_2d
             self.view_at[s] = 0
-            self.shown[s] = step.start_2d
-            step.obs.seen_2d = self.shown[s]
         if self.command_delay:
             device = step.device
             self.command_line[s] = device.command(step.start_2d / device.scale, np.zeros(2))
@@ -1216,9 +1280,10 @@ class BatchRunner:
             going.append(s)
         if not going:
             return going
-        if self.view_delay:
-            ids = np.array(going, dtype=np.int64)
-            delay_rows(ids, self.seen2, self.view_line, self.view_at, self.shown)
+        if self._view_step is not None:  # the view's delay line, the conditions' hooks
+            going, _ = self._view_step(going, np.array(going, dtype=np.int64))
+            if not going:
+                return going
         live: list[int] = []
         batched: list[int] = []  # slots whose operator's batched form steps them together
         for s in going:
@@ -1274,6 +1339,10 @@ class BatchRunner:
             ids, t_s, self.human_obs.hand_2d, self.dev, self.ref, self.ref_mode, p2,
             self.command_line, self.command_at,
         )  # fmt: skip
+        if self._command_step is not None:  # the conditions' hooks on the operators' commands
+            live, ids = self._command_step(live, ids)
+            if not live:
+                return live
         if self.refs.used:  # the slots holding a conditioned reference (the kernel skips others)
             self.refs.command(ids, t_s, p2[_UH], p2[_UR])
         if not self._per_slot_refs:
@@ -1391,8 +1460,10 @@ class BatchRunner:
         """Steps 1-2 for the slots ``batched`` (``ids``), every one with a batched operator and
         a reference computed for the batch, none past its time: the view's delay line, the
         operator's one call, the device and the reference. Returns the slots that go on."""
-        if self.view_delay:
-            delay_rows(ids, self.seen2, self.view_line, self.view_at, self.shown)
+        if self._view_step is not None:  # the view's delay line, the conditions' hooks
+            batched, ids = self._view_step(batched, ids)
+            if not batched:
+                return batched
         going = self._step_operators(batched, ids)
         return self._drive(going, ids if len(going) == len(batched) else None)
 

@@ -4,7 +4,8 @@ Layers, lowest first (a module may import its own subpackage and any lower layer
 
     core          errors, registry, atomic I/O, Fitts facts, the result schema
     plugin        the plug-in API (core and NumPy only)
-    arbiters, human_models   the shipped plug-ins: fittsbench.plugin only, like a third party
+    arbiters, human_models, conditions   the shipped plug-ins: fittsbench.plugin only, like a
+                  third party
     config        the scenario schema
     sim           robot, IK, task, the trial step, the MuJoCo loop, the arm-free replay
     runner        trial expansion, executors, the run session, result folders, manifest
@@ -35,6 +36,7 @@ LAYERS: dict[str, int] = {
     "plugin": 1,
     "arbiters": 2,
     "human_models": 2,
+    "conditions": 2,  # fittsbench.conditions: the shipped conditions (plug-ins)
     "config": 3,
     "sim": 4,
     "runner": 5,
@@ -134,7 +136,7 @@ def test_imports_go_only_downward(name: str) -> None:
         )
 
 
-@pytest.mark.parametrize("package", ["arbiters", "human_models"])
+@pytest.mark.parametrize("package", ["arbiters", "human_models", "conditions"])
 def test_plugins_use_only_the_plugin_api(package: str) -> None:
     for name, path in modules().items():
         if layer_of(name) != package:
@@ -145,7 +147,7 @@ def test_plugins_use_only_the_plugin_api(package: str) -> None:
             )
 
 
-@pytest.mark.parametrize("package", ["arbiters", "human_models"])
+@pytest.mark.parametrize("package", ["arbiters", "human_models", "conditions"])
 def test_plugins_reach_the_robot_only_through_the_published_protocols(package: str) -> None:
     """No shipped plug-in imports the simulator's own libraries: the kinematics come through
     ``fittsbench.plugin.Kinematics`` (its Jacobian call bound by ``jacobian_at``)."""

@@ -33,6 +33,11 @@ servo kernel). A batched form does the per-trial form's floating-point operation
 order, so a trial's numbers do not depend on the batch (``tests/sim/test_condition_forms.py``
 checks each pair bit for bit).
 
+The scenario's condition plug-ins (``conditions:``, :mod:`fittsbench.plugin.condition`, the
+shipped ones in :mod:`fittsbench.conditions`) are not fused: :mod:`.plugged` makes them for a
+batch and calls their hooks once per lock step for its slots, only for a scenario that names
+one.
+
 All positions are ring-plane offsets from the ring origin [m].
 """
 
