@@ -28,6 +28,65 @@ _LOW, _HIGH, _CONSTANT, _GOAL_KNOWN = range(4)
 
 
 @njit(cache=True, fastmath=False)
+def _start_movement(
+    s: int,
+    u_h: np.ndarray,
+    start_u: np.ndarray,
+    prev: int,
+    targets: np.ndarray,
+    cost_start: np.ndarray,
+    mask: np.ndarray,
+    f: np.ndarray,
+    i: np.ndarray,
+    pts: np.ndarray,
+) -> None:  # pragma: no cover - compiled
+    """Row ``s`` of :func:`_policy_rows` at a target's activation (as
+    :meth:`GoalInference.update` restarts): the inference's start point and the operator's
+    command there, each target's cost from it, and the autonomous reference's start (the
+    previous target for a linear profile, else the start point)."""
+    start, uh0, ref_start = pts[_START], pts[_UH0], pts[_REF_START]
+    f[s, _T0] = f[s, _LAST_T]
+    sx, sy, sz = start_u[s, 0], start_u[s, 1], start_u[s, 2]
+    start[s, 0], start[s, 1], start[s, 2] = sx, sy, sz
+    uh0[s, 0], uh0[s, 1], uh0[s, 2] = u_h[s, 0], u_h[s, 1], u_h[s, 2]
+    start_rows(s, sx, sy, sz, prev, i[s, _N], targets, cost_start, mask)
+    if i[s, _LINEAR]:
+        for c in range(3):
+            ref_start[s, c] = targets[s, prev, c]
+    else:
+        for c in range(3):
+            ref_start[s, c] = start[s, c]
+
+
+@njit(cache=True, fastmath=False)
+def _reference_point(
+    s: int,
+    t_s: float,
+    arg: int,
+    f: np.ndarray,
+    i: np.ndarray,
+    ref_start: np.ndarray,
+    targets: np.ndarray,
+) -> tuple[float, float, float]:  # pragma: no cover - compiled
+    """The robot's command of row ``s`` at ``t_s`` (``robot_command``): the autonomous
+    reference's point on its way from its start to the predicted target ``arg``."""
+    mu = (t_s - f[s, _T0] - 0.0) / f[s, _DURATION]  # AutonomousReference.fraction
+    if mu >= 1.0:
+        frac = 1.0
+    elif mu <= 0.0:
+        frac = 0.0
+    elif i[s, _LINEAR]:
+        frac = mu
+    else:
+        frac = 0.5 * (1.0 - math.cos(math.pi * mu))
+    r0, r1, r2 = ref_start[s, 0], ref_start[s, 1], ref_start[s, 2]
+    rx = r0 + frac * (targets[s, arg, 0] - r0)
+    ry = r1 + frac * (targets[s, arg, 1] - r1)
+    rz = r2 + frac * (targets[s, arg, 2] - r2)
+    return rx, ry, rz
+
+
+@njit(cache=True, fastmath=False)
 def _policy_rows(
     slots: np.ndarray,
     t_s: np.ndarray,
@@ -63,18 +122,7 @@ def _policy_rows(
         n = i[s, _N]
         # GoalInference.update
         if activated[s]:
-            f[s, _T0] = f[s, _LAST_T]
-            sx, sy, sz = start_u[s, 0], start_u[s, 1], start_u[s, 2]
-            start[s, 0], start[s, 1], start[s, 2] = sx, sy, sz
-            uh0[s, 0], uh0[s, 1], uh0[s, 2] = u_h[s, 0], u_h[s, 1], u_h[s, 2]
-            prev = previous[s]
-            start_rows(s, sx, sy, sz, prev, n, targets, cost_start, mask)
-            if i[s, _LINEAR]:
-                for c in range(3):
-                    ref_start[s, c] = targets[s, prev, c]
-            else:
-                for c in range(3):
-                    ref_start[s, c] = start[s, c]
+            _start_movement(s, u_h, start_u, previous[s], targets, cost_start, mask, f, i, pts)
         f[s, _LAST_T] = t_s[s]
         x = start[s, 0] + (u_h[s, 0] - uh0[s, 0])
         y = start[s, 1] + (u_h[s, 1] - uh0[s, 1])
@@ -87,19 +135,7 @@ def _policy_rows(
             rx, ry, rz = u_r[s, 0], u_r[s, 1], u_r[s, 2]
             confidence = p[s, active[s]]
         else:
-            mu = (t_s[s] - f[s, _T0] - 0.0) / f[s, _DURATION]  # AutonomousReference.fraction
-            if mu >= 1.0:
-                frac = 1.0
-            elif mu <= 0.0:
-                frac = 0.0
-            elif i[s, _LINEAR]:
-                frac = mu
-            else:
-                frac = 0.5 * (1.0 - math.cos(math.pi * mu))
-            r0, r1, r2 = ref_start[s, 0], ref_start[s, 1], ref_start[s, 2]
-            rx = r0 + frac * (targets[s, arg, 0] - r0)
-            ry = r1 + frac * (targets[s, arg, 1] - r1)
-            rz = r2 + frac * (targets[s, arg, 2] - r2)
+            rx, ry, rz = _reference_point(s, t_s[s], arg, f, i, ref_start, targets)
             confidence = inv
         if not constant:
             target = f[s, _GAMMA] * confidence_ramp_c(confidence, low, high)

@@ -315,6 +315,29 @@ def stale_rows(
 
 
 @njit(cache=True, fastmath=False)
+def shortcut_step(
+    s: int,
+    q: np.ndarray,
+    q_saved: np.ndarray,
+    v_eq: np.ndarray,
+    terms: np.ndarray,
+    par: np.ndarray,
+) -> float:  # pragma: no cover - compiled
+    """The ``shortcut`` of :func:`qp_pass_native` for slot ``s``: the plane-constrained optimum
+    ``v_eq`` applied to ``q`` (its posture before kept in ``q_saved``); returns the margin to the
+    bounds (nan: the step was not finite). Where a bound binds (a finite margin of at most 1e-6
+    rad/s) the step is undone, for the solver to handle the bounds."""
+    nq = q.shape[1]
+    for c in range(nq):
+        q_saved[s, c] = q[s, c]
+    margin = apply_velocity(q[s], v_eq[s], terms[s, 1], terms[s, 2], par[s, 3])
+    if margin <= 1e-6 and margin == margin:  # a bound binds: undone
+        for c in range(nq):
+            q[s, c] = q_saved[s, c]
+    return margin
+
+
+@njit(cache=True, fastmath=False)
 def qp_pass_native(
     slots: np.ndarray,
     J: np.ndarray,
@@ -361,7 +384,6 @@ def qp_pass_native(
     prob, res, settings = addr
     n_moving = 0
     n_failed = 0
-    nq = q.shape[1]
     for k in range(slots.shape[0]):
         s = slots[k]
         if not slot_terms(
@@ -371,9 +393,7 @@ def qp_pass_native(
         if shortcut and equality_qp(
             P[s], terms[s, 0], a[s, 0], b[s, 0] if plane else 0.0, plane, v_eq[s]
         ):
-            for c in range(nq):
-                q_saved[s, c] = q[s, c]
-            margin = apply_velocity(q[s], v_eq[s], terms[s, 1], terms[s, 2], par[s, 3])
+            margin = shortcut_step(s, q, q_saved, v_eq, terms, par)
             if margin > 1e-6:  # strictly inside every bound: the QP's solution
                 moving[n_moving] = s
                 n_moving += 1
@@ -383,8 +403,6 @@ def qp_pass_native(
                 reason[s] = 2
                 n_failed += 1
                 continue
-            for c in range(nq):  # a bound binds: undone, the solver handles the bounds
-                q[s, c] = q_saved[s, c]
         solve_slot(fn, s, prob, res, settings, flags, x, v, count)
         margin = apply_velocity(q[s], v[s], terms[s, 1], terms[s, 2], par[s, 3])
         if margin != margin:
