@@ -465,14 +465,7 @@ def calibrate(
     """
     cls = model_class(model)
     sc = scenario or calibration_scenario()
-    if cells is None:
-        cells, note = load_gamma0_cells(
-            data, sc, options.first_movement, column_map=column_map, units=units
-        )
-        digest = data_sha256(data)
-    else:
-        note = "cells given directly"
-        digest = hashlib.sha256(cells.to_csv(index=False).encode()).hexdigest()
+    cells, note, digest = _gamma0_cells(data, cells, sc, options, column_map, units)
     rings = data_rings(cells, sc)
     labels = [g.label for g in rings]
     if len(labels) < 2:
@@ -504,6 +497,37 @@ def calibrate(
         iterations=options.iterations,
         seed=options.seed,
     )
+    parameters = _population_parameters(cls, base, names, fit)
+    return CalibrationResult(
+        model, parameters, fit, options, len(real), labels, note, Path(data).name, digest
+    )
+
+
+def _gamma0_cells(
+    data: Path | str,
+    cells: pd.DataFrame | None,
+    scenario: Scenario,
+    options: CalibrationOptions,
+    column_map: Any,
+    units: Any,
+) -> tuple[pd.DataFrame, str, str]:
+    """The gamma = 0 cells to fit (read from ``data`` unless given), a note on how they were
+    read, and the sha256 recorded with the population (of the file, or of the given cells)."""
+    if cells is None:
+        cells, note = load_gamma0_cells(
+            data, scenario, options.first_movement, column_map=column_map, units=units
+        )
+        return cells, note, data_sha256(data)
+    digest = hashlib.sha256(cells.to_csv(index=False).encode()).hexdigest()
+    return cells, "cells given directly", digest
+
+
+def _population_parameters(
+    cls: type[HumanModel], base: dict[str, float], names: tuple[str, ...], fit: MomentFit
+) -> dict[str, dict[str, float]]:
+    """The population file's parameters: the fitted mean and SD of the per-participant
+    parameter and the fitted value of the shared one; every other parameter at its value in
+    ``base``, with the model's spread (none for the calibrated two) and bounds."""
     parameters: dict[str, dict[str, float]] = {}
     for k, v in cls.population_defaults.items():
         parameters[k] = {
@@ -514,9 +538,7 @@ def calibrate(
         }
     parameters[names[0]].update(mean=fit.speed_mean, sd=fit.speed_sd)
     parameters[names[1]].update(mean=fit.accuracy_mean, sd=0.0)
-    return CalibrationResult(
-        model, parameters, fit, options, len(real), labels, note, Path(data).name, digest
-    )
+    return parameters
 
 
 def write_population(result: CalibrationResult, out: Path | str) -> Path:

@@ -416,6 +416,17 @@ def compare_paths(
     several = len({a for labels in label_sets for a in labels}) > 1
     if same_arbiters and (len(folders) > 1 or not several):
         return Comparison("side_by_side", _side_by_side(folders, allow_mismatch, fmt))
+    notes = _pairing_notes(folders, allow_mismatch)
+    if notes is None:
+        return Comparison("side_by_side", _side_by_side(folders, True, fmt))
+    return _verdict_comparison(folders, fmt, options, notes)
+
+
+def _pairing_notes(folders: list[ResultFolder], allow_mismatch: bool) -> list[str] | None:
+    """Whether runs with other arbiters can be compared paired: the notes on the scenario's
+    differences that affect no trial when every run differs from the first in its arbiters
+    only and has its seed; None when they differ in more and ``allow_mismatch`` puts them side
+    by side. Raises ResultsError for such runs without ``allow_mismatch``."""
     notes: list[str] = []
     for other in folders[1:]:
         diffs = scenario_differences(folders[0], other, ignore=("seed", *ARBITER_KEYS))
@@ -427,10 +438,10 @@ def compare_paths(
                 "compared statistically; use --allow-mismatch to put them side by side"
             )
         if diffs:
-            return Comparison("side_by_side", _side_by_side(folders, True, fmt))
+            return None
         if other.manifest.get("seed") != folders[0].manifest.get("seed"):
             if allow_mismatch:
-                return Comparison("side_by_side", _side_by_side(folders, True, fmt))
+                return None
             raise ResultsError(
                 f"{other.path} (seed {other.manifest.get('seed')}) and {folders[0].path} (seed "
                 f"{folders[0].manifest.get('seed')}) have other seeds, so other synthetic "
@@ -439,6 +450,14 @@ def compare_paths(
             )
         cosmetic = scenario_differences(folders[0], other, ignore=("seed", "arbiters"))
         notes += [f"differs, without effect on a trial: {d}" for d in cosmetic]
+    return notes
+
+
+def _verdict_comparison(
+    folders: list[ResultFolder], fmt: str, options: Any, notes: list[str]
+) -> Comparison:
+    """One model over the arbiters of ``folders`` (:mod:`fittsbench.analysis.verdicts`), its
+    text in ``fmt``."""
     from fittsbench.analysis.verdicts import verdict_from_folders
 
     labels = {f.path: f.label for f in folders}

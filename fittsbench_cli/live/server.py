@@ -730,7 +730,6 @@ def run_live(
         LiveError, ResultsError, ScenarioError: before the server starts, for anything that
             cannot run; KeyboardInterrupt after saving the finished trials.
     """
-    import uvicorn
     from fittsbench.config.scenario import SHIPPED_DIR, load_scenario
 
     _check_options(options)
@@ -761,41 +760,8 @@ def run_live(
         session._record_participant("running")
         study.write_manifest("running")
         planned = _planned(study, len(conds))
-        done = len(plan) - len(todo)
-        say(
-            f"participant {options.participant}: {len(conds)} conditions x "
-            f"({options.practice} practice + 1 measured trial + questions)"
-            + (f"; {done} of {len(plan)} steps already done" if done else "")
-        )
-        say(
-            f"device: {options.device.device} ({options.device.stick}); gain: {options.device.text(study.scenario)}"
-        )
-        if options.host not in ("127.0.0.1", "::1", "localhost"):
-            say(
-                f"warning: listening on {options.host}: anyone who can reach this machine and "
-                "has the URL (with its token) can drive the session"
-            )
-        say(f"open {url}")
-        config = uvicorn.Config(
-            build_app(session),
-            log_level="warning",
-            access_log=False,
-            lifespan="on",
-            timeout_graceful_shutdown=2,
-        )
-        server = uvicorn.Server(config)
-        session.server = server
-        previous = sys.getswitchinterval()
-        sys.setswitchinterval(0.0005)  # the trial thread gets the interpreter back quickly
-        interrupted: KeyboardInterrupt | None = None
-        try:
-            server.run(sockets=[sock])
-        except KeyboardInterrupt as exc:  # uvicorn stopped on Ctrl-C / SIGTERM and re-raised it
-            interrupted = exc
-        finally:
-            sys.setswitchinterval(previous)
-            session.channel.abort("the server stopped")
-            session.pool.shutdown(wait=True)
+        _announce(say, study, options, len(conds), len(plan), len(plan) - len(todo), url)
+        interrupted = _serve(session, sock)
         if session.finished is not None:  # written before the page said thank you
             return LiveSummary(out_dir, options.participant, True, session.finished, url)
         complete = session.complete and interrupted is None
@@ -806,6 +772,61 @@ def run_live(
         return LiveSummary(out_dir, options.participant, complete, finished, url)
     finally:
         sock.close()
+
+
+def _announce(
+    say: Callable[[str], None],
+    study: Study,
+    options: LiveOptions,
+    n_conditions: int,
+    n_steps: int,
+    done: int,
+    url: str,
+) -> None:
+    """Tell the experimenter the session's plan, the device, a warning where the server
+    listens beyond this machine, and the URL to open."""
+    say(
+        f"participant {options.participant}: {n_conditions} conditions x "
+        f"({options.practice} practice + 1 measured trial + questions)"
+        + (f"; {done} of {n_steps} steps already done" if done else "")
+    )
+    say(
+        f"device: {options.device.device} ({options.device.stick}); gain: {options.device.text(study.scenario)}"
+    )
+    if options.host not in ("127.0.0.1", "::1", "localhost"):
+        say(
+            f"warning: listening on {options.host}: anyone who can reach this machine and "
+            "has the URL (with its token) can drive the session"
+        )
+    say(f"open {url}")
+
+
+def _serve(session: Session, sock: socket.socket) -> KeyboardInterrupt | None:
+    """Serve the session's page on ``sock`` until the server stops; the Ctrl-C or SIGTERM
+    that stopped it, if one did. The trial thread and the pool are stopped after it."""
+    import uvicorn
+
+    config = uvicorn.Config(
+        build_app(session),
+        log_level="warning",
+        access_log=False,
+        lifespan="on",
+        timeout_graceful_shutdown=2,
+    )
+    server = uvicorn.Server(config)
+    session.server = server
+    previous = sys.getswitchinterval()
+    sys.setswitchinterval(0.0005)  # the trial thread gets the interpreter back quickly
+    interrupted: KeyboardInterrupt | None = None
+    try:
+        server.run(sockets=[sock])
+    except KeyboardInterrupt as exc:  # uvicorn stopped on Ctrl-C / SIGTERM and re-raised it
+        interrupted = exc
+    finally:
+        sys.setswitchinterval(previous)
+        session.channel.abort("the server stopped")
+        session.pool.shutdown(wait=True)
+    return interrupted
 
 
 def _check_options(options: LiveOptions) -> None:

@@ -120,17 +120,7 @@ def condition_means(
     table = reaches.copy()
     n_in = len(table)
 
-    n_failed = 0
-    if trials is not None and len(trials):
-        if "trial" not in table.columns or not {"trial", "status"} <= set(trials.columns):
-            raise DataError(
-                f"{source}: to drop failed trials the reaches table needs a 'trial' column and "
-                "the trials table 'trial' and 'status' columns"
-            )
-        ok = set(trials.loc[trials["status"].astype(str) == "ok", "trial"])
-        n_failed = int((trials["status"].astype(str) != "ok").sum())
-        table = table[table["trial"].isin(ok)]
-
+    table, n_failed = _ok_trials_only(table, trials, source)
     if first_movement == "exclude" and "excluded" in table.columns:
         flags = table["excluded"].fillna(False).astype(bool)
         table = table[~flags]
@@ -149,15 +139,7 @@ def condition_means(
             f"{source}: no rows left to score after dropping failed trials and first movements"
         )
     check_scorable(table, source)
-    agg: dict[str, tuple[str, str]] = {
-        "arbiter": ("arbiter", "first"),
-        "radius_m": ("radius_m", "first"),
-        "width_m": ("width_m", "first"),
-        "id_bits": ("id_bits", "first"),
-        "n_rows": ("mt_s", "size"),
-    }
-    agg.update({m: (m, "mean") for m in measures})
-    means = table.groupby(CELL_KEYS, sort=True).agg(**agg).reset_index()
+    means = _cell_means(table, measures)
     return MeansResult(
         means=means,
         first_movement=first_movement,
@@ -166,6 +148,37 @@ def condition_means(
         n_failed_trials=n_failed,
         groups=tuple(sorted(means["group"].unique())),
     )
+
+
+def _ok_trials_only(
+    table: pd.DataFrame, trials: pd.DataFrame | None, source: str
+) -> tuple[pd.DataFrame, int]:
+    """The rows of the trials whose status is ``"ok"`` (every row without a trials table),
+    and how many trials were not."""
+    if trials is None or not len(trials):
+        return table, 0
+    if "trial" not in table.columns or not {"trial", "status"} <= set(trials.columns):
+        raise DataError(
+            f"{source}: to drop failed trials the reaches table needs a 'trial' column and "
+            "the trials table 'trial' and 'status' columns"
+        )
+    ok = set(trials.loc[trials["status"].astype(str) == "ok", "trial"])
+    n_failed = int((trials["status"].astype(str) != "ok").sum())
+    return table[table["trial"].isin(ok)], n_failed
+
+
+def _cell_means(table: pd.DataFrame, measures: Sequence[str]) -> pd.DataFrame:
+    """One row per cell (:data:`CELL_KEYS`): its arbiter, ring geometry and ID, the rows it
+    averages (``n_rows``) and each measure's mean."""
+    agg: dict[str, tuple[str, str]] = {
+        "arbiter": ("arbiter", "first"),
+        "radius_m": ("radius_m", "first"),
+        "width_m": ("width_m", "first"),
+        "id_bits": ("id_bits", "first"),
+        "n_rows": ("mt_s", "size"),
+    }
+    agg.update({m: (m, "mean") for m in measures})
+    return table.groupby(CELL_KEYS, sort=True).agg(**agg).reset_index()
 
 
 def check_scorable(table: pd.DataFrame, source: str) -> None:
