@@ -14,8 +14,8 @@ from __future__ import annotations
 
 import json
 from collections.abc import Callable, Mapping, Sequence
-from concurrent.futures import Executor
-from dataclasses import dataclass, field
+from concurrent.futures import Executor, Future
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -46,7 +46,12 @@ from fittsbench.analysis.scoring.effort import effort_from_trajectories, effort_
 from fittsbench.analysis.scoring.fitts_line import effective_id, fitts_lines
 from fittsbench.analysis.scoring.iso import iso_throughput
 from fittsbench.analysis.scoring.learning import LEARNING_COLUMNS, learning_effects
-from fittsbench.analysis.scoring.means import condition_means, gamma_key, group_labels
+from fittsbench.analysis.scoring.means import (
+    MeansResult,
+    condition_means,
+    gamma_key,
+    group_labels,
+)
 from fittsbench.analysis.scoring.study_data import FRAME_SOURCE, TableInfo, load_table
 from fittsbench.analysis.scoring.units import describe_units
 from fittsbench.core.errors import DataError
@@ -77,6 +82,7 @@ if TYPE_CHECKING:  # the run and the validation are imported when called (they l
 
 __all__ = [
     "COEFFICIENTS_SCHEMA_VERSION",
+    "ScoreOptions",
     "ScoreSummary",
     "append_section",
     "load_table",
@@ -245,41 +251,21 @@ def _scored_rows(
     return table.assign(group=group_labels(table), ring=table["ring"].astype(str))
 
 
-def score_tables(
-    reaches: pd.DataFrame,
-    out_dir: Path,
-    *,
-    trials: pd.DataFrame | None = None,
-    trajectories: pd.DataFrame | None = None,
-    first_movement: str = "exclude",
-    measures: Sequence[str] = ("mt_s",),
-    reach_rule: str = "command",
-    title: str = "",
-    preamble: str = "",
-    source_note: str = "",
-    first_movement_note: str = "",
-    data_notes: Sequence[str] | None = None,
-    data_info: Mapping[str, Any] | None = None,
-    figure_formats: Sequence[str] = ("png",),
-    error_bars: str = "se",
-    executor: Executor | None = None,
-    random_effects: str = "auto",
-    conditions: pd.DataFrame | None = None,
-) -> ScoreSummary:
-    """Score a reaches table and write the result files into ``out_dir``.
+@dataclass(frozen=True)
+class ScoreOptions:
+    """How :func:`score_tables` scores a table, and how its report describes the data.
 
-    Writes ``coefficients.json``, ``fitts.csv``, ``means.csv``, ``anova.csv``, ``posthoc.csv``,
-    ``normality.csv``, ``report.md`` and ``plots/*.png``, each atomically.
-
-    Args:
-        reaches: Reaches-schema table (one row per movement, or per condition for study data).
-        out_dir: Result folder (created if needed).
-        trials: Optional trials table; only trials with status ``"ok"`` are scored.
-        trajectories: Optional 40 Hz trajectories, used to fill missing effort columns.
+    Attributes:
         first_movement: ``"exclude"`` drops rows flagged ``excluded``; ``"include"`` keeps all.
-        measures: Columns that each get the RM-ANOVA, post-hoc tests and normality checks.
+        measures: Columns that each get the RM-ANOVA, post-hoc tests and normality checks
+            (movement time always among them, first).
         reach_rule: The scenario's reach rule; ``"command"`` has no end-point spread, so the
             ISO throughput is reported as unavailable.
+        random_effects: The mixed model's structure: ``auto`` or one of
+            :data:`~fittsbench.analysis.scoring.adapted_fitts.STRUCTURE_NAMES` (see
+            :func:`~fittsbench.analysis.scoring.adapted_fitts.structures_for`).
+        figure_formats: Formats of every plot besides PNG (``"pdf"``, ``"svg"``).
+        error_bars: ``"se"`` (one SE over participants) or ``"ci95"`` (95 % t interval).
         title: Report title.
         preamble: Markdown inserted at the top of ``report.md`` (run summary, manifest ...).
         source_note: One line describing the data source for the report.
@@ -287,16 +273,81 @@ def score_tables(
         data_notes: Lines for the report's data section (file hash, how it was read, units);
             default: the units of a fittsbench table.
         data_info: What was read, for ``coefficients.json`` (``data``).
-        figure_formats: Formats of every plot besides PNG (``"pdf"``, ``"svg"``).
-        error_bars: ``"se"`` (one SE over participants) or ``"ci95"`` (95 % t interval).
-        executor: Worker processes for the mixed models and the plots (pure functions of the
-            condition means, collected in order: the same files as without); ``None``: here.
-        random_effects: The mixed model's structure: ``auto`` or one of
-            :data:`~fittsbench.analysis.scoring.adapted_fitts.STRUCTURE_NAMES` (see
-            :func:`~fittsbench.analysis.scoring.adapted_fitts.structures_for`).
+    """
+
+    first_movement: str = "exclude"
+    measures: Sequence[str] = (MT_COLUMN,)
+    reach_rule: str = "command"
+    random_effects: str = "auto"
+    figure_formats: Sequence[str] = ("png",)
+    error_bars: str = "se"
+    title: str = ""
+    preamble: str = ""
+    source_note: str = ""
+    first_movement_note: str = ""
+    data_notes: Sequence[str] | None = None
+    data_info: Mapping[str, Any] | None = None
+
+    def checked(self) -> ScoreOptions:
+        """These options with the figure formats parsed and movement time first among the
+        measures; a bad figure format, error bar or random-effects choice raises
+        :class:`DataError` (before anything is computed)."""
+        figure_formats = parse_figure_formats(self.figure_formats)
+        error_bars = check_error_bars(self.error_bars)
+        structures_for(self.random_effects)
+        measures = list(dict.fromkeys([MT_COLUMN, *self.measures]))  # added to MT, never instead
+        return replace(
+            self, figure_formats=figure_formats, error_bars=error_bars, measures=measures
+        )
+
+
+@dataclass(frozen=True)
+class _GroupScores:
+    """The statistics of every analysis group, in the groups' order.
+
+    Attributes:
+        arbiters: ``coefficients.json``'s entry of each group.
+        warnings: What the report flags, in the order found.
+        not_computed: The tests that could not be computed, and why.
+        anova, posthoc, normality: The tests of every measure of every group.
+        learning: The learning effects over blocks (empty without blocks).
+    """
+
+    arbiters: dict[str, Any]
+    warnings: list[str]
+    not_computed: list[str]
+    anova: pd.DataFrame
+    posthoc: pd.DataFrame
+    normality: pd.DataFrame
+    learning: pd.DataFrame
+
+
+def score_tables(
+    reaches: pd.DataFrame,
+    out_dir: Path | str,
+    options: ScoreOptions | None = None,
+    *,
+    trials: pd.DataFrame | None = None,
+    trajectories: pd.DataFrame | None = None,
+    conditions: pd.DataFrame | None = None,
+    executor: Executor | None = None,
+) -> ScoreSummary:
+    """Score a reaches table and write the result files into ``out_dir``.
+
+    Writes ``coefficients.json``, ``fitts.csv``, ``means.csv``, ``anova.csv``, ``posthoc.csv``,
+    ``normality.csv``, the model tables, ``report.md`` and ``plots/*.png``, each atomically.
+
+    Args:
+        reaches: Reaches-schema table (one row per movement, or per condition for study data).
+        out_dir: Result folder (created if needed).
+        options: The scoring's rules and the report's texts (default: :class:`ScoreOptions`'s).
+        trials: Optional trials table; only trials with status ``"ok"`` are scored.
+        trajectories: Optional 40 Hz trajectories, used to fill missing effort columns.
         conditions: A per-condition table (a live study's questionnaires: one row per
             participant x condition): its measures' ANOVA, post-hoc tests and normality checks
             read it, so an answer counts whatever that condition's trials did.
+        executor: Worker processes for the mixed models and the plots (pure functions of the
+            condition means, collected in order: the same files as without); ``None``: here.
 
     Returns:
         A :class:`ScoreSummary`.
@@ -305,116 +356,185 @@ def score_tables(
         DataError: The table lacks required columns, a measure is not numeric, or an option
             value is invalid.
     """
-    figure_formats = parse_figure_formats(figure_formats)
-    error_bars = check_error_bars(error_bars)
-    structures_for(random_effects)  # an unknown choice stops before anything is computed
-    model: dict[str, Any] = {"random_effects": random_effects}
+    options = (options or ScoreOptions()).checked()
     out_dir = Path(out_dir)
-    measures = list(dict.fromkeys([MT_COLUMN, *measures]))  # measures add to MT, never replace it
     if trajectories is not None and len(trajectories):
         reaches = effort_from_trajectories(reaches, trajectories)
+    result = _scored_means(reaches, trials, options)
+    movements = _scored_rows(reaches, trials, options.first_movement)
+    lines = fitts_lines(result.means, MT_COLUMN)
+    blocks = {group: result.means[result.means["group"] == group] for group in result.groups}
+    per_condition = condition_rows(conditions, options.measures)
+    plot_calls = _plot_calls(result, lines, out_dir / PLOTS_DIR, options)
+    fits, rendered = _start_in_workers(executor, blocks, plot_calls, options.random_effects)
+    scores = _score_groups(result, blocks, fits, lines, movements, per_condition, options)
+    coefficients = _coefficients(result, scores, options)
+    written = _write_tables(out_dir, coefficients, lines, result.means, scores)
+    plots = _draw_plots(plot_calls, rendered)
+    written += _plot_files(plots, options.figure_formats)
+    write_text_atomic(out_dir / REPORT_NAME, _report(result, scores, lines, plots, options))
+    written.append(REPORT_NAME)
+    return ScoreSummary(
+        out_dir=out_dir,
+        files=tuple(written),
+        coefficients=coefficients,
+        anova=scores.anova,
+        first_movement=result.first_movement,
+        warnings=tuple(scores.warnings),
+    )
+
+
+def _scored_means(
+    reaches: pd.DataFrame, trials: pd.DataFrame | None, options: ScoreOptions
+) -> MeansResult:
+    """The condition means of the measures and of the table's effort measures (its movement
+    and trial measures), with each cell's effective ID."""
     effort_cols = [
         m.name
         for m in MEASURES.of_level("movement", "trial")
-        if m.name in reaches.columns and m.name not in measures
+        if m.name in reaches.columns and m.name not in options.measures
     ]
     result = condition_means(
-        reaches, [*measures, *effort_cols], first_movement=first_movement, trials=trials
+        reaches,
+        [*options.measures, *effort_cols],
+        first_movement=options.first_movement,
+        trials=trials,
     )
-    means = result.means
-    means["effective_id_bits"] = effective_id(means, MT_COLUMN)
-    movements = _scored_rows(reaches, trials, first_movement)
+    result.means["effective_id_bits"] = effective_id(result.means, MT_COLUMN)
+    return result
 
-    warnings_list: list[str] = []
+
+def _start_in_workers(
+    executor: Executor | None,
+    blocks: Mapping[str, pd.DataFrame],
+    plot_calls: Sequence[tuple[str, str, Callable[..., Any], tuple[Any, ...], dict[str, Any]]],
+    random_effects: str,
+) -> tuple[dict[str, Future[AdaptedFitts]], list[Future[Any]] | None]:
+    """The mixed models (most of the scoring's time) and the plots depend on the means only:
+    with an executor they start in its workers now and are collected in order later (none
+    started without one: they are then computed in turn)."""
+    if executor is None:
+        return {}, None
+    fits = {
+        g: executor.submit(fit_adapted_fitts, blocks[g], MT_COLUMN, random_effects=random_effects)
+        for g in blocks
+    }
+    rendered = [
+        executor.submit(render_figures, plot, *args, **kwargs)
+        for _, _, plot, args, kwargs in plot_calls
+    ]
+    return fits, rendered
+
+
+def _score_groups(
+    result: MeansResult,
+    blocks: Mapping[str, pd.DataFrame],
+    fits: Mapping[str, Future[AdaptedFitts]],
+    lines: pd.DataFrame,
+    movements: pd.DataFrame,
+    per_condition: pd.DataFrame | None,
+    options: ScoreOptions,
+) -> _GroupScores:
+    """Each group's mixed model (from ``fits`` when it was started in a worker), ISO
+    throughput, effort and measures, the tests of each measure, then the learning effects."""
     arbiters: dict[str, Any] = {}
-    anova_parts, posthoc_parts, normality_parts = [], [], []
+    warnings_list: list[str] = []
     not_computed: list[str] = []
-    lines = fitts_lines(means, MT_COLUMN)
-    blocks = {group: means[means["group"] == group] for group in result.groups}
-    per_condition = condition_rows(conditions, measures)
-    plot_calls = _plot_calls(
-        means, lines, result.groups, measures, out_dir / PLOTS_DIR, error_bars, figure_formats
-    )
-    # The mixed models (most of the scoring's time) and the plots depend on the means only:
-    # with an executor they run in its workers meanwhile and are collected in order below.
-    fits = {}
-    rendered = None
-    if executor is not None:
-        fits = {
-            g: executor.submit(fit_adapted_fitts, blocks[g], MT_COLUMN, **model) for g in blocks
-        }
-        rendered = [
-            executor.submit(render_figures, plot, *args, **kwargs)
-            for _, _, plot, args, kwargs in plot_calls
-        ]
+    tests: list[tuple[pd.DataFrame, pd.DataFrame, pd.DataFrame]] = []
     for group in result.groups:
         block = blocks[group]
-        fit = fits[group].result() if fits else fit_adapted_fitts(block, MT_COLUMN, **model)
-        warnings_list += fit_warnings(group, fit, random_effects)
-        moved = movements[movements["group"] == group]
-        iso = iso_throughput(moved, reach_rule=reach_rule)
-        arbiters[group] = _coefficients_entry(
-            fit, lines[lines["arbiter"] == group], block, iso, effort_summary(means, group), moved
+        fit = (
+            fits[group].result()
+            if fits
+            else fit_adapted_fitts(block, MT_COLUMN, random_effects=options.random_effects)
         )
-        for measure in measures:
+        warnings_list += fit_warnings(group, fit, options.random_effects)
+        moved = movements[movements["group"] == group]
+        iso = iso_throughput(moved, reach_rule=options.reach_rule)
+        effort = effort_summary(result.means, group)
+        group_lines = lines[lines["arbiter"] == group]
+        arbiters[group] = _coefficients_entry(fit, group_lines, block, iso, effort, moved)
+        for measure in options.measures:
             source = block
             if per_condition is not None and measure in per_condition.columns:
                 source = per_condition[per_condition["group"] == group]
-            tests = _measure_tests(source, measure, group, warnings_list, not_computed)
-            if tests is not None:
-                anova_parts.append(tests[0])
-                posthoc_parts.append(tests[1])
-                normality_parts.append(tests[2])
+            found = _measure_tests(source, measure, group, warnings_list, not_computed)
+            if found is not None:
+                tests.append(found)
+    return _GroupScores(
+        arbiters=arbiters,
+        warnings=warnings_list,
+        not_computed=not_computed,
+        anova=_concat([t[0] for t in tests], ANOVA_COLUMNS),
+        posthoc=_concat([t[1] for t in tests], POSTHOC_COLUMNS),
+        normality=_concat([t[2] for t in tests], NORMALITY_COLUMNS),
+        learning=_learning_effects(movements, result.groups, arbiters),
+    )
 
-    if data_notes is None:
-        data_notes = [f"Units: {describe_units({})}."]
-    learning_parts = []
+
+def _learning_effects(
+    movements: pd.DataFrame, groups: Sequence[str], arbiters: dict[str, Any]
+) -> pd.DataFrame:
+    """Each group's learning effect over the blocks, added to its entry in ``arbiters``; the
+    blocks' table of every group (empty where the movements have no blocks)."""
+    parts = []
     if "block" in movements.columns and movements["block"].notna().any():
-        for group in result.groups:
+        for group in groups:
             learning = learning_effects(movements[movements["group"] == group], group)
             arbiters[group]["learning"] = learning.as_dict()
-            learning_parts.append(learning.blocks)
-    learning_all = _concat(learning_parts, LEARNING_COLUMNS)
-    n_rows = means["n_rows"]
-    if n_rows.nunique() > 1:
-        data_notes = [
-            *(data_notes or []),
-            f"Rows per participant x condition: {int(n_rows.min())} to {int(n_rows.max())} "
-            "(unbalanced cells are averaged; the mixed model uses every cell, the ANOVA the "
-            "participants with every cell).",
-        ]
-    anova_all = _concat(anova_parts, ANOVA_COLUMNS)
-    posthoc_all = _concat(posthoc_parts, POSTHOC_COLUMNS)
-    normality_all = _concat(normality_parts, NORMALITY_COLUMNS)
-    coefficients = {
+            parts.append(learning.blocks)
+    return _concat(parts, LEARNING_COLUMNS)
+
+
+def _coefficients(
+    result: MeansResult, scores: _GroupScores, options: ScoreOptions
+) -> dict[str, Any]:
+    """The content of ``coefficients.json``."""
+    return {
         "schema_version": COEFFICIENTS_SCHEMA_VERSION,
         "first_movement": result.first_movement,
-        "first_movement_note": first_movement_note,
+        "first_movement_note": options.first_movement_note,
         "measure": MT_COLUMN,
-        "reach_rule": reach_rule,
-        "source": source_note,
-        "measures": measures,
-        "not_computed": not_computed,
-        "data": dict(data_info or {"units": describe_units({})}),
-        "arbiters": arbiters,
+        "reach_rule": options.reach_rule,
+        "source": options.source_note,
+        "measures": options.measures,
+        "not_computed": scores.not_computed,
+        "data": dict(options.data_info or {"units": describe_units({})}),
+        "arbiters": scores.arbiters,
     }
 
-    written: list[str] = []
+
+def _write_tables(
+    out_dir: Path,
+    coefficients: dict[str, Any],
+    lines: pd.DataFrame,
+    means: pd.DataFrame,
+    scores: _GroupScores,
+) -> list[str]:
+    """``coefficients.json`` and the CSV tables (the model's, the tests', the learning effects'
+    where there are blocks), written into ``out_dir``; returns their names."""
     out_dir.mkdir(parents=True, exist_ok=True)
     write_json_atomic(out_dir / "coefficients.json", coefficients)
-    written.append("coefficients.json")
     write_csv_atomic(out_dir / "fitts.csv", lines)
-    means_out = means.rename(columns={"group": "arbiter_group"})
-    write_csv_atomic(out_dir / "means.csv", means_out)
-    write_csv_atomic(out_dir / "anova.csv", anova_all)
-    write_csv_atomic(out_dir / "posthoc.csv", posthoc_all)
-    write_csv_atomic(out_dir / "normality.csv", normality_all)
-    written += ["fitts.csv", "means.csv", "anova.csv", "posthoc.csv", "normality.csv"]
-    written += _write_model_tables(out_dir, arbiters, anova_all)
-    if not learning_all.empty:
-        write_csv_atomic(out_dir / "learning.csv", learning_all)
+    write_csv_atomic(out_dir / "means.csv", means.rename(columns={"group": "arbiter_group"}))
+    write_csv_atomic(out_dir / "anova.csv", scores.anova)
+    write_csv_atomic(out_dir / "posthoc.csv", scores.posthoc)
+    write_csv_atomic(out_dir / "normality.csv", scores.normality)
+    written = ["coefficients.json", "fitts.csv", "means.csv", "anova.csv", "posthoc.csv"]
+    written += ["normality.csv"]
+    written += _write_model_tables(out_dir, scores.arbiters, scores.anova)
+    if not scores.learning.empty:
+        write_csv_atomic(out_dir / "learning.csv", scores.learning)
         written.append("learning.csv")
+    return written
 
+
+def _draw_plots(
+    plot_calls: Sequence[tuple[str, str, Callable[..., Any], tuple[Any, ...], dict[str, Any]]],
+    rendered: Sequence[Future[Any]] | None,
+) -> dict[str, str]:
+    """Every plot drawn here, or written from what a worker rendered; the report's key ->
+    link of each."""
     plots: dict[str, str] = {}
     for i, (key, link, plot, args, kwargs) in enumerate(plot_calls):
         if rendered is None:
@@ -422,79 +542,90 @@ def score_tables(
         else:
             write_rendered(rendered[i].result()[1])
         plots[key] = link
-    written += list(dict.fromkeys(plots.values()))
-    written += [
+    return plots
+
+
+def _plot_files(plots: Mapping[str, str], figure_formats: Sequence[str]) -> list[str]:
+    """The files of the plots: each PNG, then each one's other formats."""
+    links = list(dict.fromkeys(plots.values()))
+    return links + [
         str(Path(link).with_suffix(f".{fmt}"))
-        for link in dict.fromkeys(plots.values())
+        for link in links
         for fmt in figure_formats
         if fmt != "png"
     ]
 
-    report = build_report(
-        title=title,
-        preamble=preamble,
-        source_note=source_note,
+
+def _report(
+    result: MeansResult,
+    scores: _GroupScores,
+    lines: pd.DataFrame,
+    plots: Mapping[str, str],
+    options: ScoreOptions,
+) -> str:
+    """The text of ``report.md``."""
+    return build_report(
+        title=options.title,
+        preamble=options.preamble,
+        source_note=options.source_note,
         first_movement=result.first_movement,
-        first_movement_note=first_movement_note,
-        data_notes=data_notes,
-        coefficients=arbiters,
+        first_movement_note=options.first_movement_note,
+        data_notes=_report_data_notes(options.data_notes, result.means),
+        coefficients=scores.arbiters,
         fitts=lines,
-        anova=anova_all,
-        posthoc=posthoc_all,
-        normality=normality_all,
+        anova=scores.anova,
+        posthoc=scores.posthoc,
+        normality=scores.normality,
         plots=plots,
-        not_computed=not_computed,
-        learning=learning_all,
-        figure_note=(
-            f"Plots: {error_label(error_bars)}; one colour per γ in every plot"
-            + (
-                f"; also as {', '.join(f for f in figure_formats if f != 'png').upper()} "
-                "beside each PNG"
-                if len(figure_formats) > 1
-                else ""
-            )
-            + "."
-        ),
+        not_computed=scores.not_computed,
+        learning=scores.learning,
+        figure_note=_figure_note(options.error_bars, options.figure_formats),
         counts={
             "n_rows_in": result.n_rows_in,
             "n_rows_used": result.n_rows_used,
             "n_failed_trials": result.n_failed_trials,
         },
-        warnings_list=warnings_list,
+        warnings_list=scores.warnings,
     )
-    write_text_atomic(out_dir / REPORT_NAME, report)
-    written.append(REPORT_NAME)
-    return ScoreSummary(
-        out_dir=out_dir,
-        files=tuple(written),
-        coefficients=coefficients,
-        anova=anova_all,
-        first_movement=result.first_movement,
-        warnings=tuple(warnings_list),
-    )
+
+
+def _report_data_notes(data_notes: Sequence[str] | None, means: pd.DataFrame) -> list[str]:
+    """The report's lines on the data (default: a fittsbench table's units), and the range of
+    rows per cell where the cells are unbalanced."""
+    notes = [f"Units: {describe_units({})}."] if data_notes is None else list(data_notes)
+    n_rows = means["n_rows"]
+    if n_rows.nunique() > 1:
+        notes.append(
+            f"Rows per participant x condition: {int(n_rows.min())} to {int(n_rows.max())} "
+            "(unbalanced cells are averaged; the mixed model uses every cell, the ANOVA the "
+            "participants with every cell)."
+        )
+    return notes
+
+
+def _figure_note(error_bars: str, figure_formats: Sequence[str]) -> str:
+    """The report's sentence on the plots: the error bars, the colours, the other formats."""
+    others = ", ".join(f for f in figure_formats if f != "png").upper()
+    also = f"; also as {others} beside each PNG" if len(figure_formats) > 1 else ""
+    return f"Plots: {error_label(error_bars)}; one colour per γ in every plot{also}."
 
 
 def _plot_calls(
-    means: pd.DataFrame,
-    lines: pd.DataFrame,
-    groups: Sequence[str],
-    measures: Sequence[str],
-    plot_dir: Path,
-    error_bars: str,
-    figure_formats: Sequence[str],
+    result: MeansResult, lines: pd.DataFrame, plot_dir: Path, options: ScoreOptions
 ) -> list[tuple[str, str, Callable[..., Any], tuple[Any, ...], dict[str, Any]]]:
     """The report's plots: ``(key, link, plot function, args, kwargs)`` each, in order."""
+    means, formats = result.means, options.figure_formats
     calls: list[tuple[str, str, Callable[..., Any], tuple[Any, ...], dict[str, Any]]] = [
         (
             "mt_vs_id",
             f"{PLOTS_DIR}/mt_vs_id.png",
             plot_mt_vs_id,
             (means, lines, plot_dir / "mt_vs_id.png", MT_COLUMN),
-            {"error_bars": error_bars, "formats": figure_formats},
+            {"error_bars": options.error_bars, "formats": formats},
         )
     ]
-    for group in groups:
-        for measure in measures:
+    for group in result.groups:
+        for measure in options.measures:
             if _empty_measure(means[means["group"] == group], measure):
                 continue
             name = f"box_{slug(group)}_{slug(measure)}.png"
@@ -504,7 +635,7 @@ def _plot_calls(
                     f"{PLOTS_DIR}/{name}",
                     plot_box,
                     (means, group, measure, plot_dir / name),
-                    {"formats": figure_formats},
+                    {"formats": formats},
                 )
             )
     return calls
@@ -724,7 +855,7 @@ def score_file(
             manifest's ``reach_rule`` for a result folder, else ``"command"``).
         title: Report title (default: the file name).
         preamble: Markdown inserted at the top of the report.
-        random_effects: The mixed model's random effects (see :func:`score_tables`).
+        random_effects: The mixed model's random effects (see :class:`ScoreOptions`).
 
     Returns:
         A :class:`ScoreSummary`.
@@ -741,33 +872,37 @@ def score_file(
             trials = pd.read_parquet(info.trials_path)
         except (OSError, ValueError) as exc:
             raise DataError(f"{info.trials_path}: cannot read the trials table ({exc})") from exc
-    rule = first_movement
-    note = info.note
-    if info.first_movement is not None:
-        rule = info.first_movement
-        if first_movement != info.first_movement:
-            note += (
-                f"; the requested first-movement rule '{first_movement}' cannot be applied to "
-                f"these data, which fix it as '{info.first_movement}'"
-            )
-    return score_tables(
-        table,
-        Path(out_dir),
-        trials=trials,
+    rule, note = _first_movement_rule(first_movement, info)
+    options = ScoreOptions(
         first_movement=rule,
         measures=tuple(measures),
         reach_rule=reach_rule or ("command" if is_frame else _reach_rule_for(info)),
+        random_effects=random_effects,
+        figure_formats=figure_formats,
+        error_bars=error_bars,
         title=title or f"Scoring of {name}",
         preamble=preamble,
         source_note=f"`{name}` ({info.kind})",
         first_movement_note=note,
         data_notes=_data_notes(info),
         data_info=_data_info(info),
-        figure_formats=figure_formats,
-        error_bars=error_bars,
-        random_effects=random_effects,
-        conditions=info.conditions,
     )
+    return score_tables(table, Path(out_dir), options, trials=trials, conditions=info.conditions)
+
+
+def _first_movement_rule(asked: str, info: TableInfo) -> tuple[str, str]:
+    """The first-movement rule that applies to the data (the one asked, unless the data fix
+    it), and the report's note on how they were read (saying so when the asked rule could not
+    be applied)."""
+    if info.first_movement is None:
+        return asked, info.note
+    note = info.note
+    if asked != info.first_movement:
+        note += (
+            f"; the requested first-movement rule '{asked}' cannot be applied to "
+            f"these data, which fix it as '{info.first_movement}'"
+        )
+    return info.first_movement, note
 
 
 def _data_notes(info: TableInfo) -> list[str]:
@@ -828,16 +963,13 @@ def score_run(run: RunTables) -> None:
 
         verdict = run.executor.submit(compute_run_verdict, out_dir)
     try:
-        score_tables(
-            reaches,
-            out_dir,
-            trials=trials,
+        options = ScoreOptions(
             first_movement=scenario.task.first_movement,
             reach_rule=scenario.task.reach_rule,
             title=scenario.name,
             preamble="\n".join(lines),
-            executor=run.executor,
         )
+        score_tables(reaches, out_dir, options, trials=trials, executor=run.executor)
         if len(scenario.arbiters) > 1:  # one model over the arbiters: the comparison section
             from fittsbench.report.comparison import write_run_verdict
 

@@ -330,7 +330,7 @@ class Study:
             status: the manifest's status (``complete`` or ``interrupted``).
             planned: measured trials planned for every participant started so far.
         """
-        from fittsbench.pipelines import score_tables
+        from fittsbench.pipelines import ScoreOptions, score_tables
         from fittsbench.report.html_report import write_html_report
 
         folder = self.folder
@@ -358,17 +358,14 @@ class Study:
         try:
             table, added = merge_condition_columns(reaches, answers, "questionnaires.parquet")
             measures = [m for m in SUMMARY_MEASURES if m in added and table[m].notna().any()]
-            score_tables(
-                table,
-                folder,
-                trials=trials,
+            options = ScoreOptions(
                 first_movement=sc.task.first_movement,
                 measures=("mt_s", *measures),
                 reach_rule=sc.task.reach_rule,
                 title=f"{sc.name} (live)",
                 preamble=preamble,
-                conditions=answers,
             )
+            score_tables(table, folder, options, trials=trials, conditions=answers)
         except DataError as err:
             scored, note = False, str(err)
             text = f"# {sc.name} (live)\n\n{preamble}\n## Scoring\n\nNot scored: {err}\n"

@@ -36,7 +36,7 @@ def test_atomic_writes_follow_the_umask(tmp_path, umask, mask, mode) -> None:
 
 
 def test_a_scored_folder_is_group_readable(tmp_path, umask) -> None:
-    from fittsbench.pipelines import score_tables
+    from fittsbench.pipelines import ScoreOptions, score_tables
 
     umask(0o002)
     rows = [
@@ -47,7 +47,7 @@ def test_a_scored_folder_is_group_readable(tmp_path, umask) -> None:
     ]
     table = pd.DataFrame(rows).assign(arbiter="data", excluded=False)
     table["mt_s"] += [0.01 * (k % 5) for k in range(len(table))]
-    score_tables(table, tmp_path / "out", figure_formats=("png", "pdf"))
+    score_tables(table, tmp_path / "out", ScoreOptions(figure_formats=("png", "pdf")))
     files = [p for p in (tmp_path / "out").rglob("*") if p.is_file()]
     assert len(files) > 8
     for path in files:

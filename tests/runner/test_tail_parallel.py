@@ -12,7 +12,7 @@ import matplotlib
 import pandas as pd
 import pytest
 from fittsbench.config.scenario import parse_scenario
-from fittsbench.pipelines import score_tables
+from fittsbench.pipelines import ScoreOptions, score_tables
 from fittsbench.report.figures import render_figures, save_figure_atomic, write_rendered
 from fittsbench.runner.executor import ExecutorOptions, worker_pool
 from fittsbench.scored_run import run_scenario
@@ -57,13 +57,12 @@ def test_score_tables_in_workers_writes_the_same_files(
 ) -> None:
     _fixed_vector_files(monkeypatch)
     reaches = _two_arbiters()
-    options = {
-        "figure_formats": ("png", "svg", "pdf"),
-        "measures": ("mt_s", "human_peak_speed_mps"),
-    }
-    here = score_tables(reaches, tmp_path / "here", **options)
+    options = ScoreOptions(
+        figure_formats=("png", "svg", "pdf"), measures=("mt_s", "human_peak_speed_mps")
+    )
+    here = score_tables(reaches, tmp_path / "here", options)
     with ProcessPoolExecutor(max_workers=2) as pool:
-        there = score_tables(reaches, tmp_path / "workers", executor=pool, **options)
+        there = score_tables(reaches, tmp_path / "workers", options, executor=pool)
     assert here.files == there.files
     assert json.dumps(here.coefficients, default=str) == json.dumps(there.coefficients, default=str)
     assert any(name.endswith(".svg") for name in here.files)

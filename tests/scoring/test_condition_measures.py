@@ -8,7 +8,7 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 from fittsbench.analysis.scoring.conditions import merge_condition_columns
-from fittsbench.pipelines import score_tables
+from fittsbench.pipelines import ScoreOptions, score_tables
 
 from tests.scoring.synthetic import make_reaches
 
@@ -40,9 +40,9 @@ def test_answers_of_a_condition_whose_trial_failed_are_scored(tmp_path) -> None:
     reaches, trials, answers = _study()
     joined, added = merge_condition_columns(reaches, answers, "questionnaires")
     assert added == ["tlx_ave"]
-    options = dict(trials=trials, measures=("mt_s", "tlx_ave"))
+    options = ScoreOptions(measures=("mt_s", "tlx_ave"))
     with_table = tmp_path / "with"
-    summary = score_tables(joined, with_table, conditions=answers, **options)
+    summary = score_tables(joined, with_table, options, trials=trials, conditions=answers)
     anova = _tlx_anova(with_table)
     gamma = anova[anova["effect"] == "gamma"].iloc[0]
     # Every participant's every answer: 5 participants, df_den = (2 - 1) * (5 - 1).
@@ -51,7 +51,7 @@ def test_answers_of_a_condition_whose_trial_failed_are_scored(tmp_path) -> None:
     # Through the reaches alone (what scoring did before), the two participants with a failed
     # trial lose that condition's answer and drop out of the ANOVA.
     without = tmp_path / "without"
-    summary = score_tables(joined, without, **options)
+    summary = score_tables(joined, without, options, trials=trials)
     gamma = _tlx_anova(without)
     assert gamma[gamma["effect"] == "gamma"].iloc[0]["df_den"] == 2
     assert [w for w in summary.warnings if "tlx_ave: 2 participant(s)" in w]

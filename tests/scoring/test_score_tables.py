@@ -8,7 +8,7 @@ import numpy as np
 import pandas as pd
 import pytest
 from fittsbench.core.errors import DataError, ResultsError
-from fittsbench.pipelines import ScoreSummary, score_file, score_tables
+from fittsbench.pipelines import ScoreOptions, ScoreSummary, score_file, score_tables
 from fittsbench.report.markdown import append_section
 from synthetic import ANOVA_COLUMNS, make_reaches
 
@@ -18,7 +18,9 @@ def _coefficients(out) -> dict:
 
 
 def test_writes_every_output(reaches, tmp_path) -> None:
-    summary = score_tables(reaches, tmp_path, preamble="## Run\n\n- seed: 7", title="synthetic")
+    summary = score_tables(
+        reaches, tmp_path, ScoreOptions(preamble="## Run\n\n- seed: 7", title="synthetic")
+    )
     assert isinstance(summary, ScoreSummary)
     for name in (
         "coefficients.json",
@@ -66,8 +68,8 @@ def test_coefficients_layout_and_recovery(reaches, tmp_path) -> None:
 
 @pytest.mark.slow  # long end-to-end check: `.ci/run` runs -m slow
 def test_first_movement_rule_is_applied_and_recorded(reaches, tmp_path) -> None:
-    excl = score_tables(reaches, tmp_path / "excl", first_movement="exclude")
-    incl = score_tables(reaches, tmp_path / "incl", first_movement="include")
+    excl = score_tables(reaches, tmp_path / "excl", ScoreOptions(first_movement="exclude"))
+    incl = score_tables(reaches, tmp_path / "incl", ScoreOptions(first_movement="include"))
     mt_excl = excl.coefficients["arbiters"]["linear_blend"]["mean_mt_s"]
     mt_incl = incl.coefficients["arbiters"]["linear_blend"]["mean_mt_s"]
     # The synthetic first movement is 1 s slower: 1/8 s on the mean of 8 movements.
@@ -75,7 +77,7 @@ def test_first_movement_rule_is_applied_and_recorded(reaches, tmp_path) -> None:
     assert _coefficients(tmp_path / "incl")["first_movement"] == "include"
     assert "all movements included" in (tmp_path / "incl" / "report.md").read_text()
     with pytest.raises(DataError, match="exclude"):
-        score_tables(reaches, tmp_path / "bad", first_movement="drop")
+        score_tables(reaches, tmp_path / "bad", ScoreOptions(first_movement="drop"))
 
 
 def test_failed_trials_are_dropped(reaches, tmp_path) -> None:
@@ -92,8 +94,8 @@ def test_failed_trials_are_dropped(reaches, tmp_path) -> None:
 @pytest.mark.slow  # long end-to-end check: `.ci/run` runs -m slow
 def test_command_rule_has_no_throughput_but_end_effector_does(tmp_path) -> None:
     table = make_reaches(endpoint_sd_m=0.003)
-    cmd = score_tables(table, tmp_path / "cmd", reach_rule="command")
-    ee = score_tables(table, tmp_path / "ee", reach_rule="end_effector")
+    cmd = score_tables(table, tmp_path / "cmd", ScoreOptions(reach_rule="command"))
+    ee = score_tables(table, tmp_path / "ee", ScoreOptions(reach_rule="end_effector"))
     assert cmd.coefficients["arbiters"]["linear_blend"]["throughput_bps"] is None
     assert "no end-point spread" in (tmp_path / "cmd" / "report.md").read_text()
     tp = ee.coefficients["arbiters"]["linear_blend"]["throughput_bps"]
