@@ -1,8 +1,9 @@
-"""The house rule on function length, as a ratchet: no function of the package is over
-80 lines, except the ones listed here at the length they had when the rule was written.
-A listed function may shrink (then lower or remove its entry) but not grow, and no new one may
-pass the limit. The command line's long commands are listed too (their option declarations
-make most of their length)."""
+"""The house rule on function length: no function of the package is over 80 lines.
+
+A command of the command line (a function registered as a typer command) is measured by its
+body, after its signature: the signature holds the command's option declarations (each option's
+type, default, bounds and help text), which is the command line's documentation rather than
+code. Everything else is measured whole, from ``def`` to its last line."""
 
 from __future__ import annotations
 
@@ -12,26 +13,29 @@ from pathlib import Path
 REPO = Path(__file__).resolve().parents[2]
 ROOTS = ("fittsbench_cli", "arbiters", "human_models")
 LIMIT = 80
+#: The decorators that register a typer command: the command line's own ``@_command(...)``
+#: (``fittsbench_cli/cli.py``) and typer's ``@app.command(...)``.
+COMMAND_DECORATORS = ("_command", "command")
 
-#: path:qualified name -> its length in lines when the rule was written (2026-12-24).
-KNOWN: dict[str, int] = {
-    "arbiters/policy_blend.py:_policy_rows": 92,
-    "arbiters/qp_kernels.py:qp_pass_native": 82,
-    "fittsbench_cli/analysis/calibration.py:calibrate": 82,
-    "fittsbench_cli/analysis/compare.py:compare_paths": 99,
-    "fittsbench_cli/analysis/scoring/means.py:condition_means": 85,
-    "fittsbench_cli/cli.py:compare": 105,
-    "fittsbench_cli/cli.py:live": 82,
-    "fittsbench_cli/cli.py:power": 110,
-    "fittsbench_cli/cli.py:run": 109,
-    "fittsbench_cli/cli.py:validate": 134,
-    "fittsbench_cli/live/server.py:run_live": 95,
-    "fittsbench_cli/pipelines.py:score_tables": 227,
-}
+
+def is_command(node: ast.FunctionDef | ast.AsyncFunctionDef) -> bool:
+    """Whether the function is registered as a typer command by one of its decorators."""
+    for decorator in node.decorator_list:
+        target = decorator.func if isinstance(decorator, ast.Call) else decorator
+        if isinstance(target, ast.Attribute):
+            name = target.attr
+        elif isinstance(target, ast.Name):
+            name = target.id
+        else:
+            continue
+        if name in COMMAND_DECORATORS:
+            return True
+    return False
 
 
 def function_lengths(root: Path = REPO) -> dict[str, int]:
-    """Every function and method of the package: ``path:qualified.name`` -> lines."""
+    """Every function and method of the package: ``path:qualified.name`` -> lines (a
+    command's: the lines of its body, from the first line after its signature)."""
     out: dict[str, int] = {}
 
     class Visitor(ast.NodeVisitor):
@@ -45,7 +49,8 @@ def function_lengths(root: Path = REPO) -> dict[str, int]:
 
         def visit_FunctionDef(self, node: ast.FunctionDef | ast.AsyncFunctionDef) -> None:
             name = ".".join([*self.stack, node.name])
-            out[f"{self.path}:{name}"] = (node.end_lineno or node.lineno) - node.lineno + 1
+            first = node.body[0].lineno if is_command(node) else node.lineno
+            out[f"{self.path}:{name}"] = (node.end_lineno or node.lineno) - first + 1
             self.stack.append(node.name)
             self.generic_visit(node)
             self.stack.pop()
@@ -59,19 +64,14 @@ def function_lengths(root: Path = REPO) -> dict[str, int]:
     return out
 
 
-def test_no_function_grows_past_the_limit() -> None:
-    lengths = function_lengths()
-    for name, lines in sorted(lengths.items()):
-        if lines <= LIMIT:
-            continue
-        assert name in KNOWN, f"{name}: {lines} lines, over the limit of 80"
-        assert lines <= KNOWN[name], f"{name} grew from {KNOWN[name]} to {lines} lines"
+def over_the_limit(root: Path = REPO) -> dict[str, int]:
+    """The functions over the limit, with their lengths."""
+    return {name: n for name, n in sorted(function_lengths(root).items()) if n > LIMIT}
 
 
-def test_the_list_holds_only_functions_still_over_the_limit() -> None:
-    lengths = function_lengths()
-    stale = [n for n in KNOWN if lengths.get(n, 0) <= LIMIT]
-    assert not stale, f"shorter now or gone: remove them from KNOWN: {stale}"
+def test_no_function_is_over_80_lines() -> None:
+    over = over_the_limit()
+    assert not over, f"over the limit of {LIMIT} lines: {over}"
 
 
 def test_the_ratchet_sees_a_long_new_function(tmp_path: Path) -> None:
@@ -80,3 +80,48 @@ def test_the_ratchet_sees_a_long_new_function(tmp_path: Path) -> None:
     body = "\n".join(f"        x{i} = {i}" for i in range(LIMIT))
     (pkg / "long.py").write_text(f"class A:\n    def f(self):\n{body}\n", encoding="utf-8")
     assert function_lengths(tmp_path) == {"arbiters/long.py:A.f": LIMIT + 1}
+    assert over_the_limit(tmp_path) == {"arbiters/long.py:A.f": LIMIT + 1}
+
+
+def test_a_command_is_measured_by_its_body(tmp_path: Path) -> None:
+    """Long option declarations pass; a long body, or a long function that is no command,
+    does not."""
+    pkg = tmp_path / "fittsbench_cli"
+    pkg.mkdir()
+    options = "".join(
+        f"    o{i}: Annotated[int, typer.Option(help='option {i}')] = {i},\n" for i in range(LIMIT)
+    )
+
+    def body(n: int) -> str:
+        return "".join(f"    x{i} = o0 + {i}\n" for i in range(n))
+
+    (pkg / "cli.py").write_text(
+        "@_command()\n"
+        f"def short(\n{options}) -> None:\n    '''A short body.'''\n{body(3)}\n\n"
+        "@app.command('long-body')\n"
+        f"def long_body(\n{options}) -> None:\n{body(LIMIT + 1)}\n\n"
+        f"def declared(\n{options}) -> None:\n{body(3)}",
+        encoding="utf-8",
+    )
+    lengths = function_lengths(tmp_path)
+    assert lengths["fittsbench_cli/cli.py:short"] == 4  # the docstring and 3 lines
+    assert lengths["fittsbench_cli/cli.py:declared"] == LIMIT + 5  # not a command: whole
+    assert over_the_limit(tmp_path) == {
+        "fittsbench_cli/cli.py:declared": LIMIT + 5,
+        "fittsbench_cli/cli.py:long_body": LIMIT + 1,
+    }
+
+
+def test_the_commands_measured_by_their_body_are_the_registered_ones() -> None:
+    """The decorators the ratchet reads find exactly the functions typer registered."""
+    from fittsbench.cli import app
+
+    tree = ast.parse((REPO / "fittsbench_cli" / "cli.py").read_text(encoding="utf-8"))
+    found = {
+        node.name
+        for node in ast.walk(tree)
+        if isinstance(node, ast.FunctionDef | ast.AsyncFunctionDef) and is_command(node)
+    }
+    registered = {info.callback.__name__ for info in app.registered_commands if info.callback}
+    assert found == registered
+    assert {"run", "score", "compare", "validate", "power", "live"} <= found
