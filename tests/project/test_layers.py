@@ -2,8 +2,8 @@
 plug-ins are reached only through their registries, and no layers cycle.
 
 The packages are the ones in pyproject's source roots (``[tool.setuptools.packages.find]``
-``where``): ``fittsbench_cli/fittsbench``, ``arbiters/fittsbench_arbiters`` and
-``human_models/fittsbench_human_models``. grimp reads them where they are, in the source tree
+``where``): ``fittsbench_cli/fittsbench/fittsbench``, ``arbiters/fittsbench_arbiters/fittsbench_arbiters`` and
+``human_models/fittsbench_human_models/fittsbench_human_models``. grimp reads them where they are, in the source tree
 (it runs with the roots first on its import path, so an installed copy is not what it reads).
 
 Layers, lowest first (a module may import its own layer and any lower layer):
@@ -15,6 +15,8 @@ Layers, lowest first (a module may import its own layer and any lower layer):
                   API (fittsbench.plugin) and nothing else of fittsbench, as a lab's would; the
                   layers above reach them only through their registries (``ARBITERS``,
                   ``HUMAN_MODELS`` in the package itself), never a module of theirs
+    conditions    fittsbench.conditions, the shipped condition plug-ins: the same rules (the
+                  plug-in API only; reached only through ``fittsbench.conditions.CONDITIONS``)
     config        the scenario schema
     sim           robot, IK, task, the trial step, the MuJoCo loop, the arm-free replay
     runner        trial expansion, executors, the run session, result folders, manifest
@@ -50,6 +52,7 @@ LAYERS: dict[str, int] = {
     "plugin": 1,
     "fittsbench_arbiters": 2,
     "fittsbench_human_models": 2,
+    "conditions": 2,  # fittsbench.conditions: the shipped conditions (plug-ins)
     "config": 3,
     "sim": 4,
     "runner": 5,
@@ -67,6 +70,8 @@ LAYERS: dict[str, int] = {
 APP = "fittsbench"
 #: The plug-in checks: shipped beside the plug-in API, but they run the simulator.
 CHECKS = "fittsbench.plugin.checks"
+#: The shipped plug-ins inside fittsbench (the others are packages of the source roots).
+INNER_PLUGINS = ("fittsbench.conditions",)
 #: What the simulator is made of; plug-ins reach the robot only through ``Kinematics``.
 SIMULATOR_LIBRARIES = ("pinocchio", "mujoco")
 
@@ -159,13 +164,25 @@ def plugin_packages(graph: dict[str, list[str]]) -> list[str]:
     return sorted({name.split(".")[0] for name in graph} - {APP})
 
 
+def plugin_root(module: str, packages: list[str]) -> str | None:
+    """The shipped plug-in package ``module`` belongs to (its registry module), if any."""
+    top = module.split(".")[0]
+    if top in packages:
+        return top
+    for inner in INNER_PLUGINS:
+        if module == inner or module.startswith(inner + "."):
+            return inner
+    return None
+
+
 def plugin_api_bypasses(graph: dict[str, list[str]]) -> list[str]:
     """Imports by a shipped plug-in of anything of fittsbench but the plug-in API, or of the
     simulator's own libraries."""
+    packages = plugin_packages(graph)
     found = []
     for name, targets in graph.items():
-        top = name.split(".")[0]
-        if top == APP:
+        own = plugin_root(name, packages)
+        if own is None:
             continue
         for target in targets:
             if target.split(".")[0] in SIMULATOR_LIBRARIES:
@@ -173,7 +190,7 @@ def plugin_api_bypasses(graph: dict[str, list[str]]) -> list[str]:
                     f"{name} imports {target}: a plug-in reaches the robot only through "
                     "fittsbench.plugin.Kinematics"
                 )
-            elif target.split(".")[0] != top and layer_of(target) not in (None, "plugin"):
+            elif plugin_root(target, packages) != own and layer_of(target) not in (None, "plugin"):
                 found.append(f"{name} imports {target}: plug-ins may import only fittsbench.plugin")
     return found
 
@@ -185,15 +202,15 @@ def test_the_shipped_plugins_use_only_the_plugin_api() -> None:
 
 
 def registry_bypasses(graph: dict[str, list[str]]) -> list[str]:
-    """Imports of a shipped plug-in's module (not its package, which holds the registry) by
-    fittsbench or by another plug-in package."""
+    """Imports of a shipped plug-in's module (not its package, which holds the registry) from
+    outside that plug-in package."""
     packages = plugin_packages(graph)
     found = []
     for name, targets in graph.items():
         for target in targets:
-            top = target.split(".")[0]
-            if top in packages and top != name.split(".")[0] and target != top:
-                found.append(f"{name} imports {target}: use the registry in {top}")
+            root = plugin_root(target, packages)
+            if root is not None and root != plugin_root(name, packages) and target != root:
+                found.append(f"{name} imports {target}: use the registry in {root}")
     return found
 
 
@@ -202,6 +219,8 @@ def test_the_core_layers_reach_the_shipped_plugins_only_through_the_registries()
     assert not registry_bypasses(graph)
     users = {n for n, targets in graph.items() if "fittsbench_arbiters" in targets}
     assert "fittsbench.sim.trial_setup" in users  # the checks above see the registries' users
+    users = {n for n, targets in graph.items() if "fittsbench.conditions" in targets}
+    assert "fittsbench.sim.conditions.plugged" in users
 
 
 def test_no_cycle_between_layers() -> None:
@@ -264,6 +283,17 @@ def _copy_tree(tmp_path: Path) -> Path:
         ),
         # a shipped plug-in importing the simulator's library
         ("arbiters/fittsbench_arbiters/policy_blend.py", "import pinocchio", plugin_api_bypasses),
+        # a shipped condition importing the simulation, and the simulation one of its modules
+        (
+            "fittsbench_cli/fittsbench/conditions/frame_drops.py",
+            "from fittsbench.sim.step import Step",
+            plugin_api_bypasses,
+        ),
+        (
+            "fittsbench_cli/fittsbench/sim/batch.py",
+            "from fittsbench.conditions.frame_drops import FrameDrops",
+            registry_bypasses,
+        ),
         # the simulation importing a plug-in's module instead of its registry
         (
             "fittsbench_cli/fittsbench/sim/batch.py",
