@@ -212,10 +212,10 @@ def input_pins(scenario: Scenario) -> dict[str, Any]:
         from fittsbench.conditions import CONDITIONS
 
         for name in scenario.conditions:
-            cls = CONDITIONS.get(name)
+            condition = CONDITIONS.get(name)
             pins[f"conditions.{name}"] = {
-                "class": f"{cls.__module__}:{cls.__qualname__}",
-                "sha256": code_sha256(cls),
+                "class": f"{condition.__module__}:{condition.__qualname__}",
+                "sha256": code_sha256(condition),
             }
     human = HUMAN_MODELS.get(scenario.human.name)
     pins["human"] = {

@@ -10,7 +10,7 @@ condition; otherwise nothing here runs.
 from __future__ import annotations
 
 import hashlib
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from typing import Any
 
 import numpy as np
@@ -100,7 +100,7 @@ class PluggedConditions:
 
     @staticmethod
     def _call(
-        hooks: list[Callable[[np.ndarray], Any]], live: list[int], ids: np.ndarray, end: Ended
+        hooks: Sequence[Callable[[np.ndarray], Any]], live: list[int], ids: np.ndarray, end: Ended
     ) -> tuple[list[int], np.ndarray]:
         """Each of ``hooks`` for the slots ``live`` (``ids``); a slot whose hook fails ends
         with the error (``end``) and leaves the call's slots. Returns the slots that go on."""
