@@ -13,10 +13,10 @@ import pkgutil
 from fittsbench.plugin import Arbiter, ArbiterContext, Registry, StepState
 
 #: The shipped ones by module name; an installed package publishes its own under the
-#: entry-point group fittsbench_arbiters (a group name, not this package's import name).
+#: entry-point group fittsbench.arbiters (a group name, not this package's import name).
 ARBITERS: Registry[Arbiter] = Registry(
     "arbiter",
-    group="fittsbench_arbiters",
+    group="fittsbench.arbiters",
     base=Arbiter,  # type: ignore[type-abstract]
 )
 

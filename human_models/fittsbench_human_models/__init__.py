@@ -12,10 +12,10 @@ import pkgutil
 from fittsbench.plugin import HumanContext, HumanModel, InputDevice, Observation, Registry
 
 #: The shipped ones by module name; an installed package publishes its own under the
-#: entry-point group fittsbench_human_models (a group name, not this package's import name).
+#: entry-point group fittsbench.human_models (a group name, not this package's import name).
 HUMAN_MODELS: Registry[HumanModel] = Registry(
     "human model",
-    group="fittsbench_human_models",
+    group="fittsbench.human_models",
     base=HumanModel,  # type: ignore[type-abstract]
 )
 

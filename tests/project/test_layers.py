@@ -2,8 +2,8 @@
 plug-ins are reached only through their registries, and no layers cycle.
 
 The packages are the ones in pyproject's source roots (``[tool.setuptools.packages.find]``
-``where``): ``fittsbench_cli/fittsbench/fittsbench``, ``arbiters/fittsbench_arbiters/fittsbench_arbiters`` and
-``human_models/fittsbench_human_models/fittsbench_human_models``. grimp reads them where they are, in the source tree
+``where``): ``fittsbench_cli/fittsbench``, ``arbiters/fittsbench_arbiters`` and
+``human_models/fittsbench_human_models``. grimp reads them where they are, in the source tree
 (it runs with the roots first on its import path, so an installed copy is not what it reads).
 
 Layers, lowest first (a module may import its own layer and any lower layer):
