@@ -11,6 +11,7 @@ with ``fittsbench run --resume DIR``). No traceback is printed unless ``--debug`
 
 from __future__ import annotations
 
+import contextlib
 import functools
 import os
 import signal
@@ -1065,30 +1066,32 @@ def validate(
         "held_out": held_out,
         "sampling": sampling,
     }
-    try:
-        parse_figure_formats(figure_format)  # a bad format stops before anything is touched
-        if out is not None:
-            from fittsbench.core.outputs import VALIDATION, prepare_folder
+    with contextlib.ExitStack() as held:  # --out locked while it is written
+        try:
+            parse_figure_formats(figure_format)  # a bad format stops before anything is touched
+            if out is not None:
+                from fittsbench.core.outputs import VALIDATION, claim_folder
 
-            _moved_aside(out, prepare_folder(out, VALIDATION, force=force, inputs=(data,)))
-        columns, declared = _reading(column, units, mapping)
-        options.update(column_map=columns, units=declared)
+                claim = claim_folder(out, VALIDATION, force=force, inputs=(data,))
+                _moved_aside(out, held.enter_context(claim))
+            columns, declared = _reading(column, units, mapping)
+            options.update(column_map=columns, units=declared)
+            if seeds is not None:
+                first = seed or 0
+                summary = validate_seeds(
+                    data, scenario, seeds=[first + k for k in range(seeds)], **options
+                )
+            else:
+                figures: dict[str, Any] = {
+                    "figure_formats": tuple(figure_format or ()),
+                    "error_bars": error_bars,
+                }
+                result = run_validation(data, scenario, out=out, seed=seed, **options, **figures)
+        except FittsbenchError as err:
+            _fail(err)
         if seeds is not None:
-            first = seed or 0
-            summary = validate_seeds(
-                data, scenario, seeds=[first + k for k in range(seeds)], **options
-            )
-        else:
-            figures: dict[str, Any] = {
-                "figure_formats": tuple(figure_format or ()),
-                "error_bars": error_bars,
-            }
-            result = run_validation(data, scenario, out=out, seed=seed, **options, **figures)
-    except FittsbenchError as err:
-        _fail(err)
-    if seeds is not None:
-        _seed_summary(summary, out)
-        return
+            _seed_summary(summary, out)
+            return
     out_console.print(result.table_text(), highlight=False, markup=False)
     if result.files:
         out_console.print(f"-> {result.files[0].parent}", highlight=False)
@@ -1128,7 +1131,7 @@ def _validate_protocol(
     from fittsbench.analysis.validation import with_population
     from fittsbench.config.scenario import SHIPPED_DIR, load_scenario
     from fittsbench.core.errors import ScenarioError
-    from fittsbench.core.outputs import VALIDATION, prepare_folder
+    from fittsbench.core.outputs import VALIDATION, claim_folder
     from fittsbench.report.protocol_report import write_outputs
     from rich.progress import Progress
 
@@ -1146,28 +1149,29 @@ def _validate_protocol(
             )
         sc = load_scenario(scenario if scenario is not None else SHIPPED_DIR / "pan2025.yaml")
         sc = with_population(sc, params, None, sampling)
-        _moved_aside(out, prepare_folder(out, VALIDATION, force=force, inputs=(data,)))
-        with Progress(console=err_console, transient=True) as bar:
-            task = bar.add_task("cross-validation", total=None)
+        with claim_folder(out, VALIDATION, force=force, inputs=(data,)) as moved:
+            _moved_aside(out, moved)  # --out locked while it is written
+            with Progress(console=err_console, transient=True) as bar:
+                task = bar.add_task("cross-validation", total=None)
 
-            def progress(done: int, total: int, what: str) -> None:
-                bar.update(task, completed=done, total=total, description=what)
+                def progress(done: int, total: int, what: str) -> None:
+                    bar.update(task, completed=done, total=total, description=what)
 
-            result = run_protocol(
-                data,
-                sc,
-                names,
-                out=out,
-                population=params,
-                seeds=seeds or 16,
-                first_seed=seed or 0,
-                participants=participants,
-                splits=splits,
-                options=FitOptions(design=design),
-                jobs=jobs,
-                progress=progress,
-            )
-        result.files = write_outputs(result, out)
+                result = run_protocol(
+                    data,
+                    sc,
+                    names,
+                    out=out,
+                    population=params,
+                    seeds=seeds or 16,
+                    first_seed=seed or 0,
+                    participants=participants,
+                    splits=splits,
+                    options=FitOptions(design=design),
+                    jobs=jobs,
+                    progress=progress,
+                )
+            result.files = write_outputs(result, out)
     except FittsbenchError as err:
         _fail(err)
     out_console.print(result.table_text(), highlight=False, markup=False)

@@ -113,6 +113,17 @@ def test_a_second_writer_of_a_folder_is_refused(run_a, tmp_path) -> None:
     assert not out.exists()  # created for the lock, empty: removed
 
 
+@pytest.mark.parametrize("protocol", [[], ["--protocol", "participants"]])
+def test_validate_is_refused_while_another_writes_its_folder(run_a, tmp_path, protocol) -> None:
+    out = tmp_path / "validation"
+    data = run_a / "reaches.csv"
+    with folder_lock(out):
+        result = runner.invoke(app, ["validate", "--data", str(data), "--out", str(out), *protocol])
+        assert result.exit_code == 2, result.output
+        assert "being written by another fittsbench" in result.output
+        assert [p.name for p in out.iterdir()] == [LOCK_NAME]
+
+
 def test_a_run_is_refused_while_another_writes_its_folder(tmp_path, write_scenario) -> None:
     out = tmp_path / "run"
     scenario = write_scenario(small_scenario_dict())
