@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import contextlib
 import functools
+import json
 import os
 import signal
 import sys
@@ -515,11 +516,7 @@ def run(
     except FittsbenchError as err:
         _fail(err)
     except KeyboardInterrupt as exc:
-        target = locals().get("out_dir")
-        if target is not None and (Path(target) / "manifest.json").is_file():
-            text = f"finished trials are saved; continue with: fittsbench run --resume {target}"
-        else:
-            text = "before the run started; nothing was written"
+        text = _interrupted_run_text(locals().get("out_dir"))
         OPTIONS.reported = True
         err_console.print(f"interrupted: {text}", highlight=False, soft_wrap=True)
         raise typer.Exit(interrupt.exit_code(exc)) from None
@@ -534,6 +531,20 @@ def run(
         for line in summary.failures[:10]:
             err_console.print(f"  failed: {line}", highlight=False)
         raise typer.Exit(EXIT_TRIAL_FAILED)
+
+
+def _interrupted_run_text(target: Path | None) -> str:
+    """What an interrupted `run` left: nothing, a folder to resume, or a finished run."""
+    manifest = None if target is None else Path(target) / "manifest.json"
+    if manifest is None or not manifest.is_file():
+        return "before the run started; nothing was written"
+    try:
+        status = json.loads(manifest.read_text()).get("status")
+    except (OSError, ValueError, AttributeError):
+        status = None
+    if status == "complete":
+        return f"after the run had finished; its results are complete in {target}"
+    return f"finished trials are saved; continue with: fittsbench run --resume {target}"
 
 
 @_command()

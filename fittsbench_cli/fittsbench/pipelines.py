@@ -145,6 +145,21 @@ class ScoreSummary:
         return "\n".join(lines)
 
 
+def _mean_mt_by_gamma(block: pd.DataFrame) -> dict[str, dict[str, Any]]:
+    """The mean movement time at each gamma, and its standard error over participants' means
+    at that gamma (``None`` below two participants): what the baseline gate checks per gamma."""
+    means = {gamma_key(g): float(v) for g, v in block.groupby("gamma")[MT_COLUMN].mean().items()}
+    errors: dict[str, float | None] = {}
+    for gamma, rows in block.groupby("gamma"):
+        per_participant = rows.groupby("participant")[MT_COLUMN].mean()
+        errors[gamma_key(gamma)] = (
+            float(per_participant.std(ddof=1) / np.sqrt(len(per_participant)))
+            if len(per_participant) > 1
+            else None
+        )
+    return {"mean_mt_by_gamma_s": means, "mean_mt_by_gamma_se_s": errors}
+
+
 def _coefficients_entry(
     fit: AdaptedFitts,
     lines: pd.DataFrame,
@@ -182,9 +197,7 @@ def _coefficients_entry(
             "fitts_by_gamma": {
                 gamma_key(r.gamma): {"a": r.a, "b": r.b, "r2": r.r2} for r in lines.itertuples()
             },
-            "mean_mt_by_gamma_s": {
-                gamma_key(g): float(v) for g, v in block.groupby("gamma")[MT_COLUMN].mean().items()
-            },
+            **_mean_mt_by_gamma(block),
             "effective_id_bits": {
                 gamma_key(g): (float(v) if np.isfinite(v) else None)
                 for g, v in block.groupby("gamma")["effective_id_bits"].mean().items()

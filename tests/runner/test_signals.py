@@ -191,6 +191,29 @@ def test_an_interrupt_before_the_folder_exists_says_so(monkeypatch, write_scenar
     assert "--resume" not in result.output
 
 
+def test_an_interrupt_after_the_run_finished_does_not_advise_a_resume(
+    monkeypatch, write_scenario, tmp_path
+):
+    import json
+
+    import fittsbench.scored_run as scored_run
+
+    out = tmp_path / "done"
+
+    def finished_then_interrupted(sc, out_dir, *args, **kwargs):
+        out_dir.mkdir(parents=True, exist_ok=True)
+        (out_dir / "manifest.json").write_text(json.dumps({"kind": "run", "status": "complete"}))
+        raise interrupt.Interrupt(signal.SIGTERM)
+
+    monkeypatch.setattr(scored_run, "run_scenario", finished_then_interrupted)
+    result = runner.invoke(
+        app, ["run", str(write_scenario(small_scenario_dict())), "--out", str(out)]
+    )
+    assert result.exit_code == 143
+    assert f"after the run had finished; its results are complete in {out}" in result.output
+    assert "--resume" not in result.output
+
+
 def test_a_worker_is_tied_to_its_parent() -> None:
     """The worker initialiser exits at once when the parent is already gone."""
     from fittsbench.runner.executor import _die_with_parent

@@ -658,6 +658,35 @@ def _check_value(
     return Drift(arbiter, name, b_val, c_val, diff, limit_text, beyond)
 
 
+def _per_gamma_checks(
+    arbiter: str,
+    b_entry: Mapping[str, Any],
+    c_entry: Mapping[str, Any],
+    tolerances: Mapping[str, Tolerance],
+) -> list[Drift]:
+    """The mean movement time at each of the baseline's gammas (``mean_mt_s@GAMMA``), with
+    ``mean_mt_s``'s tolerance and the per-gamma standard errors where both folders hold them.
+    An arbiter that changes how it assists can keep its overall mean within the combined
+    interval of a few participants while its mean at the highest gamma moves by a third."""
+    tol = tolerances.get("mean_mt_s")
+    base_means = b_entry.get("mean_mt_by_gamma_s")
+    if tol is None or not isinstance(base_means, Mapping):
+        return []
+    cand_means = c_entry.get("mean_mt_by_gamma_s")
+    cand_means = cand_means if isinstance(cand_means, Mapping) else {}
+    b_se = b_entry.get("mean_mt_by_gamma_se_s") or {}
+    c_se = c_entry.get("mean_mt_by_gamma_se_s") or {}
+    checks = []
+    for gamma in base_means:
+        name = f"mean_mt_s@{gamma}"
+        base = {name: {"estimate": base_means[gamma], "se": b_se.get(gamma)}}
+        cand = {name: {"estimate": cand_means.get(gamma), "se": c_se.get(gamma)}}
+        check = _check_value(arbiter, name, base, cand, tol)
+        if check is not None:
+            checks.append(check)
+    return checks
+
+
 def baseline_drifts(
     base: ResultFolder, cand: ResultFolder, tolerances: Mapping[str, Tolerance]
 ) -> tuple[list[Drift], list[str]]:
@@ -695,6 +724,7 @@ def baseline_drifts(
             check = _check_value(arbiter, name, b_entry, c_entry, tol)
             if check is not None:
                 checks.append(check)
+        checks += _per_gamma_checks(arbiter, b_entry, c_entry, tolerances)
     for arbiter in cand_arbiters:
         if arbiter not in base_arbiters:
             notes.append(f"{arbiter}: new in the candidate (not in the baseline)")

@@ -357,8 +357,8 @@ STRUCTURE_NAMES = tuple(s.name for s in _STRUCTURES)
 RANDOM_EFFECTS_CHOICES = ("auto", *STRUCTURE_NAMES)
 #: Why ``auto`` passes over a structure whose fit is fine but whose t tests cannot be formed.
 NO_DF_PROBLEM = (
-    "Satterthwaite df not formed (the variance parameters' information is not positive "
-    "definite: the data cannot support this structure's t tests)"
+    "Satterthwaite df not formed (a variance is at zero, or the variance parameters' "
+    "information is not positive definite: the data cannot support this structure's t tests)"
 )
 
 

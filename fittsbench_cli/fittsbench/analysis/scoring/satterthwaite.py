@@ -12,6 +12,12 @@ with ``A`` the asymptotic covariance of ``theta_hat``: the inverse of the negati
 the REML log-likelihood. The df do not depend on how ``theta`` is parameterized (the delta
 method), so the covariance entries themselves are used; derivatives are central finite
 differences. lmerTest computes the same quantity (on the relative Cholesky scale).
+
+At a fit on the boundary of its variances (one random effect whose variance, set to zero,
+does not lower the REML likelihood by :data:`BOUNDARY_LOGLIK`), the information is singular in
+the limit, and whether its finite-difference estimate comes out positive definite depends on the
+last bits of the arithmetic (the machine's BLAS kernels): no df are formed there, on any
+machine.
 """
 
 from __future__ import annotations
@@ -19,6 +25,12 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 import numpy as np
+
+#: A REML log-likelihood that falls by less than this when one random effect's variance is set
+#: to zero marks a fit on the boundary (no Satterthwaite df). At a boundary optimum the fall is
+#: at or below zero (the optimizers stop short of zero); a variance the data support costs far
+#: more (0.008 to 70 on the study's structures).
+BOUNDARY_LOGLIK = 1e-6
 
 
 def _pack(cov: np.ndarray, correlated: bool) -> np.ndarray:
@@ -90,6 +102,19 @@ class _Model:
         return np.linalg.inv(self._parts(cov, sigma2)[0])
 
 
+def on_boundary(model: _Model, cov: np.ndarray, sigma2: float, loglik: float) -> bool:
+    """Whether setting one random effect's variance (its row and column of ``cov``) to zero
+    costs the REML log-likelihood ``loglik`` less than :data:`BOUNDARY_LOGLIK`: a variance at
+    zero, however near the optimizer got to it."""
+    for i in range(cov.shape[0]):
+        smaller = cov.copy()
+        smaller[i, :] = 0.0
+        smaller[:, i] = 0.0
+        if loglik - model.reml_loglik(smaller, sigma2) < BOUNDARY_LOGLIK:
+            return True
+    return False
+
+
 def satterthwaite_df(
     y: np.ndarray,
     x: np.ndarray,
@@ -128,8 +153,10 @@ def satterthwaite_df(
 
     nan = np.full(model.p, np.nan)
     try:
-        hessian = np.zeros((k, k))
         f0 = loglik(theta)
+        if on_boundary(model, np.asarray(cov, float), sigma2, f0):
+            return nan
+        hessian = np.zeros((k, k))
         for i in range(k):
             ei = np.zeros(k)
             ei[i] = step[i]
