@@ -161,6 +161,42 @@ def test_baseline_small_or_insignificant_changes_pass(tmp_path) -> None:
     assert check_baseline(base, _folder(tmp_path, "wide", coefficients=wide))[0]
 
 
+def _by_gamma(means: dict, errors: dict | None = None) -> dict:
+    coefficients = _coefficients()
+    entry = coefficients["arbiters"]["linear_blend"]
+    entry["mean_mt_se_s"] = 0.1
+    entry["mean_mt_by_gamma_s"] = means
+    if errors is not None:
+        entry["mean_mt_by_gamma_se_s"] = errors
+    return coefficients
+
+
+def test_baseline_checks_the_mean_movement_time_at_each_gamma(tmp_path) -> None:
+    """The overall mean moves by 0.1 s (inside its combined interval, 1.96 * 0.14 = 0.28 s)
+    while the mean at gamma = 0.8 moves by 0.2 s: the gate names that gamma."""
+    errors = {"0.0": 0.03, "0.8": 0.03}
+    base = _folder(tmp_path, "base", coefficients=_by_gamma({"0.0": 1.6, "0.8": 1.2}, errors))
+    moved = _by_gamma({"0.0": 1.6, "0.8": 1.4}, errors)
+    moved["arbiters"]["linear_blend"]["mean_mt_s"] = 1.5
+    ok, text = check_baseline(base, _folder(tmp_path, "moved", coefficients=moved))
+    assert not ok, text
+    drifted = [line for line in text.splitlines() if line.startswith("!!")]
+    assert len(drifted) == 1 and "mean_mt_s@0.8" in drifted[0], text
+    assert "mean_mt_s@0.0" in text  # checked, within tolerance
+    same = _by_gamma({"0.0": 1.6, "0.8": 1.2}, errors)
+    assert check_baseline(base, _folder(tmp_path, "same", coefficients=same))[0]
+    # a wide per-gamma interval hides the same move; a gamma the candidate lacks is a drift
+    wide = _by_gamma({"0.0": 1.6, "0.8": 1.4}, {"0.0": 0.03, "0.8": 0.2})
+    base_wide = _by_gamma({"0.0": 1.6, "0.8": 1.2}, {"0.0": 0.03, "0.8": 0.2})
+    assert check_baseline(
+        _folder(tmp_path, "base-wide", coefficients=base_wide),
+        _folder(tmp_path, "wide", coefficients=wide),
+    )[0]
+    lacking = _by_gamma({"0.0": 1.6}, {"0.0": 0.03})
+    ok, text = check_baseline(base, _folder(tmp_path, "lacking", coefficients=lacking))
+    assert not ok and "missing in candidate" in text
+
+
 def test_baseline_missing_arbiter_is_a_drift(tmp_path) -> None:
     base = _folder(tmp_path, "base")
     coefficients = _coefficients()
