@@ -1393,6 +1393,15 @@ def human_models() -> None:
     out_console.print("\n".join(human_model_lines()).rstrip(), highlight=False)
 
 
+@_command()
+def conditions() -> None:
+    """List the installed condition plug-ins (a scenario's conditions: mapping) with what they
+    act on and their parameters."""
+    from fittsbench.report.plugins import condition_lines
+
+    out_console.print("\n".join(condition_lines()).rstrip(), highlight=False)
+
+
 def _json_object(text: str | None, option: str) -> dict[str, Any]:
     if text is None:
         return {}

@@ -86,6 +86,23 @@ def test_arbiters_and_human_models_are_listed_with_their_parameters() -> None:
     assert "calibrated by `fittsbench calibrate`: fitts_a_s, fitts_b_s" in result.output
 
 
+def test_conditions_are_listed_with_what_they_act_on_and_their_parameters() -> None:
+    result = runner.invoke(app, ["conditions"])
+    assert result.exit_code == 0, result.output
+    from fittsbench.conditions import CONDITIONS
+
+    blocks = {b.split()[0]: b.splitlines() for b in result.output.strip().split("\n\n")}
+    assert set(blocks) == set(CONDITIONS.names())
+    head, summary, *params = blocks["frame_drops"]
+    assert head.startswith("frame_drops  (built-in, fittsbench.conditions.frame_drops:FrameDrops")
+    assert head.endswith("; acts on the view)")
+    assert summary == (
+        "  The operator's display refreshed with probability 1 - probability a step."
+    )
+    (line,) = params
+    assert line.startswith("  probability = 0.1 (>= 0, < 1)  Probability, per control step,")
+
+
 def test_square_brackets_survive_in_help_and_messages(tmp_path) -> None:
     result = runner.invoke(app, ["render", "--help"], env={"COLUMNS": "120"})
     assert "Image width [px]." in result.output and "Frames per second [Hz]." in result.output

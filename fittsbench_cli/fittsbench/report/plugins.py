@@ -1,5 +1,5 @@
-"""What is installed: the arbiters and human models a scenario can name, with their parameters
-(``fittsbench arbiters``, ``fittsbench human-models``)."""
+"""What is installed: the arbiters, human models and conditions a scenario can name, with their
+parameters (``fittsbench arbiters``, ``fittsbench human-models``, ``fittsbench conditions``)."""
 
 from __future__ import annotations
 
@@ -114,5 +114,44 @@ def human_model_lines() -> list[str]:
         calibrated = getattr(cls, "calibration_parameters", None)
         if calibrated:
             lines.append(f"  calibrated by `fittsbench calibrate`: {', '.join(calibrated)}")
+        lines.append("")
+    return lines
+
+
+def _hooks(cls: type) -> str:
+    observe, command = cls.hooks()  # type: ignore[attr-defined]
+    acts = [what for what, on in (("the view", observe), ("the command", command)) if on]
+    return "acts on " + (" and ".join(acts) if acts else "nothing (no hook)")
+
+
+def condition_lines() -> list[str]:
+    """One block per registered condition plug-in: name, origin, what it acts on, summary, and
+    its parameters with their defaults, ranges and meaning (from its pydantic ``Params``)."""
+    from fittsbench.conditions import CONDITIONS
+
+    lines: list[str] = []
+    for name in CONDITIONS.names():
+        try:
+            cls = CONDITIONS.get(name)
+        except PluginError as err:
+            lines += [f"{name}  (cannot be loaded: {err})", ""]
+            continue
+        lines.append(f"{name}  ({_origin(CONDITIONS, name, cls)}; {_hooks(cls)})")
+        if _summary(cls):
+            lines.append(f"  {_summary(cls).replace('``', '')}")
+        fields = cls.Params.model_fields
+        for key, field in fields.items():
+            bounds = [
+                f"{op} {_value(getattr(m, attr))}"
+                for m in field.metadata
+                for attr, op in (("ge", ">="), ("gt", ">"), ("le", "<="), ("lt", "<"))
+                if getattr(m, attr, None) is not None
+            ]
+            shown = f"{key} = {_value(field.default)}" + (
+                f" ({', '.join(bounds)})" if bounds else ""
+            )
+            lines.append(f"  {shown}  {field.description or ''}".rstrip())
+        if not fields:
+            lines.append("  (no parameters)")
         lines.append("")
     return lines
