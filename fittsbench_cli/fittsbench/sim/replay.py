@@ -71,7 +71,10 @@ def kinematic_supported(scenario: Scenario) -> str:
     """Why ``scenario`` cannot be replayed kinematically ("" when it can).
 
     The replay is exact when the movement time depends on the commands only: a linear blend,
-    reaches on the command and an operator who sees the command.
+    reaches on the command and an operator who sees the command, with none of the conditions
+    that change what the operator sees or sends or what the robot aims at (delays, an inferred
+    or erring goal, condition plug-ins), which it does not model. The joint limits act on the
+    arm alone, so they do not matter here.
     """
     if any(a.name != "linear_blend" for a in scenario.arbiters):
         return "only the linear_blend arbiter is replayed kinematically"
@@ -79,6 +82,19 @@ def kinematic_supported(scenario: Scenario) -> str:
         return "task.reach_rule must be 'command' (the arm's dynamics matter otherwise)"
     if (scenario.human.observes or scenario.task.reach_rule) != "command":
         return "human.observes must be 'command' (the arm's dynamics matter otherwise)"
+    tele = scenario.teleoperation
+    for field in ("view_delay_s", "command_delay_s"):
+        if getattr(tele, field) != 0.0:
+            got = getattr(tele, field)
+            return f"teleoperation.{field} must be 0 (got {got!r}): delays are not replayed"
+    if scenario.autonomy.goal != "oracle":
+        got = scenario.autonomy.goal
+        return f"autonomy.goal must be 'oracle' (got {got!r}): goal inference is not replayed"
+    if scenario.autonomy.errors.active:
+        return "autonomy.errors must be off (wrong goals, bias and noise are not replayed)"
+    if scenario.conditions:
+        names = ", ".join(sorted(scenario.conditions))
+        return f"conditions must be empty (got {names}): condition plug-ins are not replayed"
     return ""
 
 
