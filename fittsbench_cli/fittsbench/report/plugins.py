@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import inspect
 import re
+from collections.abc import Callable
 from typing import Any
 
 from fittsbench.core.errors import PluginError
@@ -60,32 +61,45 @@ def _value(value: Any) -> str:
     return f"{value:g}" if isinstance(value, float) else repr(value)
 
 
+def _registry_lines(registry: Any, block: Callable[[str, type], list[str]]) -> list[str]:
+    """One block per name of ``registry`` (``block(name, cls)``, then an empty line); a name
+    whose class cannot be loaded says why instead."""
+    lines: list[str] = []
+    for name in registry.names():
+        try:
+            cls = registry.get(name)
+        except PluginError as err:
+            lines += [f"{name}  (cannot be loaded: {err})", ""]
+            continue
+        lines += [*block(name, cls), ""]
+    return lines
+
+
+def _head(registry: Any, name: str, cls: type, what: str = "") -> list[str]:
+    """A block's first lines: the name, where it comes from (and ``what``), its summary."""
+    lines = [f"{name}  ({_origin(registry, name, cls)}{what})"]
+    if _summary(cls):
+        lines.append(f"  {_summary(cls)}")
+    return lines
+
+
 def arbiter_lines() -> list[str]:
     """One block per registered arbiter: name, origin, summary, parameters with defaults."""
     from fittsbench_arbiters import ARBITERS
 
-    lines: list[str] = []
-    for name in ARBITERS.names():
-        try:
-            cls = ARBITERS.get(name)
-        except PluginError as err:
-            lines += [f"{name}  (cannot be loaded: {err})", ""]
-            continue
-        lines.append(f"{name}  ({_origin(ARBITERS, name, cls)}; output: {cls.output})")
-        if _summary(cls):
-            lines.append(f"  {_summary(cls)}")
+    def block(name: str, cls: type) -> list[str]:
+        lines = _head(ARBITERS, name, cls, f"; output: {cls.output}")  # type: ignore[attr-defined]
         defaults = getattr(cls, "defaults", {}) or {}
         meaning = parameter_help(cls)
-        if defaults:
-            width = max(len(f"{k} = {_value(v)}") for k, v in defaults.items())
-            for key, value in defaults.items():
-                shown = f"{key} = {_value(value)}"
-                text = meaning.get(key, "")
-                lines.append(f"  {shown:<{width}}  {text}".rstrip())
-        else:
-            lines.append("  (no parameters)")
-        lines.append("")
-    return lines
+        if not defaults:
+            return [*lines, "  (no parameters)"]
+        width = max(len(f"{k} = {_value(v)}") for k, v in defaults.items())
+        for key, value in defaults.items():
+            shown = f"{key} = {_value(value)}"
+            lines.append(f"  {shown:<{width}}  {meaning.get(key, '')}".rstrip())
+        return lines
+
+    return _registry_lines(ARBITERS, block)
 
 
 def human_model_lines() -> list[str]:
@@ -93,16 +107,8 @@ def human_model_lines() -> list[str]:
     (mean, SD, bounds) and the two that calibration fits."""
     from fittsbench_human_models import HUMAN_MODELS
 
-    lines: list[str] = []
-    for name in HUMAN_MODELS.names():
-        try:
-            cls = HUMAN_MODELS.get(name)
-        except PluginError as err:
-            lines += [f"{name}  (cannot be loaded: {err})", ""]
-            continue
-        lines.append(f"{name}  ({_origin(HUMAN_MODELS, name, cls)})")
-        if _summary(cls):
-            lines.append(f"  {_summary(cls)}")
+    def block(name: str, cls: type) -> list[str]:
+        lines = _head(HUMAN_MODELS, name, cls)
         population = getattr(cls, "population_defaults", {}) or {}
         for key, (mean, sd, low, high) in population.items():
             lines.append(
@@ -114,8 +120,9 @@ def human_model_lines() -> list[str]:
         calibrated = getattr(cls, "calibration_parameters", None)
         if calibrated:
             lines.append(f"  calibrated by `fittsbench calibrate`: {', '.join(calibrated)}")
-        lines.append("")
-    return lines
+        return lines
+
+    return _registry_lines(HUMAN_MODELS, block)
 
 
 def _hooks(cls: type) -> str:
@@ -129,17 +136,10 @@ def condition_lines() -> list[str]:
     its parameters with their defaults, ranges and meaning (from its pydantic ``Params``)."""
     from fittsbench.conditions import CONDITIONS
 
-    lines: list[str] = []
-    for name in CONDITIONS.names():
-        try:
-            cls = CONDITIONS.get(name)
-        except PluginError as err:
-            lines += [f"{name}  (cannot be loaded: {err})", ""]
-            continue
-        lines.append(f"{name}  ({_origin(CONDITIONS, name, cls)}; {_hooks(cls)})")
-        if _summary(cls):
-            lines.append(f"  {_summary(cls).replace('``', '')}")
-        fields = cls.Params.model_fields
+    def block(name: str, cls: type) -> list[str]:
+        lines = _head(CONDITIONS, name, cls, f"; {_hooks(cls)}")
+        lines[1:] = [line.replace("``", "") for line in lines[1:]]  # its summary, plain
+        fields = cls.Params.model_fields  # type: ignore[attr-defined]
         for key, field in fields.items():
             bounds = [
                 f"{op} {_value(getattr(m, attr))}"
@@ -151,7 +151,6 @@ def condition_lines() -> list[str]:
                 f" ({', '.join(bounds)})" if bounds else ""
             )
             lines.append(f"  {shown}  {field.description or ''}".rstrip())
-        if not fields:
-            lines.append("  (no parameters)")
-        lines.append("")
-    return lines
+        return lines if fields else [*lines, "  (no parameters)"]
+
+    return _registry_lines(CONDITIONS, block)
