@@ -28,6 +28,7 @@ from fittsbench.analysis.measures import (
     ArbiterScores,
     movement_measures,
 )
+from fittsbench.analysis.measures.model_fit import participant_mean_se
 from fittsbench.analysis.scoring.adapted_fitts import (
     NO_DF_PROBLEM,
     AdaptedFitts,
@@ -148,15 +149,9 @@ class ScoreSummary:
 def _mean_mt_by_gamma(block: pd.DataFrame) -> dict[str, dict[str, Any]]:
     """The mean movement time at each gamma, and its standard error over participants' means
     at that gamma (``None`` below two participants): what the baseline gate checks per gamma."""
-    means = {gamma_key(g): float(v) for g, v in block.groupby("gamma")[MT_COLUMN].mean().items()}
-    errors: dict[str, float | None] = {}
-    for gamma, rows in block.groupby("gamma"):
-        per_participant = rows.groupby("participant")[MT_COLUMN].mean()
-        errors[gamma_key(gamma)] = (
-            float(per_participant.std(ddof=1) / np.sqrt(len(per_participant)))
-            if len(per_participant) > 1
-            else None
-        )
+    by_gamma = block.groupby("gamma")
+    means = {gamma_key(g): float(v) for g, v in by_gamma[MT_COLUMN].mean().items()}
+    errors = {gamma_key(g): participant_mean_se(rows) for g, rows in by_gamma}
     return {"mean_mt_by_gamma_s": means, "mean_mt_by_gamma_se_s": errors}
 
 

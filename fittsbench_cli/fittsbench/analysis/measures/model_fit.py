@@ -5,6 +5,7 @@ from __future__ import annotations
 from collections.abc import Callable
 
 import numpy as np
+import pandas as pd
 
 from fittsbench.analysis.measures import ArbiterScores, Measure, register
 
@@ -16,12 +17,19 @@ def _mean_mt(scores: ArbiterScores) -> float:
     return float(scores.means[MT_COLUMN].mean())
 
 
+def participant_mean_se(rows: pd.DataFrame) -> float | None:
+    """Standard error of the mean movement time of ``rows`` over their participants' means
+    [s]; ``None`` below two participants."""
+    per_participant = rows.groupby("participant")[MT_COLUMN].mean()
+    if len(per_participant) < 2:
+        return None
+    return float(per_participant.std(ddof=1) / np.sqrt(len(per_participant)))
+
+
 def _mean_mt_se(scores: ArbiterScores) -> float:
     """Standard error of the mean movement time over participants' means [s]."""
-    per_participant = scores.means.groupby("participant")[MT_COLUMN].mean()
-    if len(per_participant) < 2:
-        return float("nan")
-    return float(per_participant.std(ddof=1) / np.sqrt(len(per_participant)))
+    se = participant_mean_se(scores.means)
+    return float("nan") if se is None else se
 
 
 def _fit_value(name: str) -> Callable[[ArbiterScores], float | None]:
