@@ -536,16 +536,24 @@ class Scenario(_Strict):
                 data.pop(key)
         return data
 
+    def active_conditions(self) -> dict[str, Any]:
+        """The built-in conditions off their default, by key, with their values
+        (``autonomy.goal``, ``autonomy.errors``, ``teleoperation.view_delay_s``,
+        ``teleoperation.command_delay_s``, ``limits``)."""
+        tele = self.teleoperation
+        values = {
+            "autonomy.goal": (self.autonomy.goal, self.autonomy.goal != "oracle"),
+            "autonomy.errors": (self.autonomy.errors, self.autonomy.errors.active),
+            "teleoperation.view_delay_s": (tele.view_delay_s, tele.view_delay_s > 0.0),
+            "teleoperation.command_delay_s": (tele.command_delay_s, tele.command_delay_s > 0.0),
+            "limits": (self.limits, self.limits.active),
+        }
+        return {key: value for key, (value, active) in values.items() if active}
+
     @property
     def conditions_active(self) -> bool:
         """Whether any condition is off its default (the trial loop's extra work)."""
-        return (
-            self.autonomy.goal != "oracle"
-            or self.autonomy.errors.active
-            or self.teleoperation.view_delay_s > 0.0
-            or self.teleoperation.command_delay_s > 0.0
-            or self.limits.active
-        )
+        return bool(self.active_conditions())
 
     def sha256(self) -> str:
         """Hash of the canonical scenario (seed included)."""

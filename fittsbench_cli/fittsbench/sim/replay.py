@@ -67,6 +67,17 @@ class KinematicSetup:
         )
 
 
+#: Built-in conditions that act on the arm alone (the replay has no arm, so they do not matter).
+_ARM_ONLY = frozenset({"limits"})
+#: What each built-in condition the replay does not model must be, and why.
+_NOT_REPLAYED = {
+    "teleoperation.view_delay_s": ("0", "delays are not replayed"),
+    "teleoperation.command_delay_s": ("0", "delays are not replayed"),
+    "autonomy.goal": ("'oracle'", "goal inference is not replayed"),
+    "autonomy.errors": ("off", "wrong goals, bias and noise are not replayed"),
+}
+
+
 def kinematic_supported(scenario: Scenario) -> str:
     """Why ``scenario`` cannot be replayed kinematically ("" when it can).
 
@@ -82,16 +93,11 @@ def kinematic_supported(scenario: Scenario) -> str:
         return "task.reach_rule must be 'command' (the arm's dynamics matter otherwise)"
     if (scenario.human.observes or scenario.task.reach_rule) != "command":
         return "human.observes must be 'command' (the arm's dynamics matter otherwise)"
-    tele = scenario.teleoperation
-    for field in ("view_delay_s", "command_delay_s"):
-        if getattr(tele, field) != 0.0:
-            got = getattr(tele, field)
-            return f"teleoperation.{field} must be 0 (got {got!r}): delays are not replayed"
-    if scenario.autonomy.goal != "oracle":
-        got = scenario.autonomy.goal
-        return f"autonomy.goal must be 'oracle' (got {got!r}): goal inference is not replayed"
-    if scenario.autonomy.errors.active:
-        return "autonomy.errors must be off (wrong goals, bias and noise are not replayed)"
+    for key, got in scenario.active_conditions().items():
+        if key not in _ARM_ONLY:
+            valid, why = _NOT_REPLAYED.get(key, ("off", "it is not replayed"))
+            shown = "" if valid == "off" else f" (got {got!r})"
+            return f"{key} must be {valid}{shown}: {why}"
     if scenario.conditions:
         names = ", ".join(sorted(scenario.conditions))
         return f"conditions must be empty (got {names}): condition plug-ins are not replayed"
